@@ -1,0 +1,66 @@
+cmake_minimum_required(VERSION 3.18)
+project(quadbench VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(QUADBENCH_BUILD_TESTS "Build the GoogleTest suite (ctest)" ${PROJECT_IS_TOP_LEVEL})
+option(QUADBENCH_BUILD_PYTHON "Build the pybind11 module pyquad._core" OFF)
+if(SKBUILD)
+  set(QUADBENCH_BUILD_PYTHON ON)
+  set(QUADBENCH_BUILD_TESTS OFF)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+add_library(quadbench STATIC
+  cpp/mixing.cpp
+  cpp/trajectory.cpp
+  cpp/outer_loop.cpp
+  cpp/controller.cpp
+  cpp/pid.cpp
+  cpp/bsc.cpp
+  cpp/ibsc.cpp
+  cpp/smc.cpp
+  cpp/ismc.cpp
+  cpp/scenario.cpp
+  cpp/cost.cpp
+  cpp/simulator.cpp)
+add_library(quadbench::quadbench ALIAS quadbench)
+target_include_directories(quadbench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp)
+target_link_libraries(quadbench PUBLIC Eigen3::Eigen)
+target_compile_options(quadbench PRIVATE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
+
+if(QUADBENCH_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_executable(quadbench_tests
+    tests/cpp/test_plant.cpp
+    tests/cpp/test_filter.cpp
+    tests/cpp/test_outer_loop.cpp
+    tests/cpp/test_controllers.cpp)
+  target_link_libraries(quadbench_tests PRIVATE quadbench::quadbench GTest::gtest GTest::gtest_main)
+  include(GoogleTest)
+  gtest_discover_tests(quadbench_tests DISCOVERY_TIMEOUT 60)
+
+  add_executable(quadbench_bench benchmarks/bench_engine.cpp)
+  target_link_libraries(quadbench_bench PRIVATE quadbench::quadbench)
+endif()
+
+if(QUADBENCH_BUILD_PYTHON)
+  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG REQUIRED)
+  pybind11_add_module(_core MODULE
+    bindings/module.cpp
+    bindings/bind_controllers.cpp
+    bindings/bind_simulation.cpp)
+  target_link_libraries(_core PRIVATE quadbench::quadbench)
+  target_compile_definitions(_core PRIVATE QUADBENCH_VERSION="${PROJECT_VERSION}")
+  install(TARGETS _core LIBRARY DESTINATION pyquad)
+endif()

@@ -1,0 +1,267 @@
+// simulate, evaluate and integrate_plant. Every input is checked before the GIL
+// is released and anything runs; a bad one raises ValueError naming it.
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "controller.hpp"
+#include "cost.hpp"
+#include "mixing.hpp"
+#include "simulator.hpp"
+
+namespace py = pybind11;
+using namespace quadbench;
+
+namespace {
+
+using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+[[noreturn]] void bad(const std::string& msg) { throw std::invalid_argument(msg); }
+
+std::string str(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+// Copies a row-major buffer into a new (rows x cols) numpy array.
+py::array_t<double> to_array(const std::vector<double>& v, py::ssize_t cols) {
+  const py::ssize_t rows = cols ? static_cast<py::ssize_t>(v.size()) / cols : 0;
+  if (cols == 1) return py::array_t<double>(rows, v.data());
+  return py::array_t<double>({rows, cols}, v.data());
+}
+
+Scenario scenario_from(const std::string& name, long long seed, double max_rotor_speed) {
+  if (seed < 0) bad("seed: " + std::to_string(seed) + " is not allowed; allowed: an integer >= 0");
+  Scenario sc = make_scenario(name, static_cast<std::uint64_t>(seed));
+  if (std::isnan(max_rotor_speed) || max_rotor_speed <= 0.0)
+    bad("max_rotor_speed: " + str(max_rotor_speed) +
+        " is not allowed; allowed: a speed > 0 rad/s, or None for no limit");
+  sc.max_rotor_speed = max_rotor_speed;
+  validate(sc);
+  return sc;
+}
+
+SimConfig config_from(double duration, double dt, double threshold) {
+  SimConfig cfg;
+  cfg.duration = duration;
+  cfg.dt = dt;
+  cfg.itse_threshold = threshold;
+  validate(cfg);
+  return cfg;
+}
+
+double threshold_from(const py::object& t, const char* name) {
+  if (t.is_none()) return std::numeric_limits<double>::infinity();
+  const double v = t.cast<double>();
+  if (std::isnan(v) || v <= 0.0)
+    bad(std::string(name) + ": " + str(v) + " is not allowed; allowed: a number > 0, or None");
+  return v;
+}
+
+double inf_if_none(const py::object& v) {
+  return v.is_none() ? std::numeric_limits<double>::infinity() : v.cast<double>();
+}
+
+py::dict summary_dict(const SimSummary& s) {
+  py::dict d;
+  d["itse"] = s.itse;
+  d["cost"] = s.cost;
+  d["status"] = status_name(s.status);
+  d["reason"] = s.reason;
+  d["t_end"] = s.t_end;
+  d["steps"] = s.steps;
+  return d;
+}
+
+std::vector<double> gains_vector(const Array& g, const char* name) {
+  if (g.ndim() != 1) bad(std::string(name) + ": expected a 1-D sequence of numbers, got a " +
+                         std::to_string(g.ndim()) + "-D array");
+  return std::vector<double>(g.data(), g.data() + g.size());
+}
+
+}  // namespace
+
+void bind_simulation(py::module_& m) {
+  m.def(
+      "simulate",
+      [](const std::string& controller, const Array& gains, const std::string& scenario,
+         double duration, double dt, long long seed, const py::object& itse_threshold,
+         const py::object& max_rotor_speed) {
+        param_spec(controller);
+        const Scenario sc = scenario_from(scenario, seed, inf_if_none(max_rotor_speed));
+        auto ctrl = make_controller(controller, gains_vector(gains, "gains"));
+        const SimConfig cfg =
+            config_from(duration, dt, threshold_from(itse_threshold, "itse_threshold"));
+        Recording rec;
+        SimSummary sum;
+        {
+          py::gil_scoped_release release;
+          sum = simulate(*ctrl, sc, cfg, SpiralReference(), &rec);
+        }
+        py::dict d = summary_dict(sum);
+        d["t"] = to_array(rec.t, 1);
+        d["state"] = to_array(rec.state, 12);
+        d["reference"] = to_array(rec.reference, 4);
+        d["command"] = to_array(rec.command, 2);
+        d["U"] = to_array(rec.inputs, 4);
+        d["errors"] = to_array(rec.errors, 6);
+        d["rotor_speeds"] = to_array(rec.rotor, 4);
+        return d;
+      },
+      py::arg("controller"), py::arg("gains"), py::arg("scenario") = "nominal",
+      py::arg("duration") = 20.0, py::arg("dt") = 0.001, py::arg("seed") = 0,
+      py::arg("itse_threshold") = py::none(), py::arg("max_rotor_speed") = py::none(),
+      "One closed-loop run on the spiral of Eq. 67, recording every control step. Returns a "
+      "dict: summary (itse of Eq. 68, cost, status, reason, t_end s, steps) and arrays t (n), "
+      "state (n x 12), reference (n x 4: xd, yd, zd, psi_d), command (n x 2: phi_d, theta_d), "
+      "U (n x 4), errors (n x 6), rotor_speeds (n x 4, rad/s).");
+
+  m.def(
+      "evaluate",
+      [](const std::string& controller, const Array& batch, const std::string& scenario,
+         double duration, double dt, long long seed, const py::object& thresholds,
+         const py::object& max_rotor_speed) {
+        const ParamSpec& spec = param_spec(controller);
+        const Scenario sc = scenario_from(scenario, seed, inf_if_none(max_rotor_speed));
+        if (batch.ndim() != 2 || static_cast<std::size_t>(batch.shape(1)) != spec.size())
+          bad("gains_batch: expected a (k x " + std::to_string(spec.size()) + ") array for " +
+              controller + ", got shape " +
+              (batch.ndim() == 2 ? "(" + std::to_string(batch.shape(0)) + ", " +
+                                       std::to_string(batch.shape(1)) + ")"
+                                 : std::to_string(batch.ndim()) + "-D"));
+        const py::ssize_t k = batch.shape(0);
+        std::vector<double> limit(k, std::numeric_limits<double>::infinity());
+        if (!thresholds.is_none()) {
+          Array th = thresholds.cast<Array>();
+          if (th.ndim() != 1 || th.shape(0) != k)
+            bad("thresholds: expected " + std::to_string(k) + " values (one per row), got " +
+                std::to_string(th.size()));
+          for (py::ssize_t i = 0; i < k; ++i) {
+            const double v = th.data()[i];
+            if (std::isnan(v) || v <= 0.0)
+              bad("thresholds[" + std::to_string(i) + "]: " + str(v) +
+                  " is not allowed; allowed: a number > 0 (inf for none)");
+            limit[i] = v;
+          }
+        }
+        std::vector<std::unique_ptr<Controller>> ctrls;
+        ctrls.reserve(k);
+        for (py::ssize_t i = 0; i < k; ++i) {
+          const double* row = batch.data() + i * spec.size();
+          try {
+            ctrls.push_back(make_controller(controller, std::vector<double>(row, row + spec.size())));
+          } catch (const std::invalid_argument& e) {
+            bad("gains_batch[" + std::to_string(i) + "]: " + e.what());
+          }
+        }
+        const SimConfig base = config_from(duration, dt, std::numeric_limits<double>::infinity());
+
+        py::array_t<double> itse(k), cost(k), t_end(k);
+        py::array_t<std::int8_t> status(k);
+        py::array_t<long> steps(k);
+        {
+          // Raw pointers taken before the release; no Python object is touched inside.
+          double *pi = itse.mutable_data(), *pc = cost.mutable_data(), *pt = t_end.mutable_data();
+          std::int8_t* ps = status.mutable_data();
+          long* pn = steps.mutable_data();
+          py::gil_scoped_release release;
+          const SpiralReference ref;
+          for (py::ssize_t i = 0; i < k; ++i) {
+            SimConfig cfg = base;
+            cfg.itse_threshold = limit[i];
+            const SimSummary s = simulate(*ctrls[i], sc, cfg, ref);
+            pi[i] = s.itse;
+            pc[i] = s.cost;
+            pt[i] = s.t_end;
+            ps[i] = static_cast<std::int8_t>(s.status);
+            pn[i] = s.steps;
+          }
+        }
+        py::dict d;
+        d["itse"] = itse;
+        d["cost"] = cost;
+        d["status"] = status;
+        d["t_end"] = t_end;
+        d["steps"] = steps;
+        return d;
+      },
+      py::arg("controller"), py::arg("gains_batch"), py::arg("scenario") = "nominal",
+      py::arg("duration") = 20.0, py::arg("dt") = 0.001, py::arg("seed") = 0,
+      py::arg("thresholds") = py::none(), py::arg("max_rotor_speed") = py::none(),
+      "ITSE of a (k x p) batch of gain vectors, one C++ call, no trajectories recorded. "
+      "Returns a dict of k-arrays: itse, cost, status (0 ok, 1 diverged, 2 abandoned), "
+      "t_end, steps. thresholds[i] abandons row i once its ITSE exceeds it.");
+
+  m.def(
+      "integrate_plant",
+      [](const Array& state0, const Array& inputs, double dt, double mass,
+         const py::object& disturbance) {
+        if (state0.ndim() != 1 || state0.size() != 12)
+          bad("state0: expected 12 values [x, y, z, phi, theta, psi, dx, ..., dpsi], got " +
+              std::to_string(state0.size()));
+        if (inputs.ndim() != 2 || inputs.shape(1) != 4)
+          bad("inputs: expected an (n x 4) array of U1..U4");
+        if (!std::isfinite(dt) || dt <= 0.0)
+          bad("dt: " + str(dt) + " is not allowed; allowed: a finite step > 0 s");
+        if (!std::isfinite(mass) || mass <= 0.0)
+          bad("mass: " + str(mass) + " is not allowed; allowed: a finite mass > 0 kg");
+        const py::ssize_t n = inputs.shape(0);
+        std::vector<double> u(inputs.data(), inputs.data() + inputs.size()), dist;
+        for (double v : u)
+          if (!std::isfinite(v)) bad("inputs: every value must be finite");
+        if (!disturbance.is_none()) {
+          Array d = disturbance.cast<Array>();
+          if (d.ndim() != 2 || d.shape(0) != n || d.shape(1) != 3)
+            bad("disturbance: expected an (n x 3) array matching inputs (n = " +
+                std::to_string(n) + ")");
+          dist.assign(d.data(), d.data() + d.size());
+        }
+        State s0 = Eigen::Map<const State>(state0.data());
+        if (!s0.allFinite()) bad("state0: every value must be finite");
+        std::vector<double> out;
+        {
+          py::gil_scoped_release release;
+          out = integrate_plant(s0, u, dt, mass, dist);
+        }
+        return to_array(out, 12);
+      },
+      py::arg("state0"), py::arg("inputs"), py::arg("dt") = 0.001, py::arg("mass") = 5.2,
+      py::arg("disturbance") = py::none(),
+      "The plant (Eq. 1 as corrected) and RK4 alone: inputs (n x 4) held step by step, Wr "
+      "from their mixing, optional disturbance (n x 3, m/s^2). Returns (n + 1) x 12 states.");
+
+  m.def(
+      "rotor_speeds_squared",
+      [](const Array& U) {
+        if (U.ndim() != 1 || U.size() != 4) bad("U: expected 4 values U1..U4");
+        const Eigen::Vector4d w2 = rotor_speeds_squared(QuadParams(), Eigen::Map<const Inputs>(U.data()));
+        return py::array_t<double>(4, w2.data());
+      },
+      py::arg("U"), "Squared rotor speeds (rad^2/s^2, unclipped) that produce U under the + mixing.");
+
+  m.def("stable_itse_bound", [](double duration) {
+    const SimConfig cfg;
+    return stable_itse_bound(duration, cfg.position_error_bound, cfg.outer.tilt_limit,
+                             cfg.yaw_error_bound);
+  }, py::arg("duration") = 20.0,
+     "Upper bound on any non-diverged run's ITSE; a diverged run costs bound (2 - t_end/T).");
+
+  const SimConfig cfg;
+  const QuadParams p;
+  py::dict params;
+  params["m"] = p.m; params["g"] = p.g; params["Jxx"] = p.Jxx; params["Jyy"] = p.Jyy;
+  params["Jzz"] = p.Jzz; params["l"] = p.l; params["Jr"] = p.Jr; params["kt"] = p.kt;
+  params["km"] = p.km;
+  m.attr("PARAMS") = params;
+  m.attr("TILT_LIMIT") = cfg.outer.tilt_limit;
+  m.attr("THRUST_FLOOR") = cfg.outer.thrust_floor;
+  m.attr("POSITION_ERROR_BOUND") = cfg.position_error_bound;
+  m.attr("YAW_ERROR_BOUND") = cfg.yaw_error_bound;
+  m.attr("SCENARIOS") = scenario_names();
+}

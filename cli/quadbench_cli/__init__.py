@@ -1,0 +1,1 @@
+"""The ``quadbench`` command line: parses options, calls pyquad, prints."""

@@ -1,0 +1,133 @@
+"""``quadbench params``, ``simulate`` and ``bench``."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Optional
+
+import click
+import numpy as np
+
+import pyquad
+
+CTRL = click.Choice(list(pyquad.CONTROLLERS), case_sensitive=False)
+SCENARIO = click.Choice(list(pyquad.SCENARIOS), case_sensitive=False)
+
+
+@click.command()
+@click.option("--ctrl", "controller", type=CTRL, required=True, help="Controller.")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
+def params(controller: str, as_json: bool) -> None:
+    """List a controller's parameters and their Table 2 bounds."""
+    spec = pyquad.param_spec(controller)
+    if as_json:
+        rows = [
+            {"name": n, "lower": float(lo), "upper": float(hi)}
+            for n, lo, hi in zip(spec.names, spec.lower, spec.upper)
+        ]
+        click.echo(json.dumps({"controller": controller, "parameters": rows}, indent=2))
+        return
+    click.echo(f"{controller}: {len(spec)} parameters ({', '.join(spec.symbols)} per axis)")
+    click.echo(f"{'name':<14}{'lower':>10}{'upper':>10}")
+    for n, lo, hi in zip(spec.names, spec.lower, spec.upper):
+        click.echo(f"{n:<14}{lo:>10g}{hi:>10g}")
+
+
+def _load(controller: str, gains_file: Optional[Path]) -> np.ndarray:
+    if gains_file is None:
+        return pyquad.example_gains(controller)
+    try:
+        file_ctrl, gains = pyquad.load_gains(gains_file)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--gains") from exc
+    if file_ctrl != controller:
+        raise click.BadParameter(
+            f"{gains_file} holds gains for {file_ctrl}, not {controller}", param_hint="--gains"
+        )
+    return gains
+
+
+def cost_summary(res: pyquad.SimResult) -> dict:
+    """What tracking cost: peaks and RMS of U, peak rotor speed, tilt reached."""
+    if len(res.t) == 0:
+        return {}
+    U = res.U
+    tilt = np.degrees(np.max(np.abs(res.state[:, 3:5])))
+    return {
+        "U_peak": [float(v) for v in np.max(np.abs(U), axis=0)],
+        "U_rms": [float(v) for v in np.sqrt(np.mean(U**2, axis=0))],
+        "rotor_speed_peak": float(np.max(res.rotor_speeds)),
+        "tilt_peak_deg": float(tilt),
+    }
+
+
+@click.command()
+@click.option("--ctrl", "controller", type=CTRL, required=True, help="Controller.")
+@click.option(
+    "--gains", "gains_file", type=click.Path(path_type=Path, dir_okay=False),
+    help="Gains JSON file; default: the shipped example gains.",
+)
+@click.option("--scenario", type=SCENARIO, default="nominal", show_default=True)
+@click.option("--duration", type=float, default=20.0, show_default=True, help="Seconds.")
+@click.option("--dt", type=float, default=0.001, show_default=True, help="Step, seconds.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Disturbance seed (robust scenario).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+@click.option("--plot", "plot_file", type=click.Path(path_type=Path, dir_okay=False),
+              help="Save a figure of the run (PNG, PDF, ...).")
+def simulate(controller: str, gains_file: Optional[Path], scenario: str, duration: float,
+             dt: float, seed: int, as_json: bool, plot_file: Optional[Path]) -> None:
+    """Run one closed-loop simulation on the spiral and report its ITSE."""
+    gains = _load(controller, gains_file)
+    try:
+        res = pyquad.simulate(controller, gains, scenario, duration, dt, seed)
+    except ValueError as exc:
+        raise click.UsageError(str(exc)) from exc
+    summary = {
+        "controller": controller, "scenario": scenario, "seed": seed,
+        "itse": res.itse, "status": res.status, "reason": res.reason, "t_end": res.t_end,
+        **cost_summary(res),
+    }
+    if plot_file is not None:
+        from pyquad.plots import plot_run
+
+        plot_run(res, plot_file)
+        summary["plot"] = str(plot_file)
+    if as_json:
+        click.echo(json.dumps(summary))
+        return
+    line = f"{controller:<5} {scenario:<8} ITSE {res.itse:.6g}  status {res.status}"
+    if res.status != "ok":
+        line += f" at t = {res.t_end:g} s ({res.reason})"
+    click.echo(line)
+    if summary.get("U_peak"):
+        up = ", ".join(f"{v:.3g}" for v in summary["U_peak"])
+        click.echo(f"      peak |U1..U4| {up}; peak rotor speed {summary['rotor_speed_peak']:.0f}"
+                   f" rad/s; peak tilt {summary['tilt_peak_deg']:.1f} deg")
+    if plot_file is not None:
+        click.echo(f"      plot: {plot_file}")
+
+
+@click.command()
+@click.option("--repeat", type=click.IntRange(min=1), default=20, show_default=True,
+              help="Simulations timed per controller.")
+@click.option("--batch", type=click.IntRange(min=1), default=80, show_default=True,
+              help="Candidates in the evaluate() comparison.")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+def bench(repeat: int, batch: int, as_json: bool) -> None:
+    """Engine speed on one core: 20 s simulations per second, ns per RK4 step."""
+    from pyquad.bench import run_bench
+
+    rows = run_bench(repeat=repeat, batch=batch)
+    if as_json:
+        click.echo(json.dumps(rows, indent=2))
+        return
+    click.echo(f"{'ctrl':<6}{'sims/s':>10}{'ms/sim':>9}{'ns/step':>10}{'batch/single':>14}")
+    for r in rows:
+        click.echo(f"{r['controller']:<6}{r['sims_per_s']:>10.1f}{r['ms_per_sim']:>9.3f}"
+                   f"{r['ns_per_step']:>10.1f}{r['batch_over_single']:>14.3f}")
+    click.echo("(batch/single: time of one evaluate() of the batch over the same runs one by one)",
+               err=True)
+    sys.stdout.flush()

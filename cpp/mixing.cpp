@@ -1,0 +1,31 @@
+#include "mixing.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace quadbench {
+
+Eigen::Vector4d rotor_speeds_squared(const QuadParams& p, const Inputs& U) {
+  const double S = U[0] / p.kt;         // sum of w_i^2
+  const double a = U[1] / (p.l * p.kt);  // w4^2 - w2^2
+  const double b = U[2] / (p.l * p.kt);  // w3^2 - w1^2
+  const double c = U[3] / p.km;          // (w2^2 + w4^2) - (w1^2 + w3^2)
+  return {0.25 * (S - c) - 0.5 * b, 0.25 * (S + c) - 0.5 * a, 0.25 * (S - c) + 0.5 * b,
+          0.25 * (S + c) + 0.5 * a};
+}
+
+Inputs inputs_from_speeds_squared(const QuadParams& p, const Eigen::Vector4d& w2) {
+  return {p.kt * w2.sum(), p.l * p.kt * (w2[3] - w2[1]), p.l * p.kt * (w2[2] - w2[0]),
+          p.km * (w2[1] + w2[3] - w2[0] - w2[2])};
+}
+
+Rotors rotors_for(const QuadParams& p, const Inputs& U, double max_speed) {
+  const double cap = max_speed * max_speed;
+  Eigen::Vector4d w2 = rotor_speeds_squared(p, U);
+  Rotors r;
+  for (int i = 0; i < 4; ++i) r.w[i] = std::sqrt(std::clamp(w2[i], 0.0, cap));
+  r.wr = -r.w[0] + r.w[1] - r.w[2] + r.w[3];
+  return r;
+}
+
+}  // namespace quadbench

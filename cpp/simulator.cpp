@@ -1,0 +1,240 @@
+#include "simulator.hpp"
+
+#include <array>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "cost.hpp"
+#include "filter.hpp"
+#include "mixing.hpp"
+#include "rk4.hpp"
+
+namespace quadbench {
+
+namespace {
+
+constexpr double kHalfPi = 1.5707963267948966;
+
+[[noreturn]] void bad(const std::string& name, double value, const std::string& allowed) {
+  std::ostringstream msg;
+  msg << name << ": " << value << " is not allowed; " << allowed;
+  throw std::invalid_argument(msg.str());
+}
+
+// Why state s (with position error norm pos_err and yaw error e_psi) is no
+// longer a valid flight, or nullptr.
+const char* divergence(const State& s, double pos_err, double e_psi, const SimConfig& cfg) {
+  if (!s.allFinite()) return "state is not finite";
+  if (std::abs(s[3]) >= kHalfPi) return "|phi| reached pi/2";
+  if (std::abs(s[4]) >= kHalfPi) return "|theta| reached pi/2";
+  if (!(pos_err <= cfg.position_error_bound)) return "position error exceeded its bound";
+  if (!(std::abs(e_psi) <= cfg.yaw_error_bound)) return "yaw error exceeded its bound";
+  return nullptr;
+}
+
+}  // namespace
+
+const char* status_name(Status s) {
+  switch (s) {
+    case Status::kOk: return "ok";
+    case Status::kDiverged: return "diverged";
+    case Status::kAbandoned: return "abandoned";
+  }
+  return "unknown";
+}
+
+void Recording::reserve(long n) {
+  t.reserve(n);
+  state.reserve(12 * n);
+  reference.reserve(4 * n);
+  command.reserve(2 * n);
+  inputs.reserve(4 * n);
+  errors.reserve(6 * n);
+  rotor.reserve(4 * n);
+}
+
+long step_count(const SimConfig& cfg) { return std::lround(cfg.duration / cfg.dt); }
+
+void validate(const SimConfig& cfg) {
+  if (!std::isfinite(cfg.duration) || cfg.duration <= 0.0 || cfg.duration > 3600.0)
+    bad("duration", cfg.duration, "allowed: 0 < duration <= 3600 s");
+  if (!std::isfinite(cfg.dt) || cfg.dt <= 0.0 || cfg.dt > 0.01)
+    bad("dt", cfg.dt, "allowed: 0 < dt <= 0.01 s");
+  const double ratio = cfg.duration / cfg.dt;
+  if (std::abs(ratio - std::round(ratio)) > 1e-6 * std::max(1.0, ratio) || ratio < 1.0)
+    bad("dt", cfg.dt, "it must divide duration (" + std::to_string(cfg.duration) +
+                          " s) into a whole number of steps");
+  if (ratio > 1e8) bad("dt", cfg.dt, "duration / dt must be at most 1e8 steps");
+  if (std::isnan(cfg.itse_threshold) || cfg.itse_threshold <= 0.0)
+    bad("itse_threshold", cfg.itse_threshold, "allowed: a number > 0 (or none)");
+  if (!(cfg.position_error_bound > 0.0))
+    bad("position_error_bound", cfg.position_error_bound, "allowed: > 0 m");
+  if (!(cfg.outer.tilt_limit > 0.0 && cfg.outer.tilt_limit < kHalfPi))
+    bad("tilt_limit", cfg.outer.tilt_limit, "allowed: 0 < tilt_limit < pi/2 rad");
+  if (!(cfg.outer.thrust_floor > 0.0 && std::isfinite(cfg.outer.thrust_floor)))
+    bad("thrust_floor", cfg.outer.thrust_floor, "allowed: a finite number > 0 m/s^2");
+  if (!cfg.initial_state.allFinite() || std::abs(cfg.initial_state[3]) >= kHalfPi ||
+      std::abs(cfg.initial_state[4]) >= kHalfPi)
+    throw std::invalid_argument(
+        "initial_state: must be finite with |phi|, |theta| < pi/2");
+}
+
+void validate(const Scenario& sc) {
+  if (!std::isfinite(sc.plant_mass) || sc.plant_mass <= 0.0)
+    bad("plant_mass", sc.plant_mass, "allowed: a finite mass > 0 kg");
+  if (!std::isfinite(sc.dist_amplitude) || sc.dist_amplitude < 0.0)
+    bad("dist_amplitude", sc.dist_amplitude, "allowed: a finite number >= 0");
+  if (!std::isfinite(sc.dist_frequency))
+    bad("dist_frequency", sc.dist_frequency, "allowed: a finite number");
+  if (!(sc.max_rotor_speed > 0.0))
+    bad("max_rotor_speed", sc.max_rotor_speed, "allowed: > 0 rad/s (or inf)");
+}
+
+SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig& cfg,
+                    const Reference& ref, Recording* rec) {
+  const QuadParams& p = cfg.params;
+  const double dt = cfg.dt;
+  const long n = step_count(cfg);
+  const bool limited = std::isfinite(sc.max_rotor_speed);
+  if (rec) rec->reserve(n);
+
+  std::array<FilteredDerivative, kAxes> d_err;
+  for (int a = 0; a < kAxes; ++a) d_err[a] = FilteredDerivative(ctrl.corner(a), dt);
+  FilteredDerivative d_phi(ctrl.corner(kPhi), dt), dd_phi(ctrl.corner(kPhi), dt);
+  FilteredDerivative d_theta(ctrl.corner(kTheta), dt), dd_theta(ctrl.corner(kTheta), dt);
+  std::array<double, kAxes> xi{}, e_prev{};
+  Disturbance disturbance(sc);
+
+  State s = cfg.initial_state;
+  double wr_prev = 0.0;  // the previous step's Wr: this step's depends on the U being computed
+  SimSummary out;
+  PlantInput in;
+
+  auto finish = [&](Status st, const std::string& why, double t) {
+    out.status = st;
+    out.reason = why;
+    out.t_end = t;
+    return out;
+  };
+
+  for (long k = 0; k < n; ++k) {
+    const double t = static_cast<double>(k) * dt;
+    const ReferenceSample r = ref.at(t);
+    std::array<double, kAxes> e;
+    e[kX] = r.pos[0] - s[0];
+    e[kY] = r.pos[1] - s[1];
+    e[kZ] = r.pos[2] - s[2];
+    e[kPsi] = r.psi - s[5];
+    const double pos_err = std::sqrt(e[kX] * e[kX] + e[kY] * e[kY] + e[kZ] * e[kZ]);
+    if (const char* why = divergence(s, pos_err, e[kPsi], cfg)) {
+      out.steps = k;
+      finish(Status::kDiverged, why, t);
+      break;
+    }
+
+    auto signals = [&](int a, double dd_ref) {
+      // Trapezoidal integral of e, zero at t = 0.
+      if (k > 0) xi[a] += 0.5 * dt * (e[a] + e_prev[a]);
+      e_prev[a] = e[a];
+      return AxisSignals{e[a], d_err[a].update(e[a]), xi[a], dd_ref};
+    };
+
+    // Outer loop: position laws give the virtual accelerations (Eq. 2).
+    const double ux = ctrl.law(kX, signals(kX, r.acc[0]));
+    const double uy = ctrl.law(kY, signals(kY, r.acc[1]));
+    const double uz = ctrl.law(kZ, signals(kZ, r.acc[2]));
+    const AttitudeCommand cmd = attitude_command(ux, uy, uz, r.psi, p, cfg.outer);
+    const double phi_d1 = d_phi.update(cmd.phi), phi_d2 = dd_phi.update(phi_d1);
+    const double theta_d1 = d_theta.update(cmd.theta), theta_d2 = dd_theta.update(theta_d1);
+    (void)phi_d1;
+    (void)theta_d1;
+
+    // Inner loop: attitude laws.
+    e[kPhi] = cmd.phi - s[3];
+    e[kTheta] = cmd.theta - s[4];
+    const double v_phi = ctrl.law(kPhi, signals(kPhi, phi_d2));
+    const double v_theta = ctrl.law(kTheta, signals(kTheta, theta_d2));
+    const double v_psi = ctrl.law(kPsi, signals(kPsi, r.ddpsi));
+    const double dphi = s[9], dth = s[10], dpsi = s[11];
+    in.U[0] = total_thrust(cmd.lift, s[3], s[4], p.m);
+    if (ctrl.torque_output()) {
+      in.U[1] = v_phi;
+      in.U[2] = v_theta;
+      in.U[3] = v_psi;
+    } else {
+      // U = J (law) minus the plant's own coupling and gyroscopic terms (Eq. 33 etc.).
+      in.U[1] = p.Jxx * v_phi - (p.Jyy - p.Jzz) * dth * dpsi + p.Jr * wr_prev * dth;
+      in.U[2] = p.Jyy * v_theta - (p.Jzz - p.Jxx) * dphi * dpsi - p.Jr * wr_prev * dphi;
+      in.U[3] = p.Jzz * v_psi - (p.Jxx - p.Jyy) * dphi * dth;
+    }
+
+    Rotors rot = rotors_for(p, in.U, sc.max_rotor_speed);
+    if (limited) in.U = inputs_from_speeds_squared(p, rot.w.cwiseAbs2());
+    in.wr = rot.wr;
+    wr_prev = rot.wr;
+    in.dist = disturbance.sample(t);
+
+    out.itse += itse_term(t, e, dt);
+    out.steps = k + 1;
+    if (rec) {
+      rec->t.push_back(t);
+      rec->state.insert(rec->state.end(), s.data(), s.data() + 12);
+      rec->reference.insert(rec->reference.end(), {r.pos[0], r.pos[1], r.pos[2], r.psi});
+      rec->command.insert(rec->command.end(), {cmd.phi, cmd.theta});
+      rec->inputs.insert(rec->inputs.end(), in.U.data(), in.U.data() + 4);
+      rec->errors.insert(rec->errors.end(), e.begin(), e.end());
+      rec->rotor.insert(rec->rotor.end(), rot.w.data(), rot.w.data() + 4);
+    }
+    if (out.itse > cfg.itse_threshold) {
+      finish(Status::kAbandoned, "ITSE exceeded the threshold", t);
+      break;
+    }
+
+    const double mass = sc.plant_mass;
+    s = rk4_step([&](const State& x) { return plant_derivative(p, mass, x, in); }, s, dt);
+  }
+
+  if (out.status == Status::kOk && out.steps == n) {
+    // The last step's result, at t = duration, must be a valid flight too.
+    const double T = static_cast<double>(n) * dt;
+    const ReferenceSample r = ref.at(T);
+    const double pos_err = (r.pos - s.head<3>()).norm();
+    if (const char* why = divergence(s, pos_err, r.psi - s[5], cfg))
+      finish(Status::kDiverged, why, T);
+    else
+      out.t_end = T;
+  }
+
+  if (out.status == Status::kDiverged) {
+    const double bound = stable_itse_bound(cfg.duration, cfg.position_error_bound,
+                                           cfg.outer.tilt_limit, cfg.yaw_error_bound);
+    out.cost = divergence_penalty(out.t_end, cfg.duration, bound);
+  } else {
+    out.cost = out.itse;
+  }
+  return out;
+}
+
+std::vector<double> integrate_plant(const State& s0, const std::vector<double>& inputs,
+                                    double dt, double mass,
+                                    const std::vector<double>& disturbance,
+                                    const QuadParams& p) {
+  const std::size_t n = inputs.size() / 4;
+  std::vector<double> out;
+  out.reserve(12 * (n + 1));
+  State s = s0;
+  out.insert(out.end(), s.data(), s.data() + 12);
+  PlantInput in;
+  for (std::size_t k = 0; k < n; ++k) {
+    in.U = Inputs(inputs[4 * k], inputs[4 * k + 1], inputs[4 * k + 2], inputs[4 * k + 3]);
+    in.wr = rotors_for(p, in.U).wr;
+    if (!disturbance.empty())
+      in.dist = {disturbance[3 * k], disturbance[3 * k + 1], disturbance[3 * k + 2]};
+    s = rk4_step([&](const State& x) { return plant_derivative(p, mass, x, in); }, s, dt);
+    out.insert(out.end(), s.data(), s.data() + 12);
+  }
+  return out;
+}
+
+}  // namespace quadbench

@@ -1,0 +1,255 @@
+"""Typed Python face of the C++ engine (``pyquad._core``).
+
+Every function here validates its input, calls the engine once and wraps the
+result in a plain dataclass. Units are SI; angles are radians.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Optional, Union
+
+import numpy as np
+
+from . import _core
+
+GainsLike = Union[Sequence[float], np.ndarray, Mapping[str, float]]
+
+CONTROLLERS: tuple[str, ...] = tuple(_core.controller_names())
+SCENARIOS: tuple[str, ...] = tuple(_core.SCENARIOS)
+STATUS_NAMES: tuple[str, ...] = ("ok", "diverged", "abandoned")
+STATE_NAMES: tuple[str, ...] = (
+    "x", "y", "z", "phi", "theta", "psi", "dx", "dy", "dz", "dphi", "dtheta", "dpsi",
+)
+AXES: tuple[str, ...] = ("x", "y", "z", "phi", "theta", "psi")
+PARAMS: dict[str, float] = dict(_core.PARAMS)
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """Names ("axis.symbol", axis-major) and Table 2 bounds of a controller's parameters."""
+
+    controller: str
+    symbols: tuple[str, ...]
+    names: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def __repr__(self) -> str:
+        return (
+            f"ParamSpec({self.controller!r}, {len(self.names)} parameters, "
+            f"per axis: {', '.join(self.symbols)})"
+        )
+
+
+@dataclass(frozen=True, repr=False)
+class SimResult:
+    """One recorded run. Arrays hold one row per control step (t_k = k dt)."""
+
+    controller: str
+    scenario: str
+    itse: float
+    cost: float
+    status: str  # "ok", "diverged" or "abandoned"
+    reason: str
+    t_end: float
+    t: np.ndarray  # (n,)
+    state: np.ndarray  # (n, 12), see STATE_NAMES
+    reference: np.ndarray  # (n, 4): xd, yd, zd, psi_d
+    command: np.ndarray  # (n, 2): phi_d, theta_d (saturated)
+    U: np.ndarray  # (n, 4): U1 (N), U2..U4 (N m)
+    errors: np.ndarray  # (n, 6): e_x, e_y, e_z, e_phi, e_theta, e_psi
+    rotor_speeds: np.ndarray  # (n, 4), rad/s
+    gains: np.ndarray = field(default_factory=lambda: np.empty(0))
+
+    def __repr__(self) -> str:
+        extra = f", reason={self.reason!r}" if self.reason else ""
+        return (
+            f"SimResult({self.controller}, {self.scenario}, status={self.status!r}, "
+            f"itse={self.itse:.6g}, t_end={self.t_end:g}s, steps={len(self.t)}{extra})"
+        )
+
+
+@dataclass(frozen=True, repr=False)
+class EvalResult:
+    """Summaries of a batch: one entry per row of the gains batch."""
+
+    itse: np.ndarray  # partial (a lower bound) where not ok
+    cost: np.ndarray  # itse, or the divergence penalty where diverged
+    status: np.ndarray  # str: "ok", "diverged", "abandoned"
+    t_end: np.ndarray
+    steps: np.ndarray  # control steps taken
+
+    def __len__(self) -> int:
+        return len(self.itse)
+
+    def __repr__(self) -> str:
+        counts = {s: int(np.sum(self.status == s)) for s in STATUS_NAMES}
+        return f"EvalResult({len(self)} runs, {counts})"
+
+
+def _check_name(kind: str, value: object, allowed: Sequence[str]) -> str:
+    if not isinstance(value, str) or value not in allowed:
+        raise ValueError(f"{kind}: unknown name {value!r}; allowed: {', '.join(allowed)}")
+    return value
+
+
+def param_spec(controller: str) -> ParamSpec:
+    """Names and lower/upper bounds of ``controller``'s parameters, in gains order."""
+    _check_name("controller", controller, CONTROLLERS)
+    d = _core.param_spec(controller)
+    return ParamSpec(
+        controller=d["controller"],
+        symbols=tuple(d["symbols"]),
+        names=tuple(d["names"]),
+        lower=np.asarray(d["lower"]),
+        upper=np.asarray(d["upper"]),
+    )
+
+
+def gains_vector(controller: str, gains: GainsLike) -> np.ndarray:
+    """Gains as a float array in ``param_spec`` order, from a sequence or a name -> value map.
+
+    Raises ValueError for unknown or missing names and for a wrong count; bounds are
+    checked by the engine.
+    """
+    spec = param_spec(controller)
+    if isinstance(gains, Mapping):
+        unknown = sorted(set(gains) - set(spec.names))
+        if unknown:
+            raise ValueError(
+                f"gains: unknown parameter(s) {', '.join(map(str, unknown))} for {controller}; "
+                f"allowed: {', '.join(spec.names)}"
+            )
+        missing = [n for n in spec.names if n not in gains]
+        if missing:
+            raise ValueError(f"gains: {controller} is missing {', '.join(missing)}")
+        values = [gains[n] for n in spec.names]
+    else:
+        values = gains
+    try:
+        arr = np.asarray(values, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"gains: expected numbers, got {values!r}") from exc
+    if arr.ndim != 1 or arr.size != len(spec):
+        raise ValueError(
+            f"gains: {controller} takes {len(spec)} parameters "
+            f"({len(spec.symbols)} per axis: {', '.join(spec.symbols)}), got shape {arr.shape}"
+        )
+    return arr
+
+
+def _optional(value: Optional[float]) -> Optional[float]:
+    return None if value is None else float(value)
+
+
+def simulate(
+    controller: str,
+    gains: GainsLike,
+    scenario: str = "nominal",
+    duration: float = 20.0,
+    dt: float = 0.001,
+    seed: int = 0,
+    itse_threshold: Optional[float] = None,
+    *,
+    max_rotor_speed: Optional[float] = None,
+) -> SimResult:
+    """One closed-loop run on the spiral of Eq. 67, recorded at every control step.
+
+    ``gains`` is a sequence in ``param_spec(controller)`` order or a name -> value map.
+    The run stops early when it diverges or its ITSE exceeds ``itse_threshold``
+    ("abandoned", with the partial ITSE). ``max_rotor_speed`` (rad/s) optionally
+    clips the rotors, an actuator limit the paper does not have.
+    """
+    _check_name("controller", controller, CONTROLLERS)
+    _check_name("scenario", scenario, SCENARIOS)
+    g = gains_vector(controller, gains)
+    d = _core.simulate(
+        controller, g, scenario, float(duration), float(dt), _seed(seed),
+        _optional(itse_threshold), _optional(max_rotor_speed),
+    )
+    return SimResult(
+        controller=controller, scenario=scenario, itse=d["itse"], cost=d["cost"],
+        status=d["status"], reason=d["reason"], t_end=d["t_end"], t=d["t"],
+        state=d["state"], reference=d["reference"], command=d["command"], U=d["U"],
+        errors=d["errors"], rotor_speeds=d["rotor_speeds"], gains=g,
+    )
+
+
+def _seed(seed: int) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise ValueError(f"seed: {seed!r} is not allowed; allowed: an integer >= 0")
+    return int(seed)
+
+
+def evaluate(
+    controller: str,
+    gains_batch: Union[np.ndarray, Sequence[Sequence[float]]],
+    scenario: str = "nominal",
+    duration: float = 20.0,
+    dt: float = 0.001,
+    seed: int = 0,
+    thresholds: Optional[Union[np.ndarray, Sequence[float]]] = None,
+    *,
+    max_rotor_speed: Optional[float] = None,
+) -> EvalResult:
+    """ITSE and status of every row of a (k x p) batch, in one engine call.
+
+    No trajectory is recorded. ``thresholds`` (k values, ``inf`` for none) abandons a row
+    once its running ITSE exceeds its threshold - a losing candidate stops early.
+    """
+    _check_name("controller", controller, CONTROLLERS)
+    _check_name("scenario", scenario, SCENARIOS)
+    try:
+        batch = np.asarray(gains_batch, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"gains_batch: expected a (k x p) array of numbers: {exc}") from exc
+    if batch.ndim == 1 and batch.size == 0:
+        batch = batch.reshape(0, len(param_spec(controller)))
+    th = None
+    if thresholds is not None:
+        try:
+            th = np.asarray(thresholds, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"thresholds: expected numbers: {exc}") from exc
+    d = _core.evaluate(
+        controller, batch, scenario, float(duration), float(dt), _seed(seed), th,
+        _optional(max_rotor_speed),
+    )
+    return EvalResult(
+        itse=d["itse"], cost=d["cost"], status=np.asarray(STATUS_NAMES, dtype=object)[d["status"]],
+        t_end=d["t_end"], steps=d["steps"],
+    )
+
+
+def integrate_plant(
+    state0: Sequence[float],
+    inputs: np.ndarray,
+    dt: float = 0.001,
+    mass: float = 5.2,
+    disturbance: Optional[np.ndarray] = None,
+) -> np.ndarray:
+    """The plant and RK4 alone: (n x 4) inputs held step by step -> ((n+1) x 12) states.
+
+    Wr comes from the inputs' rotor mixing; ``disturbance`` (n x 3, m/s^2) is added to
+    the translational accelerations. For checking the engine against independent solvers.
+    """
+    try:
+        s0 = np.asarray(state0, dtype=float)
+        u = np.asarray(inputs, dtype=float)
+        dist = None if disturbance is None else np.asarray(disturbance, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"integrate_plant: expected numeric arrays: {exc}") from exc
+    return _core.integrate_plant(s0, u, float(dt), float(mass), dist)
+
+
+def stable_itse_bound(duration: float = 20.0) -> float:
+    """Upper bound on the ITSE of any run that does not diverge (see docs/model.md)."""
+    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration: {duration!r} is not allowed; allowed: a number > 0")
+    return float(_core.stable_itse_bound(float(duration)))
