@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
+
 import click
 
 from pyquad import __version__
@@ -21,12 +24,18 @@ cli.add_command(bench)
 
 
 def _register_optional() -> None:
-    # Commands that live in their own modules (tuning, experiments) register here.
-    try:
-        from .tune_commands import tune
-    except ImportError:
-        return
-    cli.add_command(tune)
+    # Command groups that live in their own modules register here once they exist;
+    # an error inside such a module is not hidden.
+    for module, names in (
+        ("tune_commands", ("tune",)),
+        ("experiment_commands", ("nominal", "robustness", "montecarlo", "reproduce")),
+    ):
+        if importlib.util.find_spec(f"{__package__}.{module}") is None:
+            continue
+        mod = importlib.import_module(f"{__package__}.{module}")
+        for name in names:
+            if hasattr(mod, name):
+                cli.add_command(getattr(mod, name))
 
 
 _register_optional()
