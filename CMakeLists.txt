@@ -46,6 +46,7 @@ if(QUADBENCH_BUILD_TESTS)
     tests/cpp/test_outer_loop.cpp
     tests/cpp/test_controllers.cpp)
   target_link_libraries(quadbench_tests PRIVATE quadbench::quadbench GTest::gtest GTest::gtest_main)
+  target_compile_definitions(quadbench_tests PRIVATE QUADBENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   include(GoogleTest)
   gtest_discover_tests(quadbench_tests DISCOVERY_TIMEOUT 60)
 

@@ -30,4 +30,22 @@ class SpiralReference final : public Reference {
   double r_, w_, c_;
 };
 
+// A fixed point with fixed yaw: hover tests and set-point regulation.
+class HoverReference final : public Reference {
+ public:
+  explicit HoverReference(Eigen::Vector3d pos, double psi = 0.0) : pos_(pos), psi_(psi) {}
+  ReferenceSample at(double) const override {
+    ReferenceSample ref;
+    ref.pos = pos_;
+    ref.vel.setZero();
+    ref.acc.setZero();
+    ref.psi = psi_;
+    return ref;
+  }
+
+ private:
+  Eigen::Vector3d pos_;
+  double psi_;
+};
+
 }  // namespace quadbench

@@ -1,1 +1,77 @@
+// The filtered differentiator N s / (s + N) against its analytic responses.
+#include <cmath>
+#include <vector>
+
 #include <gtest/gtest.h>
+
+#include "filter.hpp"
+
+namespace quadbench {
+namespace {
+
+// Response to a unit step applied at sample 1 (sample 0 starts the filter at rest).
+std::vector<double> step_response(double N, double dt, int n) {
+  FilteredDerivative d(N, dt);
+  std::vector<double> y;
+  for (int k = 0; k <= n; ++k) y.push_back(d.update(k == 0 ? 0.0 : 1.0));
+  return y;
+}
+
+// max over samples of |y_k - N exp(-N (t_k - t_step))| relative to N.
+double step_error(double N, double dt) {
+  const int n = static_cast<int>(std::lround(5.0 / (N * dt)));
+  const std::vector<double> y = step_response(N, dt, n);
+  double worst = 0.0;
+  for (int k = 1; k <= n; ++k)
+    worst = std::max(worst, std::abs(y[k] - N * std::exp(-N * (k - 1) * dt)) / N);
+  return worst;
+}
+
+TEST(Filter, StepResponseMatchesNExpMinusNt) {
+  for (double N : {10.0, 50.0, 100.0}) {
+    // At the engine's step the sampled response is within ~N dt / 2 of the analytic one ...
+    EXPECT_LT(step_error(N, 1e-3), 0.6 * N * 1e-3) << "N = " << N;
+    // ... and converges to it as dt shrinks (first order at the step's first sample).
+    const double e1 = step_error(N, 1e-3), e2 = step_error(N, 5e-4);
+    EXPECT_GT(e1 / e2, 1.8) << "N = " << N;
+  }
+}
+
+TEST(Filter, StepResponseAreaEqualsStepHeight) {
+  // The integral of the derivative of a unit step is 1.
+  const double N = 100.0, dt = 1e-3;
+  const std::vector<double> y = step_response(N, dt, 5000);
+  double area = 0.0;
+  for (double v : y) area += v * dt;
+  EXPECT_NEAR(area, 1.0, 1e-12);
+}
+
+TEST(Filter, StartsAtRestWithoutDerivativeKick) {
+  FilteredDerivative d(100.0, 1e-3);
+  EXPECT_EQ(d.update(5.0), 0.0);  // a non-zero first sample is not a step
+  EXPECT_EQ(d.update(5.0), 0.0);
+}
+
+TEST(Filter, RampSlopeIsExactInSteadyState) {
+  for (double N : {10.0, 100.0}) {
+    FilteredDerivative d(N, 1e-3);
+    double y = 0.0;
+    for (int k = 0; k < 5000; ++k) y = d.update(3.0 * k * 1e-3);
+    EXPECT_NEAR(y, 3.0, 1e-9) << "N = " << N;
+  }
+}
+
+TEST(Filter, SineGainMatchesFrequencyResponse) {
+  // |H(jw)| = N w / sqrt(N^2 + w^2) for the derivative of sin(w t).
+  const double N = 50.0, w = 10.0, dt = 1e-3;
+  FilteredDerivative d(N, dt);
+  double peak = 0.0;
+  for (int k = 0; k < 20000; ++k) {
+    const double y = d.update(std::sin(w * k * dt));
+    if (k > 10000) peak = std::max(peak, std::abs(y));
+  }
+  EXPECT_NEAR(peak, N * w / std::sqrt(N * N + w * w), 2e-3 * w);
+}
+
+}  // namespace
+}  // namespace quadbench
