@@ -1,0 +1,160 @@
+"""``report.md`` of ``quadbench reproduce``: tables, figures and the provenance of every number."""
+
+from __future__ import annotations
+
+import platform
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Optional, Union
+
+from . import __version__
+from .experiments import (
+    FIGURE_STEMS,
+    STEMS,
+    Budget,
+    MonteCarloResult,
+    ScenarioResult,
+    TuneRecord,
+)
+from .metrics import HOVER_ROTOR_SPEED, HOVER_THRUST
+from .tables import montecarlo_table, scenario_table, to_markdown
+
+PathLike = Union[str, Path]
+
+
+def _files(stem: str) -> str:
+    return ", ".join(f"[{ext}]({stem}.{ext})" for ext in ("md", "csv", "tex", "json"))
+
+
+def _scenario_section(res: ScenarioResult, figures: bool) -> list[str]:
+    fig = "Figure 4" if res.scenario == "nominal" else "Figure 5"
+    stem = STEMS[res.scenario]
+    out = [
+        f"## {res.table_name}: {res.scenario} scenario",
+        "",
+        to_markdown(scenario_table(res)),
+        f"Files: {_files(stem)}.",
+        "",
+    ]
+    unstable = [r for r in res.rows if not r.stable]
+    if unstable:
+        out += ["Unstable runs: " + "; ".join(f"{r.controller.upper()} {r.verdict}"
+                                                for r in unstable) + ".", ""]
+    if figures:
+        fstem = FIGURE_STEMS[res.scenario]
+        out += [
+            f"### {fig}",
+            "",
+            f"![{fig}]({fstem}.png)",
+            "",
+            f"[PDF]({fstem}.pdf). Tracking errors and U1..U4 per controller: "
+            + ", ".join(f"[{r.controller.upper()}](runs/{res.scenario}_{r.controller}.png)"
+                        for r in res.rows) + ".",
+            "",
+        ]
+    return out
+
+
+def _comparison(nom: ScenarioResult, rob: ScenarioResult,
+                shipped: Optional[tuple[ScenarioResult, ScenarioResult]]) -> list[str]:
+    head = "| Controller | Table 3 ours | Table 3 paper | Table 4 ours | Table 4 paper |"
+    cols = 5
+    if shipped:
+        head = head[:-1] + " Table 3 shipped | Table 4 shipped |"
+        cols = 7
+    out = [head, "|---" + "|---:" * (cols - 1) + "|"]
+    for r in nom.rows:
+        rr = rob.row(r.controller)
+        cells = [r.controller.upper(), r.verdict, r.paper_verdict, rr.verdict, rr.paper_verdict]
+        if shipped:
+            cells += [shipped[0].row(r.controller).verdict, shipped[1].row(r.controller).verdict]
+        out.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    return out
+
+
+def write_report(
+    out_dir: PathLike,
+    *,
+    budget: Budget,
+    tuning: Sequence[TuneRecord],
+    nominal: ScenarioResult,
+    robust: ScenarioResult,
+    montecarlo: MonteCarloResult,
+    shipped: Optional[tuple[ScenarioResult, ScenarioResult]] = None,
+    command: Optional[str] = None,
+    wall_time: float = float("nan"),
+    workers: int = 2,
+    figures: bool = True,
+) -> Path:
+    """Write ``out_dir/report.md`` (links are relative to it) and return its path."""
+    out = Path(out_dir)
+    seeds = montecarlo.seeds
+    lines = [
+        "# quadbench reproduction report",
+        "",
+        "Kareem, Oleiwi, Mohamed, \"Optimal Trajectory Tracking: A Comparative Study of "
+        "Autonomous Quadcopter Controllers\", Sec. 5: Tables 3 and 4, Figures 4 and 5, and a "
+        "Monte Carlo robustness study beyond the paper.",
+        "",
+        "## Provenance",
+        "",
+        f"- Package: quadbench {__version__} (Python {platform.python_version()})",
+        f"- Command: `{command or 'pyquad.experiments.reproduce()'}`",
+        f"- Tuning budget: {budget.name}, population {budget.population} x "
+        f"{budget.iterations} iterations per controller, minimising the nominal ITSE "
+        f"(Eq. 68); {workers} workers",
+        f"- Simulation: RK4, dt = {nominal.dt:g} s, T = {nominal.duration:g} s, spiral of "
+        "Eq. 67 from (5, 0, 0)",
+        f"- Table 3: nominal plant (5.2 kg, no disturbance). Table 4: robust scenario "
+        f"(+20 % mass, disturbance 2 sin(5t) r) with disturbance seed {robust.seed}",
+        f"- Monte Carlo: robust scenario, disturbance seeds {seeds[0]}..{seeds[-1]} "
+        f"({len(seeds)} runs per controller)" if seeds else "- Monte Carlo: no seeds",
+        "- Every number below comes from the gains in the Tuning table; each table's JSON "
+        "file repeats this provenance with the gains' own (seed, budget, optimizer, ITSE).",
+        f"- Total wall time: {wall_time:.0f} s",
+        "",
+        "## Tuning",
+        "",
+        "| Controller | Population x iterations | Seed | Optimizer | Best nominal ITSE | "
+        "Wall time (s) | Gains file |",
+        "|---|---:|---:|---|---:|---:|---|",
+    ]
+    for t in tuning:
+        lines.append(
+            f"| {t.controller.upper()} | {t.budget.population} x {t.budget.iterations} | "
+            f"{t.seed} | {t.optimizer} | {t.best_itse:.6g} | {t.wall_time:.1f} | "
+            f"[{t.gains_file}]({t.gains_file}) |"
+        )
+    lines += ["", "## Summary", ""]
+    lines += _comparison(nominal, robust, shipped)
+    lines += [""]
+    if shipped:
+        lines += [
+            "\"shipped\": the package's full paper-budget tuned gains "
+            "(`pyquad.tuned_gains`), same scenarios, for comparison with this run's budget.",
+            "",
+        ]
+    lines += [
+        f"Ranking, nominal (ours): {' < '.join(c.upper() for c in nominal.ranking())}. "
+        f"Robust (ours): {' < '.join(c.upper() for c in robust.ranking())}.",
+        "",
+        f"The paper states no actuator limits and none are applied here; the tables give "
+        f"peak thrust over the hover thrust ({HOVER_THRUST:.1f} N) and peak rotor speed "
+        f"(hover: {HOVER_ROTOR_SPEED:.0f} rad/s), so a low ITSE that needs an implausible "
+        "actuator is visible.",
+        "",
+    ]
+    lines += _scenario_section(nominal, figures)
+    lines += _scenario_section(robust, figures)
+    lines += [
+        "## Monte Carlo robustness",
+        "",
+        to_markdown(montecarlo_table(montecarlo)),
+        f"Files: {_files(STEMS['montecarlo'])}.",
+        "",
+    ]
+    if figures:
+        lines += [f"![Monte Carlo box plot]({FIGURE_STEMS['montecarlo']}.png)", ""]
+    p = out / "report.md"
+    p.write_text("\n".join(lines) + "\n")
+    return p

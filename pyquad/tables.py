@@ -1,0 +1,192 @@
+"""Tables of experiment results, rendered as Markdown, CSV and LaTeX.
+
+A ``Table`` holds formatted cells for Markdown and LaTeX and, separately, raw values
+for CSV, so that a spreadsheet gets full precision and a reader gets four digits.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Union
+
+from .experiments import MonteCarloResult, ScenarioResult, paper_verdict
+from .metrics import HOVER_ROTOR_SPEED, HOVER_THRUST
+
+PathLike = Union[str, Path]
+
+
+@dataclass(frozen=True)
+class Table:
+    caption: str
+    columns: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+    csv_columns: tuple[str, ...]
+    csv_rows: tuple[tuple[Any, ...], ...]
+    notes: tuple[str, ...] = field(default_factory=tuple)
+    label: str = ""
+
+
+def _num(v: float, digits: int = 4) -> str:
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.{digits}g}"
+
+
+def _pair(peak: float, rms: float) -> str:
+    return f"{_num(peak, 3)} / {_num(rms, 3)}"
+
+
+def scenario_table(result: ScenarioResult) -> Table:
+    """Table 3 or 4: our ITSE beside the paper's, and what the tracking cost."""
+    columns = (
+        "Controller", "ITSE (ours)", "ITSE (paper)", "U1 peak / RMS (N)",
+        "U2 peak / RMS (N m)", "U3 peak / RMS (N m)", "U4 peak / RMS (N m)",
+        "Peak rotor speed (rad/s)", "Peak T/W", "Peak tilt (deg)",
+    )
+    rows, raw = [], []
+    for r in result.rows:
+        c = r.cost
+        rows.append((
+            r.controller.upper(), r.verdict, r.paper_verdict,
+            *(_pair(p, q) for p, q in zip(c.U_peak, c.U_rms)),
+            f"{_num(c.rotor_speed_peak, 4)} ({c.rotor_speed_ratio:.2f}x hover)",
+            f"{c.thrust_to_weight:.2f}", f"{c.tilt_peak_deg:.1f}",
+        ))
+        raw.append((
+            r.controller, r.scenario, r.seed, r.itse, r.status, r.t_end, r.reason,
+            r.paper_verdict, *c.U_peak, *c.U_rms, c.rotor_speed_peak, c.rotor_speed_ratio,
+            c.thrust_to_weight, c.tilt_peak_deg, r.source,
+        ))
+    csv_columns = (
+        "controller", "scenario", "seed", "itse", "status", "t_end", "reason", "paper_itse",
+        "U1_peak", "U2_peak", "U3_peak", "U4_peak", "U1_rms", "U2_rms", "U3_rms", "U4_rms",
+        "rotor_speed_peak", "rotor_speed_over_hover", "thrust_to_weight", "tilt_peak_deg",
+        "gains_source",
+    )
+    what = ("nominal plant" if result.scenario == "nominal"
+            else f"+20 % mass and random disturbance, seed {result.seed}")
+    caption = (f"{result.table_name}: ITSE of the five controllers, {what} "
+               f"(T = {result.duration:g} s, dt = {result.dt:g} s)")
+    ranking = " < ".join(c.upper() for c in result.ranking())
+    notes = (
+        f"Ranking (ours, best first): {ranking}. "
+        f"Paper: {_paper_ranking(result.scenario)}.",
+        f"Peak/RMS over the run (to divergence for an unstable run). T/W: peak U1 over the "
+        f"hover thrust m g = {HOVER_THRUST:.1f} N; hover rotor speed "
+        f"{HOVER_ROTOR_SPEED:.0f} rad/s. The paper states no actuator limits, so none are applied.",
+    )
+    return Table(caption, columns, tuple(rows), csv_columns, tuple(raw), notes,
+                 label=f"tab:{result.scenario}")
+
+
+def _paper_ranking(scenario: str) -> str:
+    from .experiments import PAPER_ITSE
+
+    vals = PAPER_ITSE.get(scenario, {})
+    stable = sorted((v, c) for c, v in vals.items() if v is not None)
+    out = " < ".join(c.upper() for _, c in stable)
+    unstable = [c.upper() for c, v in vals.items() if v is None]
+    if unstable:
+        out += "; unstable: " + ", ".join(unstable)
+    return out
+
+
+def montecarlo_table(result: MonteCarloResult) -> Table:
+    """Per controller: mean, standard deviation and worst ITSE over stable runs, unstable share."""
+    n = len(result.seeds)
+    columns = ("Controller", "Runs", "Mean ITSE", "Std ITSE", "Worst ITSE (seed)",
+               "Unstable", "Paper, Table 4")
+    rows, raw = [], []
+    for r in result.rows:
+        s = r.summary()
+        worst = "-" if s["worst_seed"] is None else f"{_num(s['worst'])} ({s['worst_seed']})"
+        rows.append((
+            r.controller.upper(), str(s["n_runs"]), _num(s["mean"]), _num(s["std"]), worst,
+            f"{s['n_unstable']}/{s['n_runs']} ({100 * s['unstable_share']:.0f} %)",
+            paper_verdict("robust", r.controller),
+        ))
+        raw.append((r.controller, s["n_runs"], s["mean"], s["std"], s["worst"], s["worst_seed"],
+                    s["n_unstable"], s["unstable_share"], paper_verdict("robust", r.controller)))
+    seeds = result.seeds
+    seed_text = f"seeds {seeds[0]}..{seeds[-1]}" if seeds == tuple(range(seeds[0], seeds[-1] + 1)) \
+        else "seeds " + ", ".join(map(str, seeds))
+    caption = (f"Monte Carlo robustness: the {result.scenario} scenario over {n} disturbance "
+               f"{seed_text} (T = {result.duration:g} s)")
+    notes = ("Mean, sample standard deviation and worst ITSE are over the stable runs.",)
+    csv_columns = ("controller", "runs", "mean_itse", "std_itse", "worst_itse", "worst_seed",
+                   "n_unstable", "unstable_share", "paper_table4")
+    return Table(caption, columns, tuple(rows), csv_columns, tuple(raw), notes,
+                 label="tab:montecarlo")
+
+
+# --------------------------------------------------------------------------- renderers
+
+
+def to_markdown(table: Table, *, caption: bool = True) -> str:
+    def line(cells: tuple[str, ...]) -> str:
+        return "| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |"
+
+    out = []
+    if caption:
+        out += [f"**{table.caption}**", ""]
+    out.append(line(table.columns))
+    out.append("|" + "|".join("---" if i == 0 else "---:" for i in range(len(table.columns))) + "|")
+    out += [line(r) for r in table.rows]
+    for n in table.notes:
+        out += ["", n]
+    return "\n".join(out) + "\n"
+
+
+def to_csv(table: Table) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(table.csv_columns)
+    for r in table.csv_rows:
+        w.writerow([repr(v) if isinstance(v, float) else ("" if v is None else v) for v in r])
+    return buf.getvalue()
+
+
+_LATEX_ESCAPES = {
+    "\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
+    "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}",
+    "|": r"\textbar{}", "<": r"\textless{}", ">": r"\textgreater{}",
+}
+
+
+def latex_escape(text: str) -> str:
+    return "".join(_LATEX_ESCAPES.get(ch, ch) for ch in text)
+
+
+def to_latex(table: Table) -> str:
+    """A standalone ``table`` environment (plain ``tabular``, no extra packages)."""
+    spec = "l" + "r" * (len(table.columns) - 1)
+    out = [
+        r"\begin{table}[htbp]",
+        r"\centering",
+        r"\caption{" + latex_escape(table.caption) + "}",
+    ]
+    if table.label:
+        out.append(r"\label{" + table.label + "}")
+    out += [r"\begin{tabular}{" + spec + "}", r"\hline"]
+    out.append(" & ".join(latex_escape(c) for c in table.columns) + r" \\")
+    out.append(r"\hline")
+    out += [" & ".join(latex_escape(c) for c in r) + r" \\" for r in table.rows]
+    out += [r"\hline", r"\end{tabular}"]
+    for n in table.notes:
+        out.append(r"\par\smallskip{\footnotesize " + latex_escape(n) + "}")
+    out.append(r"\end{table}")
+    return "\n".join(out) + "\n"
+
+
+def write_table(table: Table, stem: PathLike) -> list[Path]:
+    """``stem``.md, .csv and .tex."""
+    stem = Path(stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for ext, text in (("md", to_markdown(table)), ("csv", to_csv(table)), ("tex", to_latex(table))):
+        p = stem.with_name(f"{stem.name}.{ext}")
+        p.write_text(text)
+        paths.append(p)
+    return paths
