@@ -1,0 +1,87 @@
+"""CMA-ES baseline through pycma's ask/tell, with bounds, popsize = population."""
+
+from __future__ import annotations
+
+import io
+import warnings
+from contextlib import redirect_stdout
+from typing import Any, Optional
+
+import numpy as np
+
+from .base import Batch, Optimizer
+
+
+class CmaEs(Optimizer):
+    """pycma on the bounds mapped to the unit cube (so one step size fits every gain).
+
+    The first generation plays the role of other optimizers' initial population, so the
+    budget is the same (iterations + 1 batches). Should pycma stop by itself (flat fitness,
+    tiny steps), it restarts from a uniformly drawn point with the same population size.
+    pycma keeps its state in objects that only pickle can save: runs cannot be resumed.
+    """
+
+    name = "cma"
+    resumable = False
+
+    def __init__(self, lower: np.ndarray, upper: np.ndarray, population: int = 80,
+                 seed: int = 0, *, sigma0: float = 0.3) -> None:
+        super().__init__(lower, upper, population, seed)
+        if not 0.0 < float(sigma0) <= 1.0:
+            raise ValueError(f"sigma0: {sigma0!r} is not allowed; allowed: 0 < sigma0 <= 1")
+        self.sigma0 = float(sigma0)
+        self.rng = np.random.default_rng(self.seed)
+        self.restarts = 0
+        self._es = self._start(np.full(self.dim, 0.5))
+        self._pending: Optional[list] = None
+        self._last_cost: Optional[np.ndarray] = None
+
+    def settings(self) -> dict[str, Any]:
+        return {"sigma0": self.sigma0, "space": "unit cube", "restart": "on pycma stop"}
+
+    def _start(self, x0: np.ndarray):
+        import cma
+
+        opts = {
+            "bounds": [0.0, 1.0],
+            "popsize": self.population,
+            # pycma seeds numpy's global generator from this; 0 would mean "from the clock".
+            "seed": int(self.rng.integers(1, 2**31 - 1)),
+            "verbose": -9,
+            "verb_disp": 0,
+            "verb_log": 0,
+            "maxiter": np.inf,
+            "maxfevals": np.inf,
+        }
+        with warnings.catch_warnings(), redirect_stdout(io.StringIO()):
+            warnings.simplefilter("ignore")
+            return cma.CMAEvolutionStrategy(list(x0), self.sigma0, opts)
+
+    def ask(self) -> Batch:
+        if self._pending is not None:
+            raise RuntimeError("ask: the previous batch has not been told yet")
+        if self._es.stop():
+            self.restarts += 1
+            self._es = self._start(self.rng.random(self.dim))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            self._pending = self._es.ask()
+        u = np.clip(np.array(self._pending, dtype=float), 0.0, 1.0)
+        return Batch(self.lower + (self.upper - self.lower) * u)
+
+    def tell(self, cost: np.ndarray) -> None:
+        if self._pending is None:
+            raise RuntimeError("tell: no batch was asked")
+        c = self._check_cost(cost, len(self._pending))
+        u = np.clip(np.array(self._pending, dtype=float), 0.0, 1.0)
+        with warnings.catch_warnings(), redirect_stdout(io.StringIO()):
+            warnings.simplefilter("ignore")
+            self._es.tell(self._pending, list(c))
+        self._track_best(self.lower + (self.upper - self.lower) * u, c)
+        self._last_cost = c
+        self._pending = None
+        self.generation += 1
+
+    def population_cost(self) -> np.ndarray:
+        # CMA-ES has no surviving population; its last generation stands in for one.
+        return np.empty(0) if self._last_cost is None else self._last_cost.copy()

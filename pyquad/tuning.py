@@ -1,0 +1,471 @@
+"""The tuning loop: an optimizer's generations evaluated in parallel, checkpointed, resumable.
+
+``tune`` writes into ``out_dir/controller``:
+
+- ``gains.json``: the best gains, loadable by ``quadbench simulate --gains``, with provenance;
+- ``history.csv``: generation, evaluations, best and median cost of the population;
+- ``convergence.png``: best and median cost against evaluations (log scale);
+- ``metadata.json``: seed, budget, optimizer settings, version, wall time, speed figures;
+- ``checkpoint.json`` + ``checkpoint.npz``: the state after the last full generation
+  (JSON with the RNG state, arrays in npz; never pickle), written atomically.
+
+Generation 0 is the initial population; generations 1..iterations cost ``population``
+evaluations each, so a full run costs (iterations + 1) x population evaluations.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import hashlib
+import io
+import json
+import math
+import signal
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Callable, Optional, Union
+
+import numpy as np
+
+from ._core import __version__
+from .engine import CONTROLLERS, SCENARIOS, param_spec, simulate, stable_itse_bound
+from .gains import parse_gains, save_gains
+from .optim import OPTIMIZERS, Optimizer, make_optimizer
+from .parallel import Evaluator
+
+CHECKPOINT_FORMAT = "quadbench-tune-checkpoint"
+CHECKPOINT_VERSION = 1
+# Settings a resumed run must share with its checkpoint (iterations may grow: nothing an
+# optimizer draws depends on the target, so continuing further stays exact).
+MATCHED_FIELDS = ("controller", "scenario", "optimizer", "optimizer_settings", "duration", "dt",
+                  "seed", "population")
+
+
+class TuningError(ValueError):
+    """A clear, user-facing problem with a tuning run (bad option, checkpoint conflict)."""
+
+
+class TuningInterrupted(KeyboardInterrupt):
+    """Ctrl-C during ``tune``: the checkpoint of the last full generation is valid."""
+
+    def __init__(self, message: str, resume_command: str, generation: int) -> None:
+        super().__init__(message)
+        self.message = message
+        self.resume_command = resume_command
+        self.generation = generation
+
+
+@dataclass
+class TuneResult:
+    """What ``tune`` returns; the same figures are in ``out_dir``'s files."""
+
+    controller: str
+    scenario: str
+    optimizer: str
+    best_gains: np.ndarray
+    best_itse: float
+    history: list[dict]  # per generation: generation, evaluations, best, median
+    out_dir: Path  # DIR/controller
+    wall_time: float
+
+    def __repr__(self) -> str:
+        return (f"TuneResult({self.controller}, {self.scenario}, {self.optimizer}, "
+                f"best_itse={self.best_itse:.6g}, generations={len(self.history)}, "
+                f"wall_time={self.wall_time:.1f}s, out_dir={str(self.out_dir)!r})")
+
+
+def _check_int(name: str, value: Any, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise TuningError(f"{name}: {value!r} is not allowed; allowed: an integer >= {minimum}")
+    return int(value)
+
+
+def _check_choice(name: str, value: Any, allowed: tuple[str, ...]) -> str:
+    if value not in allowed:
+        raise TuningError(f"{name}: unknown name {value!r}; allowed: {', '.join(allowed)}")
+    return value
+
+
+def _check_positive(name: str, value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = math.nan
+    if not (math.isfinite(v) and v > 0):
+        raise TuningError(f"{name}: {value!r} is not allowed; allowed: a number > 0")
+    return v
+
+
+def resume_command(settings: dict[str, Any], out_dir: Union[str, Path], workers: int) -> str:
+    """The ``quadbench tune`` command line that reproduces (or resumes) a run."""
+    parts = [
+        "quadbench tune", f"--ctrl {settings['controller']}", f"--scenario {settings['scenario']}",
+        f"--optimizer {settings['optimizer']}", f"--population {settings['population']}",
+        f"--iterations {settings['iterations']}", f"--seed {settings['seed']}",
+    ]
+    if settings["duration"] != 20.0:
+        parts.append(f"--duration {settings['duration']:g}")
+    if settings["dt"] != 0.001:
+        parts.append(f"--dt {settings['dt']:g}")
+    parts.append(f"--workers {workers}")
+    if out_dir is not None:
+        parts.append(f"--out {out_dir}")
+    return " ".join(parts)
+
+
+# --- checkpoint files ------------------------------------------------------------------------
+
+def _atomic_write_bytes(path: Path, data: bytes) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_bytes(data)
+    tmp.replace(path)
+
+
+@contextlib.contextmanager
+def _sigint_deferred() -> Iterator[None]:
+    """Hold back Ctrl-C while the two checkpoint files are replaced, then deliver it."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[Any] = []
+    previous = signal.signal(signal.SIGINT, lambda *a: caught.append(a))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught:
+        raise KeyboardInterrupt
+
+
+def _npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
+    buf = io.BytesIO()
+    np.savez(buf, **{k: np.asarray(v) for k, v in arrays.items()})
+    return buf.getvalue()
+
+
+def write_checkpoint(directory: Path, doc: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
+    """checkpoint.npz, then checkpoint.json naming the npz's SHA-256, each written atomically."""
+    data = _npz_bytes(arrays)
+    doc = dict(doc, arrays_sha256=hashlib.sha256(data).hexdigest())
+    text = (json.dumps(doc, indent=1) + "\n").encode()
+    with _sigint_deferred():
+        _atomic_write_bytes(directory / "checkpoint.npz", data)
+        _atomic_write_bytes(directory / "checkpoint.json", text)
+
+
+def read_checkpoint(directory: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """The checkpoint's JSON document and arrays; TuningError if either is corrupt."""
+    jpath, npath = directory / "checkpoint.json", directory / "checkpoint.npz"
+    hint = "delete the run directory or choose another --out to start afresh"
+    try:
+        doc = json.loads(jpath.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise TuningError(f"{jpath}: corrupt checkpoint ({exc}); {hint}") from exc
+    required = ("format", "version", "settings", "generation", "history", "optimizer_state",
+                "arrays_sha256", "evaluations", "wall_time", "resumable")
+    if not isinstance(doc, dict) or doc.get("format") != CHECKPOINT_FORMAT:
+        raise TuningError(f"{jpath}: not a quadbench tuning checkpoint; {hint}")
+    missing = [k for k in required if k not in doc]
+    if missing:
+        raise TuningError(f"{jpath}: corrupt checkpoint (missing {', '.join(missing)}); {hint}")
+    if doc["version"] != CHECKPOINT_VERSION:
+        raise TuningError(f"{jpath}: checkpoint version {doc['version']!r} is not supported "
+                          f"(this quadbench writes version {CHECKPOINT_VERSION})")
+    try:
+        data = npath.read_bytes()
+    except OSError as exc:
+        raise TuningError(f"{npath}: cannot read the checkpoint's arrays ({exc}); {hint}") from exc
+    if hashlib.sha256(data).hexdigest() != doc["arrays_sha256"]:
+        raise TuningError(f"{npath}: corrupt checkpoint (its arrays do not match "
+                          f"checkpoint.json's SHA-256); {hint}")
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except (OSError, ValueError) as exc:
+        raise TuningError(f"{npath}: corrupt checkpoint arrays ({exc}); {hint}") from exc
+    return doc, arrays
+
+
+def _check_match(directory: Path, saved: dict[str, Any], wanted: dict[str, Any]) -> None:
+    for name in MATCHED_FIELDS:
+        if saved.get(name) != wanted[name]:
+            raise TuningError(
+                f"{directory / 'checkpoint.json'}: the checkpoint was made with "
+                f"{name}={saved.get(name)!r}, this run asks for {name}={wanted[name]!r}; "
+                f"resume with the checkpoint's settings, or use another --out"
+            )
+    if wanted["iterations"] < saved["generations_done"] - 1:
+        raise TuningError(
+            f"{directory / 'checkpoint.json'}: the checkpoint already has "
+            f"{saved['generations_done'] - 1} iterations, more than iterations="
+            f"{wanted['iterations']}; ask for at least that many"
+        )
+
+
+# --- outputs -------------------------------------------------------------------------------
+
+def _write_history(path: Path, history: list[dict]) -> None:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["generation", "evaluations", "best", "median"])
+    for h in history:
+        w.writerow([h["generation"], h["evaluations"], repr(h["best"]), repr(h["median"])])
+    _atomic_write_bytes(path, buf.getvalue().encode())
+
+
+def plot_convergence(history: list[dict], path: Path, title: str = "") -> Path:
+    """Best and median population cost (log scale) against evaluations, as PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+
+    ev = [h["evaluations"] for h in history]
+    fig = Figure(figsize=(6.4, 4.0), dpi=120)
+    ax = fig.add_subplot()
+    ax.semilogy(ev, [h["best"] for h in history], label="best")
+    ax.semilogy(ev, [h["median"] for h in history], label="median", alpha=0.7)
+    ax.set_xlabel("evaluations")
+    ax.set_ylabel("ITSE (penalty if diverged)")
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    tmp = path.with_name(path.name + ".tmp.png")
+    fig.savefig(tmp)
+    tmp.replace(path)
+    return path
+
+
+def _progress(total: int, initial: int, enabled: bool, desc: str):
+    from tqdm import tqdm
+
+    disable = not (enabled and sys.stderr.isatty())
+    return tqdm(total=total, initial=initial, desc=desc, unit="gen", disable=disable,
+                dynamic_ncols=True, leave=True)
+
+
+# --- the loop ------------------------------------------------------------------------------
+
+def tune(
+    controller: str,
+    *,
+    scenario: str = "nominal",
+    population: int = 80,
+    iterations: int = 1000,
+    seed: int = 0,
+    workers: int = 2,
+    optimizer: str = "fpa-ga",
+    out_dir: Union[str, Path] = "runs",
+    resume: bool = False,
+    duration: float = 20.0,
+    dt: float = 0.001,
+    dask_address: Optional[str] = None,
+    early_abandon: bool = True,
+    progress: bool = True,
+    optimizer_settings: Optional[dict[str, Any]] = None,
+    callback: Optional[Callable[[dict], None]] = None,
+    command: Optional[str] = None,
+) -> TuneResult:
+    """Tune ``controller``'s gains by minimising the ITSE of ``scenario`` (Table 2 defaults).
+
+    ``early_abandon`` stops a trial once its running ITSE exceeds its parent's (it would be
+    rejected anyway), which changes no result. ``callback(row)`` is called after each
+    generation's checkpoint. Ctrl-C raises ``TuningInterrupted`` (a KeyboardInterrupt)
+    with the command that resumes. Raises ``TuningError`` for bad options and for checkpoint
+    conflicts (an existing run without ``resume``, a mismatched or corrupt checkpoint).
+    """
+    _check_choice("controller", controller, CONTROLLERS)
+    _check_choice("scenario", scenario, SCENARIOS)
+    _check_choice("optimizer", optimizer, OPTIMIZERS)
+    population = _check_int("population", population, 5)
+    iterations = _check_int("iterations", iterations, 0)
+    seed = _check_int("seed", seed, 0)
+    workers = _check_int("workers", workers, 1)
+    duration = _check_positive("duration", duration)
+    dt = _check_positive("dt", dt)
+    if dt > duration:
+        raise TuningError(f"dt: {dt!r} is not allowed; allowed: 0 < dt <= duration ({duration})")
+
+    spec = param_spec(controller)
+    try:
+        opt = make_optimizer(optimizer, spec.lower, spec.upper, population, seed, iterations,
+                             **(optimizer_settings or {}))
+    except TypeError as exc:
+        raise TuningError(f"optimizer_settings: {exc}") from exc
+    settings: dict[str, Any] = {
+        "controller": controller, "scenario": scenario, "optimizer": optimizer,
+        "optimizer_settings": json.loads(json.dumps(opt.settings())),
+        "duration": duration, "dt": dt, "seed": seed, "population": population,
+        "iterations": iterations,
+    }
+    run_dir = Path(out_dir) / controller
+    ckpt = run_dir / "checkpoint.json"
+    where = str(out_dir)
+    if command is None:
+        command = resume_command(settings, None, workers)
+
+    history: list[dict] = []
+    counters = {"evaluations": 0, "rk4_steps": 0, "rk4_steps_full": 0, "abandoned": 0,
+                "diverged": 0}
+    wall_before = 0.0
+    if resume:
+        if not opt.resumable:
+            raise TuningError(f"optimizer {optimizer!r} cannot resume (its state can only be "
+                              f"saved by pickle); rerun it into another --out")
+        if not ckpt.exists():
+            raise TuningError(f"--resume: no checkpoint in {run_dir}; run without --resume "
+                              f"to start")
+        doc, arrays = read_checkpoint(run_dir)
+        if not doc["resumable"]:
+            raise TuningError(f"{ckpt}: the run used optimizer {doc['settings'].get('optimizer')!r},"
+                              f" which cannot resume; use another --out")
+        saved = dict(doc["settings"], generations_done=doc["generation"])
+        _check_match(run_dir, saved, settings)
+        try:
+            opt.set_state(doc["optimizer_state"], arrays)
+        except (KeyError, ValueError, TypeError) as exc:
+            raise TuningError(f"{ckpt}: corrupt optimizer state ({exc})") from exc
+        history = list(doc["history"])
+        if len(history) != opt.generation:
+            raise TuningError(f"{ckpt}: corrupt checkpoint (history has {len(history)} rows, "
+                              f"the state {opt.generation} generations)")
+        for k in counters:
+            counters[k] = int(doc.get("counters", {}).get(k, 0))
+        counters["evaluations"] = int(doc["evaluations"])
+        wall_before = float(doc["wall_time"])
+    elif ckpt.exists() or (run_dir / "checkpoint.npz").exists():
+        raise TuningError(
+            f"{run_dir} already holds a tuning run; pass --resume to continue it, or choose "
+            f"another --out (nothing was overwritten)"
+        )
+    run_dir.mkdir(parents=True, exist_ok=True)
+
+    bound = stable_itse_bound(duration)
+    full_steps = int(round(duration / dt))
+    total_gens = iterations + 1
+    t0 = time.perf_counter()
+    session_evals = 0
+    title = f"{controller} {optimizer}"
+    bar = _progress(total_gens, opt.generation, progress, title)
+
+    def checkpoint() -> None:
+        if not opt.resumable:
+            # Still mark the directory as used, so a rerun does not overwrite it silently.
+            meta, arrays = {}, {}
+        else:
+            meta, arrays = opt.get_state()
+        write_checkpoint(run_dir, {
+            "format": CHECKPOINT_FORMAT, "version": CHECKPOINT_VERSION, "settings": settings,
+            "resumable": opt.resumable, "generation": opt.generation, "history": history,
+            "evaluations": counters["evaluations"], "counters": counters,
+            "wall_time": wall_before + time.perf_counter() - t0, "optimizer_state": meta,
+            "package_version": __version__,
+        }, arrays)
+
+    try:
+        with Evaluator(controller, scenario, duration, dt, seed, workers=workers,
+                       dask_address=dask_address) as evaluate_batch:
+            try:
+                if not history:
+                    checkpoint()
+                while opt.generation < total_gens:
+                    batch = opt.ask()
+                    if batch is None:  # the optimizer stopped by itself (scipy DE)
+                        break
+                    thresholds = None
+                    if early_abandon and batch.parent_cost is not None:
+                        pc = batch.parent_cost
+                        # Only a stable parent's ITSE is a safe threshold: any abandoned trial
+                        # then costs more than it whether it would end ok or diverged.
+                        thresholds = np.where(pc <= bound, pc, np.inf)
+                    res = evaluate_batch(batch.x, thresholds)
+                    opt.tell(res.cost)
+                    n = len(batch)
+                    counters["evaluations"] += n
+                    counters["rk4_steps"] += int(np.sum(res.steps))
+                    abandoned = res.status == "abandoned"
+                    counters["abandoned"] += int(np.sum(abandoned))
+                    counters["diverged"] += int(np.sum(res.status == "diverged"))
+                    counters["rk4_steps_full"] += int(
+                        np.sum(np.where(abandoned, full_steps, res.steps)))
+                    session_evals += n
+                    pop_cost = opt.population_cost()
+                    row = {"generation": opt.generation - 1,
+                           "evaluations": counters["evaluations"],
+                           "best": float(opt.best_cost), "median": float(np.median(pop_cost))}
+                    history.append(row)
+                    checkpoint()
+                    elapsed = time.perf_counter() - t0
+                    bar.set_postfix_str(f"best {opt.best_cost:.5g}, "
+                                        f"{session_evals / max(elapsed, 1e-9):.0f} evals/s")
+                    bar.update(1)
+                    if callback is not None:
+                        callback(dict(row))
+            finally:
+                close = getattr(opt, "close", None)
+                if close is not None:
+                    close()
+    except KeyboardInterrupt as exc:
+        bar.close()
+        cmd = resume_command(settings, where, workers) + " --resume"
+        done = len(history)
+        if opt.resumable:
+            msg = (f"interrupted after {max(done - 1, 0)} of {iterations} iterations; the "
+                   f"checkpoint in {run_dir} is valid. Resume with:\n  {cmd}")
+        else:
+            msg = (f"interrupted; optimizer {optimizer!r} cannot resume, rerun it into "
+                   f"another --out")
+        raise TuningInterrupted(msg, cmd, done) from exc
+    bar.close()
+    wall = wall_before + time.perf_counter() - t0
+
+    best_x, best_cost = np.array(opt.best_x), float(opt.best_cost)
+    check = simulate(controller, best_x, scenario, duration, dt, seed)
+    budget = {"population": population, "iterations": iterations,
+              "generations": len(history), "evaluations": counters["evaluations"],
+              "evaluations_rule": "initial population + iterations x population"}
+    steps_saved = 1.0 - counters["rk4_steps"] / max(counters["rk4_steps_full"], 1)
+    metadata = {
+        "controller": controller, "scenario": scenario, "optimizer": optimizer,
+        "optimizer_settings": settings["optimizer_settings"], "seed": seed,
+        "duration": duration, "dt": dt, **budget, "early_abandon": bool(early_abandon),
+        "workers": workers, "executor": "dask" if dask_address else (
+            "serial" if workers == 1 else "process pool"),
+        "best_itse": best_cost, "check": {"itse": check.itse, "status": check.status},
+        "rk4_steps": counters["rk4_steps"], "abandoned_runs": counters["abandoned"],
+        "diverged_runs": counters["diverged"],
+        "rk4_steps_saved_at_most": steps_saved,
+        "wall_time": wall, "evaluations_per_second": counters["evaluations"] / max(wall, 1e-9),
+        "version": __version__, "command": command,
+        "python": sys.version.split()[0], "numpy": np.__version__,
+    }
+    save_gains(run_dir / "gains.json", controller, best_x, itse=best_cost, status=check.status,
+               scenario=scenario, seed=seed, optimizer=optimizer, population=population,
+               iterations=iterations, evaluations=counters["evaluations"], wall_time=wall,
+               duration=duration, dt=dt, version=__version__, command=command)
+    _write_history(run_dir / "history.csv", history)
+    plot_convergence(history, run_dir / "convergence.png",
+                     f"{controller}, {optimizer}, {scenario}: best {best_cost:.4g}")
+    _atomic_write_bytes(run_dir / "metadata.json", (json.dumps(metadata, indent=2) + "\n").encode())
+    return TuneResult(controller=controller, scenario=scenario, optimizer=optimizer,
+                      best_gains=best_x, best_itse=best_cost, history=history, out_dir=run_dir,
+                      wall_time=wall)
+
+
+def tuned_gains(controller: str) -> np.ndarray:
+    """The gains shipped with the package, tuned by the full paper budget (nominal, seed 0)."""
+    _check_choice("controller", controller, CONTROLLERS)
+    ref = resources.files("pyquad") / "data" / "tuned_gains" / f"{controller}.json"
+    try:
+        text = ref.read_text()
+    except (FileNotFoundError, OSError) as exc:
+        raise ValueError(f"no tuned gains are shipped for {controller}; run "
+                         f"'quadbench tune --ctrl {controller}' to make them") from exc
+    return parse_gains(json.loads(text), f"tuned gains for {controller}")[1]
