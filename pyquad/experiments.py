@@ -535,10 +535,14 @@ def load_result(path: PathLike) -> Union[ScenarioResult, MonteCarloResult]:
 
 
 def committed_result(name: str) -> Union[ScenarioResult, MonteCarloResult]:
-    """A reference result committed in the package: "nominal", "robust" or "montecarlo"."""
-    ref = resources.files("pyquad") / "data" / "results" / f"{name}.json"
+    """A reference result committed in the package (``pyquad/data/results``), made by
+    ``quadbench nominal``, ``robustness`` or ``montecarlo`` on the shipped tuned gains:
+    ``name`` is "nominal", "robust" or "montecarlo"."""
+    if name not in STEMS:
+        raise ValueError(f"name: unknown result {name!r}; allowed: {', '.join(STEMS)}")
+    ref = resources.files("pyquad") / "data" / "results" / f"{STEMS[name]}.json"
     if not ref.is_file():
-        raise ValueError(f"no committed result {name!r} (pyquad/data/results/{name}.json)")
+        raise ValueError(f"no committed result {name!r} (pyquad/data/results/{STEMS[name]}.json)")
     d = json.loads(ref.read_text())
     if d.get("kind") == "montecarlo":
         return MonteCarloResult.from_dict(d)

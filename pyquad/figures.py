@@ -92,6 +92,7 @@ def overlay_figure(runs: Mapping[str, SimResult], stem: PathLike, title: str = "
     ax3.set_xlabel("x (m)")
     ax3.set_ylabel("y (m)")
     ax3.set_zlabel("z (m)")
+    ax3.set_box_aspect(None, zoom=0.88)  # room for the z label
     ax3.set_title("(d) 3-D trajectory", fontsize=10, loc="left")
     ax3.legend(loc="upper left", fontsize=8)
     if title:

@@ -198,5 +198,12 @@ def reproduce(ctx: click.Context, budget: str, population: Optional[int],
         raise click.ClickException(str(exc)) from exc
     except ValueError as exc:
         raise click.UsageError(str(exc)) from exc
+    except KeyboardInterrupt as exc:
+        # The tuner checkpoints every generation: the same command with --resume continues.
+        click.echo(f"\n{getattr(exc, 'message', 'interrupted')}", err=True)
+        again = _command_line(ctx)
+        again += "" if resume else " --resume"
+        click.echo(f"continue the whole reproduction with: {again}", err=True)
+        raise SystemExit(130) from exc
     click.echo(f"report: {res.report}")
     click.echo(f"wall time: {res.wall_time:.0f} s")

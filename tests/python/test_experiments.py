@@ -1,0 +1,322 @@
+"""Experiments (Sec. 5): tables, figures, Monte Carlo, reproduce, and their CLI commands."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from numpy.testing import assert_allclose
+
+import pyquad
+from pyquad import experiments as ex
+from pyquad import tables
+from pyquad.metrics import HOVER_THRUST, tracking_cost, verdict
+from quadbench_cli.main import cli
+
+SHORT = 2.0  # s; plumbing tests need no full 20 s run
+
+
+def _unstable_pid() -> np.ndarray:
+    g = pyquad.example_gains("pid").copy()
+    g[pyquad.param_spec("pid").names.index("phi.Kp")] = -10.0  # rolls over within 0.1 s
+    return g
+
+
+def _with(gains_set: dict, controller: str, gains: np.ndarray) -> dict:
+    out = dict(gains_set)
+    out[controller] = ex.GainsEntry(controller, gains, "test gains")
+    return out
+
+
+@pytest.fixture(scope="module")
+def example_set() -> dict:
+    return ex.load_gains_set(example=True)
+
+
+@pytest.fixture(scope="module")
+def short_results(example_set):
+    nom = ex.nominal_table(example_set, duration=SHORT)
+    rob = ex.robustness_table(_with(example_set, "pid", _unstable_pid()), duration=SHORT)
+    mc = ex.monte_carlo(example_set, 3, duration=SHORT)
+    return nom, rob, mc
+
+
+def _run(args: list[str]):
+    return CliRunner().invoke(cli, args, catch_exceptions=False)
+
+
+# --------------------------------------------------------------------------- metrics
+
+
+def test_tracking_cost_of_a_run():
+    res = pyquad.simulate("bsc", pyquad.example_gains("bsc"), duration=SHORT)
+    c = tracking_cost(res)
+    assert_allclose(c.U_peak, np.max(np.abs(res.U), axis=0), rtol=1e-12)
+    assert_allclose(c.U_rms, np.sqrt(np.mean(res.U**2, axis=0)), rtol=1e-12)
+    assert c.rotor_speed_peak == pytest.approx(float(np.max(res.rotor_speeds)))
+    assert c.thrust_to_weight == pytest.approx(c.U_peak[0] / HOVER_THRUST)
+    assert c.tilt_peak_deg == pytest.approx(np.degrees(np.max(np.abs(res.state[:, 3:5]))))
+    assert ex.TrackingCost.from_dict(c.as_dict()) == c
+
+
+def test_verdict_text():
+    assert verdict("ok", 0.12534, 20.0, "") == "0.1253"
+    assert verdict("diverged", 1.0, 3.2, "|phi| reached pi/2") == \
+        "unstable (t = 3.2 s, |phi| reached pi/2)"
+    assert verdict("abandoned", 5.0, 7.0, "").startswith("> 5")
+
+
+# --------------------------------------------------------------------------- tables
+
+
+@pytest.mark.parametrize("which", ["nominal", "robust"])
+def test_scenario_tables_have_all_controllers_and_both_columns(short_results, which):
+    res = short_results[0] if which == "nominal" else short_results[1]
+    t = tables.scenario_table(res)
+    assert [r[0] for r in t.rows] == [c.upper() for c in pyquad.CONTROLLERS]
+    md, tex, text_csv = tables.to_markdown(t), tables.to_latex(t), tables.to_csv(t)
+    for needle in ("ITSE (ours)", "ITSE (paper)", "Peak rotor speed", "Peak tilt", "U1 peak / RMS"):
+        assert needle in md
+        assert tables.latex_escape(needle) in tex
+    rows = list(csv.DictReader(io.StringIO(text_csv)))
+    assert [r["controller"] for r in rows] == list(pyquad.CONTROLLERS)
+    for r in rows:
+        assert r["paper_itse"] == ex.paper_verdict(res.scenario, r["controller"])
+        assert float(r["itse"]) == pytest.approx(res.row(r["controller"]).itse, rel=1e-15)
+        for k in ("U1_peak", "U4_rms", "rotor_speed_peak", "tilt_peak_deg"):
+            assert math.isfinite(float(r[k]))
+    paper = ex.PAPER_ITSE[res.scenario]
+    for c in pyquad.CONTROLLERS:
+        assert (("unstable" if paper[c] is None else f"{paper[c]:.4f}")
+                in dict((r[0], r[2]) for r in t.rows)[c.upper()])
+    assert tex.startswith(r"\begin{table}") and tex.rstrip().endswith(r"\end{table}")
+
+
+def test_a_diverged_run_reads_unstable_with_time_and_reason(short_results):
+    row = short_results[1].row("pid")
+    assert row.status == "diverged"
+    assert row.verdict == f"unstable (t = {row.t_end:.3g} s, {row.reason})"
+    assert "reached pi/2" in row.reason
+    md = tables.to_markdown(tables.scenario_table(short_results[1]))
+    assert "unstable (t = " in md
+    assert short_results[1].ranking()[-1] == "pid"  # unstable rank last
+    tex = tables.to_latex(tables.scenario_table(short_results[1]))
+    assert r"\textbar{}phi\textbar{}" in tex
+
+
+def test_results_round_trip_through_json(short_results, tmp_path):
+    for res in short_results:
+        p = ex.save_json(res, tmp_path / "r.json")
+        back = ex.load_result(p)
+        assert back.rows == res.rows
+        assert back.provenance["version"] == pyquad.__version__
+
+
+# --------------------------------------------------------------------------- Monte Carlo
+
+
+def test_monte_carlo_statistics_match_single_runs(example_set):
+    gs = _with({c: example_set[c] for c in ("bsc", "pid")}, "pid", _unstable_pid())
+    mc = ex.monte_carlo(gs, [0, 3, 5], duration=SHORT)
+    bsc = mc.row("bsc")
+    itse = [pyquad.simulate("bsc", gs["bsc"].gains, "robust", SHORT, seed=s).itse for s in (0, 3, 5)]
+    assert_allclose(bsc.itse, itse, rtol=1e-12)
+    assert bsc.mean == pytest.approx(np.mean(itse))
+    assert bsc.std == pytest.approx(np.std(itse, ddof=1))
+    assert bsc.worst == pytest.approx(max(itse))
+    assert bsc.worst_seed == (0, 3, 5)[int(np.argmax(itse))]
+    assert bsc.unstable_share == 0.0
+    pid = mc.row("pid")
+    assert pid.unstable_share == 1.0 and math.isnan(pid.mean)
+    t = tables.montecarlo_table(mc)
+    assert "3/3 (100 %)" in tables.to_markdown(t)
+    assert len(set(bsc.itse)) == 3  # the seeds really change the disturbance
+
+
+def test_monte_carlo_table_has_all_controllers(short_results):
+    t = tables.montecarlo_table(short_results[2])
+    assert [r[0] for r in t.rows] == [c.upper() for c in pyquad.CONTROLLERS]
+    for col in ("Mean ITSE", "Std ITSE", "Worst ITSE (seed)", "Unstable", "Paper, Table 4"):
+        assert col in t.columns
+
+
+# --------------------------------------------------------------------------- figures
+
+
+def _assert_image(path: Path) -> None:
+    import matplotlib.image as mpimg
+
+    assert path.is_file() and path.stat().st_size > 1000, path
+    if path.suffix == ".png":
+        img = mpimg.imread(path)
+        assert img.ndim == 3 and img.shape[0] > 200 and img.shape[1] > 200
+        assert float(np.std(img)) > 0.01  # not blank
+    else:
+        data = path.read_bytes()
+        assert data.startswith(b"%PDF") and b"%%EOF" in data[-64:]
+
+
+def test_figures_are_valid_images(short_results, tmp_path):
+    from pyquad import figures
+
+    nom, rob, mc = short_results
+    paths = figures.overlay_figure(nom.runs, tmp_path / "fig4", "Figure 4")
+    paths += figures.overlay_figure(rob.runs, tmp_path / "fig5", "Figure 5")  # one diverged run
+    paths += figures.controller_figure(rob.runs["bsc"], tmp_path / "bsc")
+    paths += figures.boxplot_figure(mc, tmp_path / "box")
+    assert {p.suffix for p in paths} == {".png", ".pdf"}
+    assert len(paths) == 8
+    for p in paths:
+        _assert_image(p)
+
+
+# --------------------------------------------------------------------------- CLI
+
+
+def test_cli_tables_write_all_formats(tmp_path):
+    out = tmp_path / "out"
+    r = _run(["nominal", "--example-gains", "--duration", str(SHORT), "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    for c in pyquad.CONTROLLERS:
+        assert f"| {c.upper()} |" in r.output
+    for ext in ("md", "csv", "tex", "json"):
+        assert (out / f"table3_nominal.{ext}").is_file()
+    for ext in ("png", "pdf"):
+        _assert_image(out / f"figure4_nominal.{ext}")
+        for c in pyquad.CONTROLLERS:
+            _assert_image(out / "runs" / f"nominal_{c}.{ext}")
+    prov = json.loads((out / "table3_nominal.json").read_text())["provenance"]
+    assert prov["command"].startswith("quadbench nominal --example-gains")
+    r = _run(["robustness", "--example-gains", "--duration", str(SHORT), "--out", str(out),
+              "--seed", "4", "--no-figures"])
+    assert r.exit_code == 0, r.output
+    assert json.loads((out / "table4_robust.json").read_text())["seed"] == 4
+    assert not (out / "figure5_robust.png").exists()
+    r = _run(["montecarlo", "--example-gains", "--duration", str(SHORT), "--out", str(out),
+              "--seeds", "2"])
+    assert r.exit_code == 0, r.output
+    assert "Mean ITSE" in r.output
+    _assert_image(out / "montecarlo_boxplot.png")
+
+
+def test_cli_gains_dir_in_tune_layout(tmp_path):
+    for c in pyquad.CONTROLLERS:
+        pyquad.save_gains(tmp_path / "g" / c / "gains.json", c, pyquad.example_gains(c), seed=7)
+    r = _run(["nominal", "--gains-dir", str(tmp_path / "g"), "--duration", str(SHORT),
+              "--out", str(tmp_path / "o"), "--no-figures"])
+    assert r.exit_code == 0, r.output
+    got = json.loads((tmp_path / "o" / "table3_nominal.json").read_text())
+    ref = ex.nominal_table(ex.load_gains_set(example=True), duration=SHORT)
+    assert [row["itse"] for row in got["rows"]] == [row.itse for row in ref.rows]
+    assert got["provenance"]["gains"]["bsc"]["seed"] == 7
+
+
+def _bad(tmp_path: Path, args: list[str]):
+    r = CliRunner().invoke(cli, args)
+    assert r.exit_code == 2, r.output
+    assert "Traceback" not in r.output
+    assert isinstance(r.exception, SystemExit)
+    return r.output
+
+
+def test_cli_bad_options_give_clear_errors(tmp_path):
+    base = ["--duration", str(SHORT), "--out", str(tmp_path / "o"), "--no-figures"]
+    out = _bad(tmp_path, ["nominal", "--ctrl", "lqr", *base])
+    assert "lqr" in out and "bsc" in out
+    missing = tmp_path / "nowhere"
+    out = _bad(tmp_path, ["robustness", "--gains-dir", str(missing), *base])
+    assert "nowhere" in out and "does not exist" in out
+    gdir = tmp_path / "g"
+    (gdir / "bsc").mkdir(parents=True)
+    out = _bad(tmp_path, ["nominal", "--gains-dir", str(gdir), "--ctrl", "pid", *base])
+    assert "no gains for pid" in out
+    (gdir / "bsc" / "gains.json").write_text("{not json")
+    out = _bad(tmp_path, ["nominal", "--gains-dir", str(gdir), "--ctrl", "bsc", *base])
+    assert "gains.json" in out and "not valid JSON" in out
+    pyquad.save_gains(gdir / "bsc" / "gains.json", "smc", pyquad.example_gains("smc"))
+    out = _bad(tmp_path, ["montecarlo", "--gains-dir", str(gdir), "--ctrl", "bsc", *base])
+    assert "gains.json" in out and "'smc'" in out and "expected 'bsc'" in out
+    (gdir / "bsc" / "gains.json").write_text(json.dumps({"controller": "bsc", "gains": {"x.a1": 1}}))
+    out = _bad(tmp_path, ["nominal", "--gains-dir", str(gdir), "--ctrl", "bsc", *base])
+    assert "gains.json" in out and "missing" in out
+    out = _bad(tmp_path, ["nominal", "--gains-dir", str(gdir), "--example-gains", *base])
+    assert "not both" in out
+    out = _bad(tmp_path, ["reproduce", "--budget", "huge", "--out", str(tmp_path / "r")])
+    assert "huge" in out
+
+
+# --------------------------------------------------------------------------- shipped results
+
+
+def _shipped() -> bool:
+    return all(ex.shipped_gains_available(c) for c in pyquad.CONTROLLERS)
+
+
+@pytest.mark.skipif(not _shipped(), reason="shipped tuned gains not in the package yet")
+@pytest.mark.parametrize("command,name", [("robustness", "robust"), ("nominal", "nominal")])
+def test_shipped_gains_reproduce_the_committed_numbers(tmp_path, command, name):
+    r = _run([command, "--out", str(tmp_path), "--no-figures"])
+    assert r.exit_code == 0, r.output
+    got = ex.load_result(tmp_path / f"{ex.STEMS[name]}.json")
+    ref = ex.committed_result(name)
+    assert [row.controller for row in got.rows] == list(pyquad.CONTROLLERS)
+    for g, c in zip(got.rows, ref.rows):
+        assert (g.controller, g.status, g.reason) == (c.controller, c.status, c.reason)
+        assert_allclose(g.itse, c.itse, rtol=1e-9, err_msg=g.controller)
+        assert_allclose(g.t_end, c.t_end, rtol=1e-12)
+        assert_allclose(g.cost.U_peak, c.cost.U_peak, rtol=1e-9)
+        assert_allclose(g.cost.rotor_speed_peak, c.cost.rotor_speed_peak, rtol=1e-9)
+    for ctrl in pyquad.CONTROLLERS:
+        assert got.provenance["gains"][ctrl]["source"] == ref.provenance["gains"][ctrl]["source"]
+
+
+@pytest.mark.skipif(not _shipped(), reason="shipped tuned gains not in the package yet")
+def test_shipped_gains_reproduce_the_committed_monte_carlo():
+    ref = ex.committed_result("montecarlo")
+    got = ex.monte_carlo(ex.load_gains_set(), ref.seeds, duration=ref.duration, dt=ref.dt)
+    for g, c in zip(got.rows, ref.rows):
+        assert g.status == c.status
+        assert_allclose(g.itse, c.itse, rtol=1e-9, err_msg=g.controller)
+
+
+# --------------------------------------------------------------------------- reproduce
+
+
+def test_budgets():
+    assert ex.BUDGETS["paper"].population == 80 and ex.BUDGETS["paper"].iterations == 1000
+    b = ex.get_budget("quick", population=4, iterations=2)
+    assert (b.population, b.iterations) == (4, 2)
+    with pytest.raises(ValueError, match="budget"):
+        ex.get_budget("enormous")
+
+
+def test_reproduce_smoke_tiny_budget(tmp_path):
+    pytest.importorskip("pyquad.tuning", reason="the tuner is not in the package yet")
+    out = tmp_path / "rep"
+    r = _run(["reproduce", "--population", "6", "--iterations", "1", "--duration", "1",
+              "--seeds", "2", "--workers", "1", "--quiet", "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    report = (out / "report.md").read_text()
+    for c in pyquad.CONTROLLERS:
+        assert f"| {c.upper()} |" in report
+        _, gains = pyquad.load_gains(out / "tuning" / c / "gains.json")
+        assert len(gains) == len(pyquad.param_spec(c))
+    for needle in ("Table 3", "Table 4", "Monte Carlo", "Provenance", "6 x 1",
+                   "quadbench reproduce --population 6 --iterations 1"):
+        assert needle in report
+    # every file the report links to exists
+    import re
+
+    for link in re.findall(r"\]\(([^)]+)\)", report):
+        assert (out / link).is_file(), link
+    for stem in ("table3_nominal", "table4_robust", "montecarlo"):
+        assert (out / f"{stem}.md").is_file()
+    _assert_image(out / "figure4_nominal.png")
+    _assert_image(out / "figure5_robust.pdf")
+    _assert_image(out / "montecarlo_boxplot.png")
