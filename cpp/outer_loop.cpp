@@ -10,7 +10,9 @@ AttitudeCommand attitude_command(double ux, double uy, double uz, double psi_d,
   AttitudeCommand cmd;
   cmd.lift = std::max(uz + p.g, cfg.thrust_floor);
   const double A = ux / cmd.lift, B = uy / cmd.lift;
-  const double sp = std::sin(psi_d), cp = std::cos(psi_d);
+  // psi_d = 0 (the paper's reference) needs no trigonometry: sin 0 = 0, cos 0 = 1 exactly.
+  const double sp = psi_d == 0.0 ? 0.0 : std::sin(psi_d);
+  const double cp = psi_d == 0.0 ? 1.0 : std::cos(psi_d);
   const double tan_theta = A * cp + B * sp;
   const double theta = std::atan(tan_theta);
   // cos(atan(x)) = 1 / sqrt(1 + x^2): the unsaturated theta_d, as Eqs. 8/9 use it.

@@ -21,24 +21,36 @@ struct PlantInput {
   Eigen::Vector3d dist = Eigen::Vector3d::Zero();     // added to ddx, ddy, ddz (m/s^2)
 };
 
-// ds/dt for a plant of mass `mass` (which may differ from p.m: mass uncertainty).
+// Sines and cosines of phi, theta, psi: all the trigonometry the plant needs.
+struct AngleTrig {
+  double sphi, cphi, sth, cth, spsi, cpsi;
+  static AngleTrig of(const State& s) {
+    return {std::sin(s[3]), std::cos(s[3]), std::sin(s[4]),
+            std::cos(s[4]), std::sin(s[5]), std::cos(s[5])};
+  }
+};
+
+// ds/dt for a plant of mass `mass` (which may differ from p.m: mass uncertainty),
+// with the trigonometry of s's angles given.
 inline State plant_derivative(const QuadParams& p, double mass, const State& s,
-                              const PlantInput& in) {
-  const double sphi = std::sin(s[3]), cphi = std::cos(s[3]);
-  const double sth = std::sin(s[4]), cth = std::cos(s[4]);
-  const double spsi = std::sin(s[5]), cpsi = std::cos(s[5]);
+                              const AngleTrig& tr, const PlantInput& in) {
   const double a = in.U[0] / mass;
   const double dphi = s[9], dth = s[10], dpsi = s[11];
 
   State ds;
   ds.head<6>() = s.tail<6>();
-  ds[6] = (spsi * sphi + cpsi * sth * cphi) * a + in.dist[0];
-  ds[7] = (spsi * sth * cphi - cpsi * sphi) * a + in.dist[1];
-  ds[8] = -p.g + cth * cphi * a + in.dist[2];
+  ds[6] = (tr.spsi * tr.sphi + tr.cpsi * tr.sth * tr.cphi) * a + in.dist[0];
+  ds[7] = (tr.spsi * tr.sth * tr.cphi - tr.cpsi * tr.sphi) * a + in.dist[1];
+  ds[8] = -p.g + tr.cth * tr.cphi * a + in.dist[2];
   ds[9] = ((p.Jyy - p.Jzz) * dth * dpsi - p.Jr * in.wr * dth + in.U[1]) / p.Jxx;
   ds[10] = ((p.Jzz - p.Jxx) * dphi * dpsi + p.Jr * in.wr * dphi + in.U[2]) / p.Jyy;
   ds[11] = ((p.Jxx - p.Jyy) * dphi * dth + in.U[3]) / p.Jzz;
   return ds;
+}
+
+inline State plant_derivative(const QuadParams& p, double mass, const State& s,
+                              const PlantInput& in) {
+  return plant_derivative(p, mass, s, AngleTrig::of(s), in);
 }
 
 }  // namespace quadbench

@@ -157,7 +157,8 @@ SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig&
     const double v_theta = ctrl.law(kTheta, signals(kTheta, theta_d2));
     const double v_psi = ctrl.law(kPsi, signals(kPsi, r.ddpsi));
     const double dphi = s[9], dth = s[10], dpsi = s[11];
-    in.U[0] = total_thrust(cmd.lift, s[3], s[4], p.m);
+    const AngleTrig trig = AngleTrig::of(s);
+    in.U[0] = cmd.lift * p.m / (trig.cphi * trig.cth);  // Eq. 12, as total_thrust()
     if (ctrl.torque_output()) {
       in.U[1] = v_phi;
       in.U[2] = v_theta;
@@ -191,8 +192,7 @@ SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig&
       break;
     }
 
-    const double mass = sc.plant_mass;
-    s = rk4_step([&](const State& x) { return plant_derivative(p, mass, x, in); }, s, dt);
+    s = rk4_plant_step(p, sc.plant_mass, s, trig, in, dt);
   }
 
   if (out.status == Status::kOk && out.steps == n) {
@@ -231,7 +231,7 @@ std::vector<double> integrate_plant(const State& s0, const std::vector<double>& 
     in.wr = rotors_for(p, in.U).wr;
     if (!disturbance.empty())
       in.dist = {disturbance[3 * k], disturbance[3 * k + 1], disturbance[3 * k + 2]};
-    s = rk4_step([&](const State& x) { return plant_derivative(p, mass, x, in); }, s, dt);
+    s = rk4_plant_step(p, mass, s, AngleTrig::of(s), in, dt);
     out.insert(out.end(), s.data(), s.data() + 12);
   }
   return out;

@@ -1,0 +1,98 @@
+"""Smoke tests of `quadbench params`, `simulate` and `bench`."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from click.testing import CliRunner
+from quadbench_cli.main import cli
+
+import pyquad
+
+
+@pytest.fixture
+def run():
+    runner = CliRunner()
+
+    def invoke(*args):
+        return runner.invoke(cli, list(args), catch_exceptions=False)
+
+    return invoke
+
+
+def test_params_lists_names_and_bounds(run):
+    r = run("params", "--ctrl", "smc")
+    assert r.exit_code == 0
+    assert "30 parameters" in r.output and "theta.c2" in r.output
+    r = run("params", "--ctrl", "pid", "--json")
+    data = json.loads(r.output)
+    assert len(data["parameters"]) == 24
+    assert data["parameters"][0] == {"name": "x.Kp", "lower": -10.0, "upper": 100.0}
+
+
+@pytest.mark.parametrize("ctrl", pyquad.CONTROLLERS)
+def test_simulate_json_matches_the_library(run, ctrl):
+    r = run("simulate", "--ctrl", ctrl, "--duration", "2", "--json")
+    assert r.exit_code == 0, r.output
+    out = json.loads(r.output)
+    ref = pyquad.simulate(ctrl, pyquad.example_gains(ctrl), duration=2.0)
+    assert out["itse"] == ref.itse
+    assert out["status"] == "ok" and out["reason"] == "" and out["t_end"] == 2.0
+    assert len(out["U_peak"]) == 4 and out["rotor_speed_peak"] > 0
+
+
+def test_simulate_with_gains_file_robust_and_plot(run, tmp_path):
+    gains = tmp_path / "bsc.json"
+    pyquad.save_gains(gains, "bsc", pyquad.example_gains("bsc") * 0.9)
+    plot = tmp_path / "run.png"
+    r = run("simulate", "--ctrl", "bsc", "--gains", str(gains), "--scenario", "robust",
+            "--seed", "3", "--duration", "2", "--plot", str(plot))
+    assert r.exit_code == 0, r.output
+    assert "ITSE" in r.output and "robust" in r.output
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    ref = pyquad.simulate("bsc", pyquad.example_gains("bsc") * 0.9, "robust", 2.0, seed=3)
+    assert f"{ref.itse:.6g}" in r.output
+
+
+def test_simulate_reports_divergence(run, tmp_path):
+    spec = pyquad.param_spec("bsc")
+    g = pyquad.example_gains("bsc")
+    for i, n in enumerate(spec.names):
+        if n.startswith(("phi.", "theta.")):
+            g[i] = 10.0 if n.endswith(".N") else 100.0
+    gains = tmp_path / "bad.json"
+    pyquad.save_gains(gains, "bsc", g)
+    out = json.loads(run("simulate", "--ctrl", "bsc", "--gains", str(gains), "--json").output)
+    assert out["status"] == "diverged" and out["t_end"] < 20 and "pi/2" in out["reason"]
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--ctrl", "lqr"], ["Invalid value for '--ctrl'", "pid"]),
+        (["--ctrl", "bsc", "--scenario", "windy"], ["--scenario", "nominal"]),
+        (["--ctrl", "bsc", "--gains", "missing.json"], ["--gains", "missing.json", "cannot read"]),
+        (["--ctrl", "bsc", "--gains", "{broken}"], ["--gains", "not valid JSON"]),
+        (["--ctrl", "pid", "--gains", "{bsc}"], ["--gains", "holds gains for bsc, not pid"]),
+        (["--ctrl", "bsc", "--duration", "-1"], ["duration"]),
+        (["--ctrl", "bsc", "--dt", "0.0007"], ["dt", "whole number"]),
+        (["--ctrl", "bsc", "--seed", "-2"], ["--seed"]),
+    ],
+)
+def test_simulate_bad_options_give_clear_errors(args, words, tmp_path):
+    (tmp_path / "{broken}").write_text("{nope")
+    pyquad.save_gains(tmp_path / "{bsc}", "bsc", pyquad.example_gains("bsc"))
+    args = [str(tmp_path / a) if a.startswith(("{", "missing")) else a for a in args]
+    r = CliRunner().invoke(cli, ["simulate", *args])
+    assert r.exit_code == 2, r.output
+    assert "Traceback" not in r.output
+    for w in words:
+        assert w in r.output, (w, r.output)
+
+
+def test_bench_prints_every_controller(run):
+    r = run("bench", "--repeat", "1", "--batch", "2", "--json")
+    rows = json.loads(r.output)
+    assert [row["controller"] for row in rows] == list(pyquad.CONTROLLERS)
+    assert all(row["ns_per_step"] > 0 and row["status"] == "ok" for row in rows)
