@@ -11,19 +11,31 @@ from __future__ import annotations
 import multiprocessing
 import signal
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
-from typing import Any, Callable, Optional
+from typing import Any, Callable
 
 import numpy as np
 
 from .engine import EvalResult, evaluate
 
 
-def evaluate_chunk(controller: str, gains: np.ndarray, scenario: str, duration: float,
-                   dt: float, seed: int, thresholds: Optional[np.ndarray]) -> dict[str, np.ndarray]:
+def evaluate_chunk(
+    controller: str,
+    gains: np.ndarray,
+    scenario: str,
+    duration: float,
+    dt: float,
+    seed: int,
+    thresholds: np.ndarray | None,
+) -> dict[str, np.ndarray]:
     """Worker entry point: one engine call, the result as plain arrays."""
     r = evaluate(controller, gains, scenario, duration, dt, seed, thresholds)
-    return {"itse": r.itse, "cost": r.cost, "status": np.asarray(r.status, dtype=str),
-            "t_end": r.t_end, "steps": r.steps}
+    return {
+        "itse": r.itse,
+        "cost": r.cost,
+        "status": np.asarray(r.status, dtype=str),
+        "t_end": r.t_end,
+        "steps": r.steps,
+    }
 
 
 def _ignore_sigint() -> None:
@@ -54,16 +66,24 @@ class Evaluator:
     Use as a context manager: the pool (or Dask client) is created once and closed at exit.
     """
 
-    def __init__(self, controller: str, scenario: str = "nominal", duration: float = 20.0,
-                 dt: float = 0.001, seed: int = 0, *, workers: int = 2,
-                 dask_address: Optional[str] = None) -> None:
+    def __init__(
+        self,
+        controller: str,
+        scenario: str = "nominal",
+        duration: float = 20.0,
+        dt: float = 0.001,
+        seed: int = 0,
+        *,
+        workers: int = 2,
+        dask_address: str | None = None,
+    ) -> None:
         if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
             raise ValueError(f"workers: {workers!r} is not allowed; allowed: an integer >= 1")
         self.controller, self.scenario = controller, scenario
         self.duration, self.dt, self.seed = float(duration), float(dt), int(seed)
         self.workers = int(workers)
         self.dask_address = dask_address
-        self._executor: Optional[Executor] = None
+        self._executor: Executor | None = None
         self._client: Any = None
 
     def __enter__(self) -> Evaluator:
@@ -92,15 +112,17 @@ class Evaluator:
             except OSError as exc:
                 raise ValueError(
                     f"dask_address: cannot connect to a Dask scheduler at {self.dask_address!r}: "
-                    f"{exc}") from exc
+                    f"{exc}"
+                ) from exc
             self._executor = self._client.get_executor(pure=False)
         elif self.workers == 1:
             self._executor = SerialExecutor()
         else:
             # spawn: a clean interpreter per worker, safe even if this process runs threads.
             ctx = multiprocessing.get_context("spawn")
-            self._executor = ProcessPoolExecutor(self.workers, mp_context=ctx,
-                                                 initializer=_ignore_sigint)
+            self._executor = ProcessPoolExecutor(
+                self.workers, mp_context=ctx, initializer=_ignore_sigint
+            )
 
     def close(self, cancel: bool = False) -> None:
         if self._executor is not None:
@@ -113,7 +135,7 @@ class Evaluator:
             self._client.close()
             self._client = None
 
-    def __call__(self, gains: np.ndarray, thresholds: Optional[np.ndarray] = None) -> EvalResult:
+    def __call__(self, gains: np.ndarray, thresholds: np.ndarray | None = None) -> EvalResult:
         """ITSE, cost, status, t_end and steps of every row, as ``pyquad.evaluate`` would."""
         self.open()
         x = np.ascontiguousarray(gains, dtype=float)
@@ -121,8 +143,14 @@ class Evaluator:
         bounds = np.linspace(0, len(x), min(self.workers, max(len(x), 1)) + 1).astype(int)
         futures = [
             self._executor.submit(
-                evaluate_chunk, self.controller, x[a:b], self.scenario, self.duration, self.dt,
-                self.seed, None if th is None else th[a:b],
+                evaluate_chunk,
+                self.controller,
+                x[a:b],
+                self.scenario,
+                self.duration,
+                self.dt,
+                self.seed,
+                None if th is None else th[a:b],
             )
             for a, b in zip(bounds[:-1], bounds[1:])
         ]

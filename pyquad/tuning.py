@@ -29,22 +29,30 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable, Optional, Union
+from typing import Any, Callable
 
 import numpy as np
 
 from ._core import __version__
 from .engine import CONTROLLERS, SCENARIOS, param_spec, simulate, stable_itse_bound
 from .gains import parse_gains, save_gains
-from .optim import OPTIMIZERS, Optimizer, make_optimizer
+from .optim import OPTIMIZERS, make_optimizer
 from .parallel import Evaluator
 
 CHECKPOINT_FORMAT = "quadbench-tune-checkpoint"
 CHECKPOINT_VERSION = 1
 # Settings a resumed run must share with its checkpoint (iterations may grow: nothing an
 # optimizer draws depends on the target, so continuing further stays exact).
-MATCHED_FIELDS = ("controller", "scenario", "optimizer", "optimizer_settings", "duration", "dt",
-                  "seed", "population")
+MATCHED_FIELDS = (
+    "controller",
+    "scenario",
+    "optimizer",
+    "optimizer_settings",
+    "duration",
+    "dt",
+    "seed",
+    "population",
+)
 
 
 class TuningError(ValueError):
@@ -75,9 +83,11 @@ class TuneResult:
     wall_time: float
 
     def __repr__(self) -> str:
-        return (f"TuneResult({self.controller}, {self.scenario}, {self.optimizer}, "
-                f"best_itse={self.best_itse:.6g}, generations={len(self.history)}, "
-                f"wall_time={self.wall_time:.1f}s, out_dir={str(self.out_dir)!r})")
+        return (
+            f"TuneResult({self.controller}, {self.scenario}, {self.optimizer}, "
+            f"best_itse={self.best_itse:.6g}, generations={len(self.history)}, "
+            f"wall_time={self.wall_time:.1f}s, out_dir={str(self.out_dir)!r})"
+        )
 
 
 def _check_int(name: str, value: Any, minimum: int) -> int:
@@ -102,12 +112,16 @@ def _check_positive(name: str, value: Any) -> float:
     return v
 
 
-def resume_command(settings: dict[str, Any], out_dir: Union[str, Path], workers: int) -> str:
+def resume_command(settings: dict[str, Any], out_dir: str | Path, workers: int) -> str:
     """The ``quadbench tune`` command line that reproduces (or resumes) a run."""
     parts = [
-        "quadbench tune", f"--ctrl {settings['controller']}", f"--scenario {settings['scenario']}",
-        f"--optimizer {settings['optimizer']}", f"--population {settings['population']}",
-        f"--iterations {settings['iterations']}", f"--seed {settings['seed']}",
+        "quadbench tune",
+        f"--ctrl {settings['controller']}",
+        f"--scenario {settings['scenario']}",
+        f"--optimizer {settings['optimizer']}",
+        f"--population {settings['population']}",
+        f"--iterations {settings['iterations']}",
+        f"--seed {settings['seed']}",
     ]
     if settings["duration"] != 20.0:
         parts.append(f"--duration {settings['duration']:g}")
@@ -120,6 +134,7 @@ def resume_command(settings: dict[str, Any], out_dir: Union[str, Path], workers:
 
 
 # --- checkpoint files ------------------------------------------------------------------------
+
 
 def _atomic_write_bytes(path: Path, data: bytes) -> None:
     tmp = path.with_name(path.name + ".tmp")
@@ -167,23 +182,37 @@ def read_checkpoint(directory: Path) -> tuple[dict[str, Any], dict[str, np.ndarr
         doc = json.loads(jpath.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise TuningError(f"{jpath}: corrupt checkpoint ({exc}); {hint}") from exc
-    required = ("format", "version", "settings", "generation", "history", "optimizer_state",
-                "arrays_sha256", "evaluations", "wall_time", "resumable")
+    required = (
+        "format",
+        "version",
+        "settings",
+        "generation",
+        "history",
+        "optimizer_state",
+        "arrays_sha256",
+        "evaluations",
+        "wall_time",
+        "resumable",
+    )
     if not isinstance(doc, dict) or doc.get("format") != CHECKPOINT_FORMAT:
         raise TuningError(f"{jpath}: not a quadbench tuning checkpoint; {hint}")
     missing = [k for k in required if k not in doc]
     if missing:
         raise TuningError(f"{jpath}: corrupt checkpoint (missing {', '.join(missing)}); {hint}")
     if doc["version"] != CHECKPOINT_VERSION:
-        raise TuningError(f"{jpath}: checkpoint version {doc['version']!r} is not supported "
-                          f"(this quadbench writes version {CHECKPOINT_VERSION})")
+        raise TuningError(
+            f"{jpath}: checkpoint version {doc['version']!r} is not supported "
+            f"(this quadbench writes version {CHECKPOINT_VERSION})"
+        )
     try:
         data = npath.read_bytes()
     except OSError as exc:
         raise TuningError(f"{npath}: cannot read the checkpoint's arrays ({exc}); {hint}") from exc
     if hashlib.sha256(data).hexdigest() != doc["arrays_sha256"]:
-        raise TuningError(f"{npath}: corrupt checkpoint (its arrays do not match "
-                          f"checkpoint.json's SHA-256); {hint}")
+        raise TuningError(
+            f"{npath}: corrupt checkpoint (its arrays do not match "
+            f"checkpoint.json's SHA-256); {hint}"
+        )
     try:
         with np.load(io.BytesIO(data), allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
@@ -209,6 +238,7 @@ def _check_match(directory: Path, saved: dict[str, Any], wanted: dict[str, Any])
 
 
 # --- outputs -------------------------------------------------------------------------------
+
 
 def _write_history(path: Path, history: list[dict]) -> None:
     buf = io.StringIO()
@@ -247,11 +277,19 @@ def _progress(total: int, initial: int, enabled: bool, desc: str):
     from tqdm import tqdm
 
     disable = not (enabled and sys.stderr.isatty())
-    return tqdm(total=total, initial=initial, desc=desc, unit="gen", disable=disable,
-                dynamic_ncols=True, leave=True)
+    return tqdm(
+        total=total,
+        initial=initial,
+        desc=desc,
+        unit="gen",
+        disable=disable,
+        dynamic_ncols=True,
+        leave=True,
+    )
 
 
 # --- the loop ------------------------------------------------------------------------------
+
 
 def tune(
     controller: str,
@@ -262,16 +300,16 @@ def tune(
     seed: int = 0,
     workers: int = 2,
     optimizer: str = "fpa-ga",
-    out_dir: Union[str, Path] = "runs",
+    out_dir: str | Path = "runs",
     resume: bool = False,
     duration: float = 20.0,
     dt: float = 0.001,
-    dask_address: Optional[str] = None,
+    dask_address: str | None = None,
     early_abandon: bool = True,
     progress: bool = True,
-    optimizer_settings: Optional[dict[str, Any]] = None,
-    callback: Optional[Callable[[dict], None]] = None,
-    command: Optional[str] = None,
+    optimizer_settings: dict[str, Any] | None = None,
+    callback: Callable[[dict], None] | None = None,
+    command: str | None = None,
 ) -> TuneResult:
     """Tune ``controller``'s gains by minimising the ITSE of ``scenario`` (Table 2 defaults).
 
@@ -295,14 +333,26 @@ def tune(
 
     spec = param_spec(controller)
     try:
-        opt = make_optimizer(optimizer, spec.lower, spec.upper, population, seed, iterations,
-                             **(optimizer_settings or {}))
+        opt = make_optimizer(
+            optimizer,
+            spec.lower,
+            spec.upper,
+            population,
+            seed,
+            iterations,
+            **(optimizer_settings or {}),
+        )
     except TypeError as exc:
         raise TuningError(f"optimizer_settings: {exc}") from exc
     settings: dict[str, Any] = {
-        "controller": controller, "scenario": scenario, "optimizer": optimizer,
+        "controller": controller,
+        "scenario": scenario,
+        "optimizer": optimizer,
         "optimizer_settings": json.loads(json.dumps(opt.settings())),
-        "duration": duration, "dt": dt, "seed": seed, "population": population,
+        "duration": duration,
+        "dt": dt,
+        "seed": seed,
+        "population": population,
         "iterations": iterations,
     }
     run_dir = Path(out_dir) / controller
@@ -312,20 +362,30 @@ def tune(
         command = resume_command(settings, None, workers)
 
     history: list[dict] = []
-    counters = {"evaluations": 0, "rk4_steps": 0, "rk4_steps_full": 0, "abandoned": 0,
-                "diverged": 0}
+    counters = {
+        "evaluations": 0,
+        "rk4_steps": 0,
+        "rk4_steps_full": 0,
+        "abandoned": 0,
+        "diverged": 0,
+    }
     wall_before = 0.0
     if resume:
         if not opt.resumable:
-            raise TuningError(f"optimizer {optimizer!r} cannot resume (its state can only be "
-                              f"saved by pickle); rerun it into another --out")
+            raise TuningError(
+                f"optimizer {optimizer!r} cannot resume (its state can only be "
+                f"saved by pickle); rerun it into another --out"
+            )
         if not ckpt.exists():
-            raise TuningError(f"--resume: no checkpoint in {run_dir}; run without --resume "
-                              f"to start")
+            raise TuningError(
+                f"--resume: no checkpoint in {run_dir}; run without --resume to start"
+            )
         doc, arrays = read_checkpoint(run_dir)
         if not doc["resumable"]:
-            raise TuningError(f"{ckpt}: the run used optimizer {doc['settings'].get('optimizer')!r},"
-                              f" which cannot resume; use another --out")
+            raise TuningError(
+                f"{ckpt}: the run used optimizer {doc['settings'].get('optimizer')!r},"
+                f" which cannot resume; use another --out"
+            )
         saved = dict(doc["settings"], generations_done=doc["generation"])
         _check_match(run_dir, saved, settings)
         try:
@@ -334,8 +394,10 @@ def tune(
             raise TuningError(f"{ckpt}: corrupt optimizer state ({exc})") from exc
         history = list(doc["history"])
         if len(history) != opt.generation:
-            raise TuningError(f"{ckpt}: corrupt checkpoint (history has {len(history)} rows, "
-                              f"the state {opt.generation} generations)")
+            raise TuningError(
+                f"{ckpt}: corrupt checkpoint (history has {len(history)} rows, "
+                f"the state {opt.generation} generations)"
+            )
         for k in counters:
             counters[k] = int(doc.get("counters", {}).get(k, 0))
         counters["evaluations"] = int(doc["evaluations"])
@@ -361,17 +423,28 @@ def tune(
             meta, arrays = {}, {}
         else:
             meta, arrays = opt.get_state()
-        write_checkpoint(run_dir, {
-            "format": CHECKPOINT_FORMAT, "version": CHECKPOINT_VERSION, "settings": settings,
-            "resumable": opt.resumable, "generation": opt.generation, "history": history,
-            "evaluations": counters["evaluations"], "counters": counters,
-            "wall_time": wall_before + time.perf_counter() - t0, "optimizer_state": meta,
-            "package_version": __version__,
-        }, arrays)
+        write_checkpoint(
+            run_dir,
+            {
+                "format": CHECKPOINT_FORMAT,
+                "version": CHECKPOINT_VERSION,
+                "settings": settings,
+                "resumable": opt.resumable,
+                "generation": opt.generation,
+                "history": history,
+                "evaluations": counters["evaluations"],
+                "counters": counters,
+                "wall_time": wall_before + time.perf_counter() - t0,
+                "optimizer_state": meta,
+                "package_version": __version__,
+            },
+            arrays,
+        )
 
     try:
-        with Evaluator(controller, scenario, duration, dt, seed, workers=workers,
-                       dask_address=dask_address) as evaluate_batch:
+        with Evaluator(
+            controller, scenario, duration, dt, seed, workers=workers, dask_address=dask_address
+        ) as evaluate_batch:
             try:
                 if not history:
                     checkpoint()
@@ -394,17 +467,23 @@ def tune(
                     counters["abandoned"] += int(np.sum(abandoned))
                     counters["diverged"] += int(np.sum(res.status == "diverged"))
                     counters["rk4_steps_full"] += int(
-                        np.sum(np.where(abandoned, full_steps, res.steps)))
+                        np.sum(np.where(abandoned, full_steps, res.steps))
+                    )
                     session_evals += n
                     pop_cost = opt.population_cost()
-                    row = {"generation": opt.generation - 1,
-                           "evaluations": counters["evaluations"],
-                           "best": float(opt.best_cost), "median": float(np.median(pop_cost))}
+                    row = {
+                        "generation": opt.generation - 1,
+                        "evaluations": counters["evaluations"],
+                        "best": float(opt.best_cost),
+                        "median": float(np.median(pop_cost)),
+                    }
                     history.append(row)
                     checkpoint()
                     elapsed = time.perf_counter() - t0
-                    bar.set_postfix_str(f"best {opt.best_cost:.5g}, "
-                                        f"{session_evals / max(elapsed, 1e-9):.0f} evals/s")
+                    bar.set_postfix_str(
+                        f"best {opt.best_cost:.5g}, "
+                        f"{session_evals / max(elapsed, 1e-9):.0f} evals/s"
+                    )
                     bar.update(1)
                     if callback is not None:
                         callback(dict(row))
@@ -417,46 +496,86 @@ def tune(
         cmd = resume_command(settings, where, workers) + " --resume"
         done = len(history)
         if opt.resumable:
-            msg = (f"interrupted after {max(done - 1, 0)} of {iterations} iterations; the "
-                   f"checkpoint in {run_dir} is valid. Resume with:\n  {cmd}")
+            msg = (
+                f"interrupted after {max(done - 1, 0)} of {iterations} iterations; the "
+                f"checkpoint in {run_dir} is valid. Resume with:\n  {cmd}"
+            )
         else:
-            msg = (f"interrupted; optimizer {optimizer!r} cannot resume, rerun it into "
-                   f"another --out")
+            msg = f"interrupted; optimizer {optimizer!r} cannot resume, rerun it into another --out"
         raise TuningInterrupted(msg, cmd, done) from exc
     bar.close()
     wall = wall_before + time.perf_counter() - t0
 
     best_x, best_cost = np.array(opt.best_x), float(opt.best_cost)
     check = simulate(controller, best_x, scenario, duration, dt, seed)
-    budget = {"population": population, "iterations": iterations,
-              "generations": len(history), "evaluations": counters["evaluations"],
-              "evaluations_rule": "initial population + iterations x population"}
+    budget = {
+        "population": population,
+        "iterations": iterations,
+        "generations": len(history),
+        "evaluations": counters["evaluations"],
+        "evaluations_rule": "initial population + iterations x population",
+    }
     steps_saved = 1.0 - counters["rk4_steps"] / max(counters["rk4_steps_full"], 1)
     metadata = {
-        "controller": controller, "scenario": scenario, "optimizer": optimizer,
-        "optimizer_settings": settings["optimizer_settings"], "seed": seed,
-        "duration": duration, "dt": dt, **budget, "early_abandon": bool(early_abandon),
-        "workers": workers, "executor": "dask" if dask_address else (
-            "serial" if workers == 1 else "process pool"),
-        "best_itse": best_cost, "check": {"itse": check.itse, "status": check.status},
-        "rk4_steps": counters["rk4_steps"], "abandoned_runs": counters["abandoned"],
+        "controller": controller,
+        "scenario": scenario,
+        "optimizer": optimizer,
+        "optimizer_settings": settings["optimizer_settings"],
+        "seed": seed,
+        "duration": duration,
+        "dt": dt,
+        **budget,
+        "early_abandon": bool(early_abandon),
+        "workers": workers,
+        "executor": "dask" if dask_address else ("serial" if workers == 1 else "process pool"),
+        "best_itse": best_cost,
+        "check": {"itse": check.itse, "status": check.status},
+        "rk4_steps": counters["rk4_steps"],
+        "abandoned_runs": counters["abandoned"],
         "diverged_runs": counters["diverged"],
         "rk4_steps_saved_at_most": steps_saved,
-        "wall_time": wall, "evaluations_per_second": counters["evaluations"] / max(wall, 1e-9),
-        "version": __version__, "command": command,
-        "python": sys.version.split()[0], "numpy": np.__version__,
+        "wall_time": wall,
+        "evaluations_per_second": counters["evaluations"] / max(wall, 1e-9),
+        "version": __version__,
+        "command": command,
+        "python": sys.version.split()[0],
+        "numpy": np.__version__,
     }
-    save_gains(run_dir / "gains.json", controller, best_x, itse=best_cost, status=check.status,
-               scenario=scenario, seed=seed, optimizer=optimizer, population=population,
-               iterations=iterations, evaluations=counters["evaluations"], wall_time=wall,
-               duration=duration, dt=dt, version=__version__, command=command)
+    save_gains(
+        run_dir / "gains.json",
+        controller,
+        best_x,
+        itse=best_cost,
+        status=check.status,
+        scenario=scenario,
+        seed=seed,
+        optimizer=optimizer,
+        population=population,
+        iterations=iterations,
+        evaluations=counters["evaluations"],
+        wall_time=wall,
+        duration=duration,
+        dt=dt,
+        version=__version__,
+        command=command,
+    )
     _write_history(run_dir / "history.csv", history)
-    plot_convergence(history, run_dir / "convergence.png",
-                     f"{controller}, {optimizer}, {scenario}: best {best_cost:.4g}")
+    plot_convergence(
+        history,
+        run_dir / "convergence.png",
+        f"{controller}, {optimizer}, {scenario}: best {best_cost:.4g}",
+    )
     _atomic_write_bytes(run_dir / "metadata.json", (json.dumps(metadata, indent=2) + "\n").encode())
-    return TuneResult(controller=controller, scenario=scenario, optimizer=optimizer,
-                      best_gains=best_x, best_itse=best_cost, history=history, out_dir=run_dir,
-                      wall_time=wall)
+    return TuneResult(
+        controller=controller,
+        scenario=scenario,
+        optimizer=optimizer,
+        best_gains=best_x,
+        best_itse=best_cost,
+        history=history,
+        out_dir=run_dir,
+        wall_time=wall,
+    )
 
 
 def tuned_gains(controller: str) -> np.ndarray:
@@ -466,6 +585,8 @@ def tuned_gains(controller: str) -> np.ndarray:
     try:
         text = ref.read_text()
     except (FileNotFoundError, OSError) as exc:
-        raise ValueError(f"no tuned gains are shipped for {controller}; run "
-                         f"'quadbench tune --ctrl {controller}' to make them") from exc
+        raise ValueError(
+            f"no tuned gains are shipped for {controller}; run "
+            f"'quadbench tune --ctrl {controller}' to make them"
+        ) from exc
     return parse_gains(json.loads(text), f"tuned gains for {controller}")[1]

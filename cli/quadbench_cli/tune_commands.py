@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Optional
 
 import click
 
@@ -15,48 +14,133 @@ from pyquad.tuning import tune as run_tune
 
 
 @click.command()
-@click.option("--ctrl", "controller", type=click.Choice(list(pyquad.CONTROLLERS)), required=True,
-              help="Controller to tune.")
-@click.option("--scenario", type=click.Choice(list(pyquad.SCENARIOS)), default="nominal",
-              show_default=True, help="Scenario whose ITSE is minimised.")
-@click.option("--population", type=click.IntRange(min=5), default=80, show_default=True,
-              help="Population size (Table 2).")
-@click.option("--iterations", type=click.IntRange(min=0), default=1000, show_default=True,
-              help="Iterations after the initial population (Table 2).")
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
-              help="Seed of the optimizer (and of the robust scenario's disturbance).")
-@click.option("--workers", type=click.IntRange(min=1), default=2, show_default=True,
-              help="Worker processes (chunks per generation).")
-@click.option("--optimizer", type=click.Choice(list(OPTIMIZERS)), default="fpa-ga",
-              show_default=True, help="The paper's FPA-GA or a baseline.")
-@click.option("--out", "out_dir", type=click.Path(path_type=Path, file_okay=False),
-              default=Path("runs"), show_default=True, help="Output directory (DIR/CTRL/...).")
+@click.option(
+    "--ctrl",
+    "controller",
+    type=click.Choice(list(pyquad.CONTROLLERS)),
+    required=True,
+    help="Controller to tune.",
+)
+@click.option(
+    "--scenario",
+    type=click.Choice(list(pyquad.SCENARIOS)),
+    default="nominal",
+    show_default=True,
+    help="Scenario whose ITSE is minimised.",
+)
+@click.option(
+    "--population",
+    type=click.IntRange(min=5),
+    default=80,
+    show_default=True,
+    help="Population size (Table 2).",
+)
+@click.option(
+    "--iterations",
+    type=click.IntRange(min=0),
+    default=1000,
+    show_default=True,
+    help="Iterations after the initial population (Table 2).",
+)
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    help="Seed of the optimizer (and of the robust scenario's disturbance).",
+)
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1),
+    default=2,
+    show_default=True,
+    help="Worker processes (chunks per generation).",
+)
+@click.option(
+    "--optimizer",
+    type=click.Choice(list(OPTIMIZERS)),
+    default="fpa-ga",
+    show_default=True,
+    help="The paper's FPA-GA or a baseline.",
+)
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(path_type=Path, file_okay=False),
+    default=Path("runs"),
+    show_default=True,
+    help="Output directory (DIR/CTRL/...).",
+)
 @click.option("--resume", is_flag=True, help="Continue the checkpoint in DIR/CTRL.")
-@click.option("--duration", type=float, default=20.0, show_default=True,
-              help="Simulated seconds per evaluation.")
+@click.option(
+    "--duration",
+    type=float,
+    default=20.0,
+    show_default=True,
+    help="Simulated seconds per evaluation.",
+)
 @click.option("--dt", type=float, default=0.001, show_default=True, help="Step, seconds.")
-@click.option("--dask", "dask_address", metavar="ADDRESS", default=None,
-              help="Evaluate on a Dask cluster (scheduler address) instead of local processes.")
-@click.option("--no-early-abandon", "no_early_abandon", is_flag=True,
-              help="Run every trial to the end (same results, more RK4 steps).")
+@click.option(
+    "--dask",
+    "dask_address",
+    metavar="ADDRESS",
+    default=None,
+    help="Evaluate on a Dask cluster (scheduler address) instead of local processes.",
+)
+@click.option(
+    "--no-early-abandon",
+    "no_early_abandon",
+    is_flag=True,
+    help="Run every trial to the end (same results, more RK4 steps).",
+)
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
-def tune(controller: str, scenario: str, population: int, iterations: int, seed: int,
-         workers: int, optimizer: str, out_dir: Path, resume: bool, duration: float, dt: float,
-         dask_address: Optional[str], no_early_abandon: bool, no_progress: bool) -> None:
+def tune(
+    controller: str,
+    scenario: str,
+    population: int,
+    iterations: int,
+    seed: int,
+    workers: int,
+    optimizer: str,
+    out_dir: Path,
+    resume: bool,
+    duration: float,
+    dt: float,
+    dask_address: str | None,
+    no_early_abandon: bool,
+    no_progress: bool,
+) -> None:
     """Tune a controller's gains by minimising ITSE (the paper's FPA-GA by default).
 
     Writes DIR/CTRL/gains.json (for 'quadbench simulate --gains'), history.csv,
     convergence.png, metadata.json and a checkpoint after every generation.
     """
-    settings = {"controller": controller, "scenario": scenario, "optimizer": optimizer,
-                "population": population, "iterations": iterations, "seed": seed,
-                "duration": duration, "dt": dt}
+    settings = {
+        "controller": controller,
+        "scenario": scenario,
+        "optimizer": optimizer,
+        "population": population,
+        "iterations": iterations,
+        "seed": seed,
+        "duration": duration,
+        "dt": dt,
+    }
     try:
         res = run_tune(
-            controller, scenario=scenario, population=population, iterations=iterations,
-            seed=seed, workers=workers, optimizer=optimizer, out_dir=out_dir, resume=resume,
-            duration=duration, dt=dt, dask_address=dask_address,
-            early_abandon=not no_early_abandon, progress=not no_progress,
+            controller,
+            scenario=scenario,
+            population=population,
+            iterations=iterations,
+            seed=seed,
+            workers=workers,
+            optimizer=optimizer,
+            out_dir=out_dir,
+            resume=resume,
+            duration=duration,
+            dt=dt,
+            dask_address=dask_address,
+            early_abandon=not no_early_abandon,
+            progress=not no_progress,
             command=resume_command(settings, None, workers),
         )
     except TuningInterrupted as exc:
@@ -65,7 +149,9 @@ def tune(controller: str, scenario: str, population: int, iterations: int, seed:
     except (TuningError, ValueError) as exc:
         raise click.ClickException(str(exc)) from exc
     meta = res.out_dir / "metadata.json"
-    click.echo(f"{controller} {optimizer} {scenario}: best ITSE {res.best_itse:.6g} after "
-               f"{res.history[-1]['evaluations'] if res.history else 0} evaluations in "
-               f"{res.wall_time:.1f} s")
+    click.echo(
+        f"{controller} {optimizer} {scenario}: best ITSE {res.best_itse:.6g} after "
+        f"{res.history[-1]['evaluations'] if res.history else 0} evaluations in "
+        f"{res.wall_time:.1f} s"
+    )
     click.echo(f"  gains: {res.out_dir / 'gains.json'}  (details: {meta})")

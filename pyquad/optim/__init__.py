@@ -16,8 +16,15 @@ from .random_search import RandomSearch
 OPTIMIZERS: tuple[str, ...] = ("fpa-ga", "fpa", "ga", "cma", "de", "random")
 
 
-def make_optimizer(name: str, lower: np.ndarray, upper: np.ndarray, population: int = 80,
-                   seed: int = 0, iterations: int = 1000, **settings: Any) -> Optimizer:
+def make_optimizer(
+    name: str,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    population: int = 80,
+    seed: int = 0,
+    iterations: int = 1000,
+    **settings: Any,
+) -> Optimizer:
     """An optimizer by name. ``iterations`` matters only to DE (scipy runs its own loop);
     ``settings`` override an optimizer's defaults (e.g. ``switch_probability`` for fpa-ga)."""
     if name == "fpa-ga":
@@ -29,8 +36,9 @@ def make_optimizer(name: str, lower: np.ndarray, upper: np.ndarray, population: 
     if name == "cma":
         return CmaEs(lower, upper, population, seed, **settings)
     if name == "de":
-        return DifferentialEvolution(lower, upper, population, seed, iterations=iterations,
-                                     **settings)
+        return DifferentialEvolution(
+            lower, upper, population, seed, iterations=iterations, **settings
+        )
     if name == "random":
         return RandomSearch(lower, upper, population, seed, **settings)
     raise ValueError(f"optimizer: unknown name {name!r}; allowed: {', '.join(OPTIMIZERS)}")

@@ -9,7 +9,7 @@ the result never depends on how the batch was evaluated.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 
@@ -28,13 +28,15 @@ class Batch:
     """
 
     x: np.ndarray
-    parent_cost: Optional[np.ndarray] = None
+    parent_cost: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.x)
 
     def __repr__(self) -> str:
-        return f"Batch({self.x.shape[0]} x {self.x.shape[1]}, parents={self.parent_cost is not None})"
+        return (
+            f"Batch({self.x.shape[0]} x {self.x.shape[1]}, parents={self.parent_cost is not None})"
+        )
 
 
 class Optimizer:
@@ -47,12 +49,17 @@ class Optimizer:
         lo = np.asarray(lower, dtype=float)
         hi = np.asarray(upper, dtype=float)
         if lo.ndim != 1 or lo.shape != hi.shape or lo.size == 0:
-            raise ValueError(f"bounds: lower and upper must be equal-length vectors, got "
-                             f"{lo.shape} and {hi.shape}")
+            raise ValueError(
+                f"bounds: lower and upper must be equal-length vectors, got "
+                f"{lo.shape} and {hi.shape}"
+            )
         if not np.all(hi > lo):
             raise ValueError("bounds: every upper bound must exceed its lower bound")
-        if isinstance(population, bool) or not isinstance(population, (int, np.integer)) \
-                or population < 5:
+        if (
+            isinstance(population, bool)
+            or not isinstance(population, (int, np.integer))
+            or population < 5
+        ):
             raise ValueError(f"population: {population!r} is not allowed; allowed: an integer >= 5")
         self.lower, self.upper = lo, hi
         self.population = int(population)
@@ -69,7 +76,7 @@ class Optimizer:
         """The optimizer's parameters (JSON-safe); a resumed run must match them."""
         return {}
 
-    def ask(self) -> Optional[Batch]:
+    def ask(self) -> Batch | None:
         """The next generation's trials; None when the optimizer has stopped by itself."""
         raise NotImplementedError
 

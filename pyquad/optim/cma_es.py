@@ -5,7 +5,7 @@ from __future__ import annotations
 import io
 import warnings
 from contextlib import redirect_stdout
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 
@@ -24,8 +24,15 @@ class CmaEs(Optimizer):
     name = "cma"
     resumable = False
 
-    def __init__(self, lower: np.ndarray, upper: np.ndarray, population: int = 80,
-                 seed: int = 0, *, sigma0: float = 0.3) -> None:
+    def __init__(
+        self,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        population: int = 80,
+        seed: int = 0,
+        *,
+        sigma0: float = 0.3,
+    ) -> None:
         super().__init__(lower, upper, population, seed)
         if not 0.0 < float(sigma0) <= 1.0:
             raise ValueError(f"sigma0: {sigma0!r} is not allowed; allowed: 0 < sigma0 <= 1")
@@ -33,8 +40,8 @@ class CmaEs(Optimizer):
         self.rng = np.random.default_rng(self.seed)
         self.restarts = 0
         self._es = self._start(np.full(self.dim, 0.5))
-        self._pending: Optional[list] = None
-        self._last_cost: Optional[np.ndarray] = None
+        self._pending: list | None = None
+        self._last_cost: np.ndarray | None = None
 
     def settings(self) -> dict[str, Any]:
         return {"sigma0": self.sigma0, "space": "unit cube", "restart": "on pycma stop"}

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import queue
 import threading
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 
@@ -28,9 +28,18 @@ class DifferentialEvolution(Optimizer):
     name = "de"
     resumable = False
 
-    def __init__(self, lower: np.ndarray, upper: np.ndarray, population: int = 80,
-                 seed: int = 0, *, iterations: int = 1000, strategy: str = "best1bin",
-                 mutation: tuple[float, float] = (0.5, 1.0), recombination: float = 0.7) -> None:
+    def __init__(
+        self,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        population: int = 80,
+        seed: int = 0,
+        *,
+        iterations: int = 1000,
+        strategy: str = "best1bin",
+        mutation: tuple[float, float] = (0.5, 1.0),
+        recombination: float = 0.7,
+    ) -> None:
         super().__init__(lower, upper, population, seed)
         self.iterations = int(iterations)
         self.strategy = strategy
@@ -38,29 +47,45 @@ class DifferentialEvolution(Optimizer):
         self.recombination = float(recombination)
         self.rng = np.random.default_rng(self.seed)
         self._init = self.lower + (self.upper - self.lower) * self.rng.random(
-            (self.population, self.dim))
+            (self.population, self.dim)
+        )
         self._scipy_seed = int(self.rng.integers(2**31 - 1))
-        self._to_caller: queue.Queue = queue.Queue(maxsize=1)
-        self._to_scipy: queue.Queue = queue.Queue(maxsize=1)
-        self._thread: Optional[threading.Thread] = None
-        self._pending: Optional[np.ndarray] = None
-        self._pop_cost: Optional[np.ndarray] = None
+        self._to_caller: queue.Queue = queue.Queue()
+        self._to_scipy: queue.Queue = queue.Queue()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._pending: np.ndarray | None = None
+        self._pop_cost: np.ndarray | None = None
         self._done = False
 
     def settings(self) -> dict[str, Any]:
-        return {"strategy": self.strategy, "mutation": list(self.mutation),
-                "recombination": self.recombination, "updating": "deferred", "polish": False,
-                "tol": 0.0}
+        return {
+            "strategy": self.strategy,
+            "mutation": list(self.mutation),
+            "recombination": self.recombination,
+            "updating": "deferred",
+            "polish": False,
+            "tol": 0.0,
+        }
 
     def _run(self) -> None:
         from scipy.optimize import differential_evolution
 
         try:
             differential_evolution(
-                _unused, list(zip(self.lower, self.upper)), strategy=self.strategy,
-                maxiter=self.iterations, init=self._init, tol=0.0, atol=0.0,
-                mutation=self.mutation, recombination=self.recombination,
-                rng=self._scipy_seed, polish=False, updating="deferred", workers=self._map,
+                _unused,
+                list(zip(self.lower, self.upper)),
+                strategy=self.strategy,
+                maxiter=self.iterations,
+                init=self._init,
+                tol=0.0,
+                atol=0.0,
+                mutation=self.mutation,
+                recombination=self.recombination,
+                rng=self._scipy_seed,
+                polish=False,
+                updating="deferred",
+                workers=self._map,
             )
         except _Stop:
             return
@@ -70,14 +95,18 @@ class DifferentialEvolution(Optimizer):
         self._to_caller.put(("done", None))
 
     def _map(self, func, iterable) -> list:
+        if self._stop.is_set():
+            raise _Stop
         x = np.array(list(iterable), dtype=float)
         self._to_caller.put(("batch", x))
-        reply = self._to_scipy.get()
-        if reply is None:
-            raise _Stop
-        return list(reply)
+        while True:
+            try:
+                return list(self._to_scipy.get(timeout=0.05))
+            except queue.Empty:
+                if self._stop.is_set():
+                    raise _Stop from None
 
-    def ask(self) -> Optional[Batch]:
+    def ask(self) -> Batch | None:
         if self._pending is not None:
             raise RuntimeError("ask: the previous batch has not been told yet")
         if self._done:
@@ -111,13 +140,9 @@ class DifferentialEvolution(Optimizer):
 
     def close(self) -> None:
         """Stop the scipy thread (safe to call more than once)."""
-        if self._thread is not None and self._thread.is_alive():
-            if self._pending is not None or self._to_scipy.empty():
-                try:
-                    self._to_scipy.put_nowait(None)
-                except queue.Full:
-                    pass
-            self._thread.join(timeout=5.0)
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=10.0)
         self._done = True
 
 

@@ -24,7 +24,7 @@ trial from x_i itself and forces one mutated gene if none was drawn; ``use_ga=Fa
 
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 
@@ -64,7 +64,9 @@ class FpaGa(Optimizer):
         self.crossover = _probability("crossover", crossover)
         self.mutation = _probability("mutation", mutation)
         if not 0.0 < float(levy_lambda) < 2.0:
-            raise ValueError(f"levy_lambda: {levy_lambda!r} is not allowed; allowed: 0 < lambda < 2")
+            raise ValueError(
+                f"levy_lambda: {levy_lambda!r} is not allowed; allowed: 0 < lambda < 2"
+            )
         self.levy_lambda = float(levy_lambda)
         if not float(levy_scale) > 0.0:
             raise ValueError(f"levy_scale: {levy_scale!r} is not allowed; allowed: > 0")
@@ -77,15 +79,18 @@ class FpaGa(Optimizer):
         elif not self.use_ga:
             self.name = "fpa"
         self.rng = np.random.default_rng(self.seed)
-        self.pop: Optional[np.ndarray] = None  # (n, p)
-        self.cost: Optional[np.ndarray] = None  # (n,)
-        self._pending: Optional[np.ndarray] = None
+        self.pop: np.ndarray | None = None  # (n, p)
+        self.cost: np.ndarray | None = None  # (n,)
+        self._pending: np.ndarray | None = None
 
     def settings(self) -> dict[str, Any]:
         s: dict[str, Any] = {"use_fpa": self.use_fpa, "use_ga": self.use_ga}
         if self.use_fpa:
-            s.update(switch_probability=self.switch_probability, levy_lambda=self.levy_lambda,
-                     levy_scale=self.levy_scale)
+            s.update(
+                switch_probability=self.switch_probability,
+                levy_lambda=self.levy_lambda,
+                levy_scale=self.levy_scale,
+            )
         if self.use_ga:
             s.update(crossover=self.crossover, mutation=self.mutation)
         return s
@@ -94,7 +99,9 @@ class FpaGa(Optimizer):
         if self._pending is not None:
             raise RuntimeError("ask: the previous batch has not been told yet")
         if self.pop is None:
-            x = self.lower + (self.upper - self.lower) * self.rng.random((self.population, self.dim))
+            x = self.lower + (self.upper - self.lower) * self.rng.random(
+                (self.population, self.dim)
+            )
             self._pending = x
             return Batch(x)
         x = self._trials()

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 
@@ -15,13 +15,14 @@ class RandomSearch(Optimizer):
 
     name = "random"
 
-    def __init__(self, lower: np.ndarray, upper: np.ndarray, population: int = 80,
-                 seed: int = 0) -> None:
+    def __init__(
+        self, lower: np.ndarray, upper: np.ndarray, population: int = 80, seed: int = 0
+    ) -> None:
         super().__init__(lower, upper, population, seed)
         self.rng = np.random.default_rng(self.seed)
-        self.pop: Optional[np.ndarray] = None
-        self.cost: Optional[np.ndarray] = None
-        self._pending: Optional[np.ndarray] = None
+        self.pop: np.ndarray | None = None
+        self.cost: np.ndarray | None = None
+        self._pending: np.ndarray | None = None
 
     def ask(self) -> Batch:
         if self._pending is not None:
