@@ -16,8 +16,9 @@ int main(int argc, char** argv) {
     const ParamSpec& spec = param_spec(name);
     std::vector<double> gains(spec.size());
     for (std::size_t i = 0; i < gains.size(); ++i)
-      gains[i] = spec.symbols[i % spec.symbols.size()] == "N" ? 100.0
-                 : spec.symbols[i % spec.symbols.size()] == "v" ? 0.1 : 1.0;
+      gains[i] = spec.symbols[i % spec.symbols.size()] == "N"   ? 100.0
+                 : spec.symbols[i % spec.symbols.size()] == "v" ? 0.1
+                                                                : 1.0;
     auto ctrl = make_controller(name, gains);
     simulate(*ctrl, sc, cfg, ref);  // warm-up
     long steps = 0;

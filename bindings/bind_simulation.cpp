@@ -1,13 +1,13 @@
 // simulate, evaluate and integrate_plant. Every input is checked before the GIL
 // is released and anything runs; a bad one raises ValueError naming it.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
 #include <cmath>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
-
-#include <pybind11/numpy.h>
-#include <pybind11/pybind11.h>
-#include <pybind11/stl.h>
 
 #include "controller.hpp"
 #include "cost.hpp"
@@ -80,8 +80,9 @@ py::dict summary_dict(const SimSummary& s) {
 }
 
 std::vector<double> gains_vector(const Array& g, const char* name) {
-  if (g.ndim() != 1) bad(std::string(name) + ": expected a 1-D sequence of numbers, got a " +
-                         std::to_string(g.ndim()) + "-D array");
+  if (g.ndim() != 1)
+    bad(std::string(name) + ": expected a 1-D sequence of numbers, got a " +
+        std::to_string(g.ndim()) + "-D array");
   return std::vector<double>(g.data(), g.data() + g.size());
 }
 
@@ -155,7 +156,8 @@ void bind_simulation(py::module_& m) {
         for (py::ssize_t i = 0; i < k; ++i) {
           const double* row = batch.data() + i * spec.size();
           try {
-            ctrls.push_back(make_controller(controller, std::vector<double>(row, row + spec.size())));
+            ctrls.push_back(
+                make_controller(controller, std::vector<double>(row, row + spec.size())));
           } catch (const std::invalid_argument& e) {
             bad("gains_batch[" + std::to_string(i) + "]: " + e.what());
           }
@@ -218,8 +220,8 @@ void bind_simulation(py::module_& m) {
         if (!disturbance.is_none()) {
           Array d = disturbance.cast<Array>();
           if (d.ndim() != 2 || d.shape(0) != n || d.shape(1) != 3)
-            bad("disturbance: expected an (n x 3) array matching inputs (n = " +
-                std::to_string(n) + ")");
+            bad("disturbance: expected an (n x 3) array matching inputs (n = " + std::to_string(n) +
+                ")");
           dist.assign(d.data(), d.data() + d.size());
         }
         State s0 = Eigen::Map<const State>(state0.data());
@@ -240,23 +242,34 @@ void bind_simulation(py::module_& m) {
       "rotor_speeds_squared",
       [](const Array& U) {
         if (U.ndim() != 1 || U.size() != 4) bad("U: expected 4 values U1..U4");
-        const Eigen::Vector4d w2 = rotor_speeds_squared(QuadParams(), Eigen::Map<const Inputs>(U.data()));
+        const Eigen::Vector4d w2 =
+            rotor_speeds_squared(QuadParams(), Eigen::Map<const Inputs>(U.data()));
         return py::array_t<double>(4, w2.data());
       },
-      py::arg("U"), "Squared rotor speeds (rad^2/s^2, unclipped) that produce U under the + mixing.");
+      py::arg("U"),
+      "Squared rotor speeds (rad^2/s^2, unclipped) that produce U under the + mixing.");
 
-  m.def("stable_itse_bound", [](double duration) {
-    const SimConfig cfg;
-    return stable_itse_bound(duration, cfg.position_error_bound, cfg.outer.tilt_limit,
-                             cfg.yaw_error_bound);
-  }, py::arg("duration") = 20.0,
-     "Upper bound on any non-diverged run's ITSE; a diverged run costs bound (2 - t_end/T).");
+  m.def(
+      "stable_itse_bound",
+      [](double duration) {
+        const SimConfig cfg;
+        return stable_itse_bound(duration, cfg.position_error_bound, cfg.outer.tilt_limit,
+                                 cfg.yaw_error_bound);
+      },
+      py::arg("duration") = 20.0,
+      "Upper bound on any non-diverged run's ITSE; a diverged run costs bound (2 - t_end/T).");
 
   const SimConfig cfg;
   const QuadParams p;
   py::dict params;
-  params["m"] = p.m; params["g"] = p.g; params["Jxx"] = p.Jxx; params["Jyy"] = p.Jyy;
-  params["Jzz"] = p.Jzz; params["l"] = p.l; params["Jr"] = p.Jr; params["kt"] = p.kt;
+  params["m"] = p.m;
+  params["g"] = p.g;
+  params["Jxx"] = p.Jxx;
+  params["Jyy"] = p.Jyy;
+  params["Jzz"] = p.Jzz;
+  params["l"] = p.l;
+  params["Jr"] = p.Jr;
+  params["kt"] = p.kt;
   params["km"] = p.km;
   m.attr("PARAMS") = params;
   m.attr("TILT_LIMIT") = cfg.outer.tilt_limit;

@@ -3,7 +3,8 @@
 namespace quadbench {
 
 const ParamSpec& BscController::Spec() {
-  static const ParamSpec spec = build_spec("bsc", {"a1", "a2", "N"}, {0.0, 0.0, 10.0}, {100.0, 100.0, 100.0});
+  static const ParamSpec spec =
+      build_spec("bsc", {"a1", "a2", "N"}, {0.0, 0.0, 10.0}, {100.0, 100.0, 100.0});
   return spec;
 }
 

@@ -54,8 +54,7 @@ std::unique_ptr<Controller> make_controller(std::string_view controller,
   if (gains.size() != spec.size()) {
     std::ostringstream msg;
     msg << "gains: " << controller << " takes " << spec.size() << " parameters ("
-        << spec.symbols.size() << " per axis: " << join(spec.symbols) << "), got "
-        << gains.size();
+        << spec.symbols.size() << " per axis: " << join(spec.symbols) << "), got " << gains.size();
     throw std::invalid_argument(msg.str());
   }
   for (std::size_t i = 0; i < gains.size(); ++i) {

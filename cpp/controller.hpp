@@ -16,8 +16,7 @@ namespace quadbench {
 
 enum Axis : int { kX = 0, kY, kZ, kPhi, kTheta, kPsi, kAxes };
 
-inline constexpr std::array<const char*, kAxes> kAxisNames = {"x",   "y",     "z",
-                                                              "phi", "theta", "psi"};
+inline constexpr std::array<const char*, kAxes> kAxisNames = {"x", "y", "z", "phi", "theta", "psi"};
 
 struct AxisSignals {
   double e = 0.0;       // reference - measured

@@ -1,8 +1,8 @@
 // All five controllers, for the factory.
 #pragma once
 
-#include "pid.hpp"
 #include "bsc.hpp"
 #include "ibsc.hpp"
-#include "smc.hpp"
 #include "ismc.hpp"
+#include "pid.hpp"
+#include "smc.hpp"

@@ -4,8 +4,7 @@
 
 namespace quadbench {
 
-double stable_itse_bound(double duration, double pos_bound, double tilt_limit,
-                         double yaw_bound) {
+double stable_itse_bound(double duration, double pos_bound, double tilt_limit, double yaw_bound) {
   constexpr double kHalfPi = 1.5707963267948966;
   const double att = kHalfPi + tilt_limit;
   const double e_max = pos_bound * pos_bound + 2.0 * att * att + yaw_bound * yaw_bound;

@@ -15,8 +15,7 @@ inline double itse_term(double t, const std::array<double, 6>& e, double dt) {
 // An upper bound on the ITSE of any run that did not diverge: every counted
 // step has |position error| <= pos_bound, |e_phi|, |e_theta| < pi/2 + tilt_limit
 // and |e_psi| <= yaw_bound, and sum t_k dt <= T^2 / 2.
-double stable_itse_bound(double duration, double pos_bound, double tilt_limit,
-                         double yaw_bound);
+double stable_itse_bound(double duration, double pos_bound, double tilt_limit, double yaw_bound);
 
 // The cost of a run that diverged at t_end: bound (2 - t_end / T), larger than
 // any stable run's ITSE and smaller the longer the run survived.

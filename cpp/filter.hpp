@@ -13,8 +13,7 @@ class FilteredDerivative {
  public:
   FilteredDerivative() = default;
   FilteredDerivative(double corner, double dt)
-      : c1_(2.0 * corner / (2.0 + corner * dt)),
-        c2_((2.0 - corner * dt) / (2.0 + corner * dt)) {}
+      : c1_(2.0 * corner / (2.0 + corner * dt)), c2_((2.0 - corner * dt) / (2.0 + corner * dt)) {}
 
   double update(double u) {
     if (started_) {

@@ -3,7 +3,8 @@
 namespace quadbench {
 
 const ParamSpec& IbscController::Spec() {
-  static const ParamSpec spec = build_spec("ibsc", {"b1", "b2", "lambda", "N"}, {0.0, 0.0, 0.0, 10.0}, {100.0, 100.0, 100.0, 100.0});
+  static const ParamSpec spec = build_spec("ibsc", {"b1", "b2", "lambda", "N"},
+                                           {0.0, 0.0, 0.0, 10.0}, {100.0, 100.0, 100.0, 100.0});
   return spec;
 }
 

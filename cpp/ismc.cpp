@@ -5,7 +5,9 @@
 namespace quadbench {
 
 const ParamSpec& IsmcController::Spec() {
-  static const ParamSpec spec = build_spec("ismc", {"beta", "d1", "d2", "d3", "v", "N"}, {0.0, 0.0, 0.0, 0.0, 0.001, 10.0}, {100.0, 100.0, 100.0, 100.0, 100.0, 100.0});
+  static const ParamSpec spec =
+      build_spec("ismc", {"beta", "d1", "d2", "d3", "v", "N"}, {0.0, 0.0, 0.0, 0.0, 0.001, 10.0},
+                 {100.0, 100.0, 100.0, 100.0, 100.0, 100.0});
   return spec;
 }
 

@@ -6,7 +6,7 @@
 namespace quadbench {
 
 Eigen::Vector4d rotor_speeds_squared(const QuadParams& p, const Inputs& U) {
-  const double S = U[0] / p.kt;         // sum of w_i^2
+  const double S = U[0] / p.kt;          // sum of w_i^2
   const double a = U[1] / (p.l * p.kt);  // w4^2 - w2^2
   const double b = U[2] / (p.l * p.kt);  // w3^2 - w1^2
   const double c = U[3] / p.km;          // (w2^2 + w4^2) - (w1^2 + w3^2)

@@ -1,9 +1,8 @@
 // Rotor mixing of SPEC.md ("+" configuration) and the rotor relative speed Wr.
 #pragma once
 
-#include <limits>
-
 #include <Eigen/Core>
+#include <limits>
 
 #include "params.hpp"
 #include "plant.hpp"

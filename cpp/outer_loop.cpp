@@ -5,8 +5,8 @@
 
 namespace quadbench {
 
-AttitudeCommand attitude_command(double ux, double uy, double uz, double psi_d,
-                                 const QuadParams& p, const OuterLoopConfig& cfg) {
+AttitudeCommand attitude_command(double ux, double uy, double uz, double psi_d, const QuadParams& p,
+                                 const OuterLoopConfig& cfg) {
   AttitudeCommand cmd;
   cmd.lift = std::max(uz + p.g, cfg.thrust_floor);
   const double A = ux / cmd.lift, B = uy / cmd.lift;

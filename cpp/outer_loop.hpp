@@ -20,8 +20,8 @@ struct AttitudeCommand {
 // Eq. 10 and the singularity-free form of Eqs. 8/9 (SPEC.md):
 //   theta_d = atan(A cos psi_d + B sin psi_d),
 //   phi_d   = atan(cos theta_d (A sin psi_d - B cos psi_d)),  A = ux/(uz+g), B = uy/(uz+g).
-AttitudeCommand attitude_command(double ux, double uy, double uz, double psi_d,
-                                 const QuadParams& p, const OuterLoopConfig& cfg);
+AttitudeCommand attitude_command(double ux, double uy, double uz, double psi_d, const QuadParams& p,
+                                 const OuterLoopConfig& cfg);
 
 // Eq. 12: U1 = (uz + g) m / (cos phi cos theta) with the measured phi, theta.
 double total_thrust(double lift, double phi, double theta, double mass);

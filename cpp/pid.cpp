@@ -3,7 +3,8 @@
 namespace quadbench {
 
 const ParamSpec& PidController::Spec() {
-  static const ParamSpec spec = build_spec("pid", {"Kp", "Ki", "Kd", "N"}, {-10.0, -10.0, -10.0, 10.0}, {100.0, 100.0, 100.0, 100.0});
+  static const ParamSpec spec = build_spec(
+      "pid", {"Kp", "Ki", "Kd", "N"}, {-10.0, -10.0, -10.0, 10.0}, {100.0, 100.0, 100.0, 100.0});
   return spec;
 }
 

@@ -1,9 +1,8 @@
 // The plant of SPEC.md: Eq. 1 with its first three lines read as accelerations.
 #pragma once
 
-#include <cmath>
-
 #include <Eigen/Core>
+#include <cmath>
 
 #include "params.hpp"
 
@@ -17,8 +16,8 @@ using Inputs = Eigen::Vector4d;
 // Everything the plant sees over one step, held constant by the zero-order hold.
 struct PlantInput {
   Inputs U = Inputs::Zero();
-  double wr = 0.0;                                    // rotor relative speed, rad/s
-  Eigen::Vector3d dist = Eigen::Vector3d::Zero();     // added to ddx, ddy, ddz (m/s^2)
+  double wr = 0.0;                                 // rotor relative speed, rad/s
+  Eigen::Vector3d dist = Eigen::Vector3d::Zero();  // added to ddx, ddy, ddz (m/s^2)
 };
 
 // Sines and cosines of phi, theta, psi: all the trigonometry the plant needs.
@@ -32,8 +31,8 @@ struct AngleTrig {
 
 // ds/dt for a plant of mass `mass` (which may differ from p.m: mass uncertainty),
 // with the trigonometry of s's angles given.
-inline State plant_derivative(const QuadParams& p, double mass, const State& s,
-                              const AngleTrig& tr, const PlantInput& in) {
+inline State plant_derivative(const QuadParams& p, double mass, const State& s, const AngleTrig& tr,
+                              const PlantInput& in) {
   const double a = in.U[0] / mass;
   const double dphi = s[9], dth = s[10], dpsi = s[11];
 

@@ -49,8 +49,8 @@ inline AngleTrig shifted(const State& s, const AngleTrig& t, const State& k, dou
 // (tr = AngleTrig::of(s)): the stages' angles differ from s's by h k, whose sines
 // follow from the angle-sum identities. Same result as rk4_step on
 // plant_derivative to rounding, at a quarter of the sin/cos calls.
-inline State rk4_plant_step(const QuadParams& p, double mass, const State& s,
-                            const AngleTrig& tr, const PlantInput& in, double dt) {
+inline State rk4_plant_step(const QuadParams& p, double mass, const State& s, const AngleTrig& tr,
+                            const PlantInput& in, double dt) {
   const double h = 0.5 * dt;
   const State k1 = plant_derivative(p, mass, s, tr, in);
   const State k2 = plant_derivative(p, mass, s + h * k1, detail::shifted(s, tr, k1, h), in);

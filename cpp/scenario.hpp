@@ -1,6 +1,7 @@
 // The test scenarios of Sec. 5 and the seeded disturbance of the robust one.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <limits>
 #include <random>
@@ -8,16 +9,14 @@
 #include <string_view>
 #include <vector>
 
-#include <Eigen/Core>
-
 namespace quadbench {
 
 struct Scenario {
   std::string name = "nominal";
-  double plant_mass = 5.2;       // kg; the controllers always assume the nominal 5.2 kg
-  double dist_amplitude = 0.0;   // m/s^2: d = amplitude sin(frequency t) r, r ~ U[0, 1)
-  double dist_frequency = 5.0;   // rad/s
-  std::uint64_t seed = 0;        // seeds the disturbance's r stream
+  double plant_mass = 5.2;      // kg; the controllers always assume the nominal 5.2 kg
+  double dist_amplitude = 0.0;  // m/s^2: d = amplitude sin(frequency t) r, r ~ U[0, 1)
+  double dist_frequency = 5.0;  // rad/s
+  std::uint64_t seed = 0;       // seeds the disturbance's r stream
   // Optional actuator limit (not in the paper): rotor speeds clipped to this, rad/s.
   double max_rotor_speed = std::numeric_limits<double>::infinity();
 };

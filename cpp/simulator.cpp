@@ -37,9 +37,12 @@ const char* divergence(const State& s, double pos_err, double e_psi, const SimCo
 
 const char* status_name(Status s) {
   switch (s) {
-    case Status::kOk: return "ok";
-    case Status::kDiverged: return "diverged";
-    case Status::kAbandoned: return "abandoned";
+    case Status::kOk:
+      return "ok";
+    case Status::kDiverged:
+      return "diverged";
+    case Status::kAbandoned:
+      return "abandoned";
   }
   return "unknown";
 }
@@ -63,8 +66,9 @@ void validate(const SimConfig& cfg) {
     bad("dt", cfg.dt, "allowed: 0 < dt <= 0.01 s");
   const double ratio = cfg.duration / cfg.dt;
   if (std::abs(ratio - std::round(ratio)) > 1e-6 * std::max(1.0, ratio) || ratio < 1.0)
-    bad("dt", cfg.dt, "it must divide duration (" + std::to_string(cfg.duration) +
-                          " s) into a whole number of steps");
+    bad("dt", cfg.dt,
+        "it must divide duration (" + std::to_string(cfg.duration) +
+            " s) into a whole number of steps");
   if (ratio > 1e8) bad("dt", cfg.dt, "duration / dt must be at most 1e8 steps");
   if (std::isnan(cfg.itse_threshold) || cfg.itse_threshold <= 0.0)
     bad("itse_threshold", cfg.itse_threshold, "allowed: a number > 0 (or none)");
@@ -76,8 +80,7 @@ void validate(const SimConfig& cfg) {
     bad("thrust_floor", cfg.outer.thrust_floor, "allowed: a finite number > 0 m/s^2");
   if (!cfg.initial_state.allFinite() || std::abs(cfg.initial_state[3]) >= kHalfPi ||
       std::abs(cfg.initial_state[4]) >= kHalfPi)
-    throw std::invalid_argument(
-        "initial_state: must be finite with |phi|, |theta| < pi/2");
+    throw std::invalid_argument("initial_state: must be finite with |phi|, |theta| < pi/2");
 }
 
 void validate(const Scenario& sc) {
@@ -216,9 +219,8 @@ SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig&
   return out;
 }
 
-std::vector<double> integrate_plant(const State& s0, const std::vector<double>& inputs,
-                                    double dt, double mass,
-                                    const std::vector<double>& disturbance,
+std::vector<double> integrate_plant(const State& s0, const std::vector<double>& inputs, double dt,
+                                    double mass, const std::vector<double>& disturbance,
                                     const QuadParams& p) {
   const std::size_t n = inputs.size() / 4;
   std::vector<double> out;

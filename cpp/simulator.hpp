@@ -20,8 +20,8 @@ struct SimConfig {
   double dt = 0.001;       // s, control and integration step
   // Stop as soon as the running ITSE exceeds this ("abandoned"); inf = never.
   double itse_threshold = std::numeric_limits<double>::infinity();
-  double position_error_bound = 100.0;              // m, Euclidean
-  double yaw_error_bound = 3.141592653589793;       // rad
+  double position_error_bound = 100.0;         // m, Euclidean
+  double yaw_error_bound = 3.141592653589793;  // rad
   OuterLoopConfig outer;
   QuadParams params;
   State initial_state = (State() << 5.0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0).finished();
@@ -42,13 +42,13 @@ struct SimSummary {
 
 // Per control step k (t_k = k dt), row-major, n = steps rows.
 struct Recording {
-  std::vector<double> t;           // n
-  std::vector<double> state;       // n x 12, at t_k
-  std::vector<double> reference;   // n x 4: xd, yd, zd, psi_d
-  std::vector<double> command;     // n x 2: phi_d, theta_d (saturated)
-  std::vector<double> inputs;      // n x 4: U1..U4 as applied to the plant
-  std::vector<double> errors;      // n x 6: e_x, e_y, e_z, e_phi, e_theta, e_psi
-  std::vector<double> rotor;       // n x 4: rotor speeds w1..w4, rad/s
+  std::vector<double> t;          // n
+  std::vector<double> state;      // n x 12, at t_k
+  std::vector<double> reference;  // n x 4: xd, yd, zd, psi_d
+  std::vector<double> command;    // n x 2: phi_d, theta_d (saturated)
+  std::vector<double> inputs;     // n x 4: U1..U4 as applied to the plant
+  std::vector<double> errors;     // n x 6: e_x, e_y, e_z, e_phi, e_theta, e_psi
+  std::vector<double> rotor;      // n x 4: rotor speeds w1..w4, rad/s
   void reserve(long n);
 };
 
@@ -63,9 +63,8 @@ SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig&
 // The plant and RK4 alone, for independent checks: inputs (n x 4, row-major)
 // held over each step, Wr from their mixing, optional disturbance (n x 3 or empty).
 // Returns (n + 1) x 12 states, row-major.
-std::vector<double> integrate_plant(const State& s0, const std::vector<double>& inputs,
-                                    double dt, double mass,
-                                    const std::vector<double>& disturbance,
+std::vector<double> integrate_plant(const State& s0, const std::vector<double>& inputs, double dt,
+                                    double mass, const std::vector<double>& disturbance,
                                     const QuadParams& p = QuadParams());
 
 }  // namespace quadbench

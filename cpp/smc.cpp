@@ -5,7 +5,9 @@
 namespace quadbench {
 
 const ParamSpec& SmcController::Spec() {
-  static const ParamSpec spec = build_spec("smc", {"gamma", "c1", "c2", "v", "N"}, {0.0, 0.0, 0.0, 0.001, 10.0}, {100.0, 100.0, 100.0, 100.0, 100.0});
+  static const ParamSpec spec =
+      build_spec("smc", {"gamma", "c1", "c2", "v", "N"}, {0.0, 0.0, 0.0, 0.001, 10.0},
+                 {100.0, 100.0, 100.0, 100.0, 100.0});
   return spec;
 }
 

@@ -19,31 +19,35 @@ def _timed(fn, repeat: int = 3) -> float:
     return best
 
 
-def run_bench(repeat: int = 20, batch: int = 80, duration: float = 20.0,
-              dt: float = 0.001) -> list[dict]:
+def run_bench(
+    repeat: int = 20, batch: int = 80, duration: float = 20.0, dt: float = 0.001
+) -> list[dict]:
     """Per controller: sims/s and ns per RK4 step of ``repeat`` nominal runs of the
     example gains (best of 3 timings), and the time of one ``evaluate`` of ``batch``
     candidates over ``batch`` single-row ``evaluate`` calls (its batching overhead)."""
     rows = []
     for ctrl in CONTROLLERS:
-        g = example_gains(ctrl)
-        one = g[None, :]
+        one = example_gains(ctrl)[None, :]
         many = np.repeat(one, repeat, axis=0)
-        evaluate(ctrl, one, duration=duration, dt=dt)  # warm-up
-        res = evaluate(ctrl, many, duration=duration, dt=dt)
+        batch_rows = np.repeat(one, batch, axis=0)
+
+        def run(gains: np.ndarray, ctrl: str = ctrl):
+            return evaluate(ctrl, gains, duration=duration, dt=dt)
+
+        run(one)  # warm-up
+        res = run(many)
         steps = int(res.steps.sum())
-        t_many = _timed(lambda: evaluate(ctrl, many, duration=duration, dt=dt))
-        b = np.repeat(one, batch, axis=0)
-        t_batch = _timed(lambda: evaluate(ctrl, b, duration=duration, dt=dt), 2)
-        t_single = _timed(
-            lambda: [evaluate(ctrl, one, duration=duration, dt=dt) for _ in range(batch)], 2
+        t_many = _timed(lambda many=many: run(many))
+        t_batch = _timed(lambda b=batch_rows: run(b), 2)
+        t_single = _timed(lambda one=one: [run(one) for _ in range(batch)], 2)
+        rows.append(
+            {
+                "controller": ctrl,
+                "sims_per_s": repeat / t_many,
+                "ms_per_sim": 1e3 * t_many / repeat,
+                "ns_per_step": 1e9 * t_many / steps,
+                "batch_over_single": t_batch / t_single,
+                "status": str(res.status[0]),
+            }
         )
-        rows.append({
-            "controller": ctrl,
-            "sims_per_s": repeat / t_many,
-            "ms_per_sim": 1e3 * t_many / repeat,
-            "ns_per_step": 1e9 * t_many / steps,
-            "batch_over_single": t_batch / t_single,
-            "status": str(res.status[0]),
-        })
     return rows

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Optional, Union
+from typing import Union
 
 import numpy as np
 
@@ -21,7 +21,18 @@ CONTROLLERS: tuple[str, ...] = tuple(_core.controller_names())
 SCENARIOS: tuple[str, ...] = tuple(_core.SCENARIOS)
 STATUS_NAMES: tuple[str, ...] = ("ok", "diverged", "abandoned")
 STATE_NAMES: tuple[str, ...] = (
-    "x", "y", "z", "phi", "theta", "psi", "dx", "dy", "dz", "dphi", "dtheta", "dpsi",
+    "x",
+    "y",
+    "z",
+    "phi",
+    "theta",
+    "psi",
+    "dx",
+    "dy",
+    "dz",
+    "dphi",
+    "dtheta",
+    "dpsi",
 )
 AXES: tuple[str, ...] = ("x", "y", "z", "phi", "theta", "psi")
 PARAMS: dict[str, float] = dict(_core.PARAMS)
@@ -144,7 +155,7 @@ def gains_vector(controller: str, gains: GainsLike) -> np.ndarray:
     return arr
 
 
-def _optional(value: Optional[float]) -> Optional[float]:
+def _optional(value: float | None) -> float | None:
     return None if value is None else float(value)
 
 
@@ -155,9 +166,9 @@ def simulate(
     duration: float = 20.0,
     dt: float = 0.001,
     seed: int = 0,
-    itse_threshold: Optional[float] = None,
+    itse_threshold: float | None = None,
     *,
-    max_rotor_speed: Optional[float] = None,
+    max_rotor_speed: float | None = None,
 ) -> SimResult:
     """One closed-loop run on the spiral of Eq. 67, recorded at every control step.
 
@@ -170,14 +181,31 @@ def simulate(
     _check_name("scenario", scenario, SCENARIOS)
     g = gains_vector(controller, gains)
     d = _core.simulate(
-        controller, g, scenario, float(duration), float(dt), _seed(seed),
-        _optional(itse_threshold), _optional(max_rotor_speed),
+        controller,
+        g,
+        scenario,
+        float(duration),
+        float(dt),
+        _seed(seed),
+        _optional(itse_threshold),
+        _optional(max_rotor_speed),
     )
     return SimResult(
-        controller=controller, scenario=scenario, itse=d["itse"], cost=d["cost"],
-        status=d["status"], reason=d["reason"], t_end=d["t_end"], t=d["t"],
-        state=d["state"], reference=d["reference"], command=d["command"], U=d["U"],
-        errors=d["errors"], rotor_speeds=d["rotor_speeds"], gains=g,
+        controller=controller,
+        scenario=scenario,
+        itse=d["itse"],
+        cost=d["cost"],
+        status=d["status"],
+        reason=d["reason"],
+        t_end=d["t_end"],
+        t=d["t"],
+        state=d["state"],
+        reference=d["reference"],
+        command=d["command"],
+        U=d["U"],
+        errors=d["errors"],
+        rotor_speeds=d["rotor_speeds"],
+        gains=g,
     )
 
 
@@ -189,14 +217,14 @@ def _seed(seed: int) -> int:
 
 def evaluate(
     controller: str,
-    gains_batch: Union[np.ndarray, Sequence[Sequence[float]]],
+    gains_batch: np.ndarray | Sequence[Sequence[float]],
     scenario: str = "nominal",
     duration: float = 20.0,
     dt: float = 0.001,
     seed: int = 0,
-    thresholds: Optional[Union[np.ndarray, Sequence[float]]] = None,
+    thresholds: np.ndarray | Sequence[float] | None = None,
     *,
-    max_rotor_speed: Optional[float] = None,
+    max_rotor_speed: float | None = None,
 ) -> EvalResult:
     """ITSE and status of every row of a (k x p) batch, in one engine call.
 
@@ -218,12 +246,21 @@ def evaluate(
         except (TypeError, ValueError) as exc:
             raise ValueError(f"thresholds: expected numbers: {exc}") from exc
     d = _core.evaluate(
-        controller, batch, scenario, float(duration), float(dt), _seed(seed), th,
+        controller,
+        batch,
+        scenario,
+        float(duration),
+        float(dt),
+        _seed(seed),
+        th,
         _optional(max_rotor_speed),
     )
     return EvalResult(
-        itse=d["itse"], cost=d["cost"], status=np.asarray(STATUS_NAMES, dtype=object)[d["status"]],
-        t_end=d["t_end"], steps=d["steps"],
+        itse=d["itse"],
+        cost=d["cost"],
+        status=np.asarray(STATUS_NAMES, dtype=object)[d["status"]],
+        t_end=d["t_end"],
+        steps=d["steps"],
     )
 
 
@@ -232,7 +269,7 @@ def integrate_plant(
     inputs: np.ndarray,
     dt: float = 0.001,
     mass: float = 5.2,
-    disturbance: Optional[np.ndarray] = None,
+    disturbance: np.ndarray | None = None,
 ) -> np.ndarray:
     """The plant and RK4 alone: (n x 4) inputs held step by step -> ((n+1) x 12) states.
 

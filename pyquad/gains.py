@@ -72,6 +72,8 @@ def save_gains(path: PathLike, controller: str, gains: GainsLike, **extra: Any) 
 def example_gains(controller: str) -> np.ndarray:
     """Hand-chosen gains shipped with the package that track the spiral stably (nominal)."""
     if controller not in CONTROLLERS:
-        raise ValueError(f"controller: unknown name {controller!r}; allowed: {', '.join(CONTROLLERS)}")
+        raise ValueError(
+            f"controller: unknown name {controller!r}; allowed: {', '.join(CONTROLLERS)}"
+        )
     ref = resources.files("pyquad") / "data" / "example_gains" / f"{controller}.json"
     return parse_gains(json.loads(ref.read_text()), f"example gains for {controller}")[1]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Union
 
 import matplotlib
 
@@ -13,7 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from .engine import SimResult  # noqa: E402
 
 
-def plot_run(res: SimResult, path: Union[str, Path]) -> Path:
+def plot_run(res: SimResult, path: str | Path) -> Path:
     """x, y, z against the reference, the 3-D path, the six errors and U1..U4 of one run."""
     path = Path(path)
     fig = plt.figure(figsize=(12, 9), constrained_layout=True)

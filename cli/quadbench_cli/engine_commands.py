@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Optional
 
 import click
 import numpy as np
@@ -35,7 +34,7 @@ def params(controller: str, as_json: bool) -> None:
         click.echo(f"{n:<14}{lo:>10g}{hi:>10g}")
 
 
-def _load(controller: str, gains_file: Optional[Path]) -> np.ndarray:
+def _load(controller: str, gains_file: Path | None) -> np.ndarray:
     if gains_file is None:
         return pyquad.example_gains(controller)
     try:
@@ -66,19 +65,38 @@ def cost_summary(res: pyquad.SimResult) -> dict:
 @click.command()
 @click.option("--ctrl", "controller", type=CTRL, required=True, help="Controller.")
 @click.option(
-    "--gains", "gains_file", type=click.Path(path_type=Path, dir_okay=False),
+    "--gains",
+    "gains_file",
+    type=click.Path(path_type=Path, dir_okay=False),
     help="Gains JSON file; default: the shipped example gains.",
 )
 @click.option("--scenario", type=SCENARIO, default="nominal", show_default=True)
 @click.option("--duration", type=float, default=20.0, show_default=True, help="Seconds.")
 @click.option("--dt", type=float, default=0.001, show_default=True, help="Step, seconds.")
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
-              help="Disturbance seed (robust scenario).")
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    help="Disturbance seed (robust scenario).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
-@click.option("--plot", "plot_file", type=click.Path(path_type=Path, dir_okay=False),
-              help="Save a figure of the run (PNG, PDF, ...).")
-def simulate(controller: str, gains_file: Optional[Path], scenario: str, duration: float,
-             dt: float, seed: int, as_json: bool, plot_file: Optional[Path]) -> None:
+@click.option(
+    "--plot",
+    "plot_file",
+    type=click.Path(path_type=Path, dir_okay=False),
+    help="Save a figure of the run (PNG, PDF, ...).",
+)
+def simulate(
+    controller: str,
+    gains_file: Path | None,
+    scenario: str,
+    duration: float,
+    dt: float,
+    seed: int,
+    as_json: bool,
+    plot_file: Path | None,
+) -> None:
     """Run one closed-loop simulation on the spiral and report its ITSE."""
     gains = _load(controller, gains_file)
     try:
@@ -86,8 +104,13 @@ def simulate(controller: str, gains_file: Optional[Path], scenario: str, duratio
     except ValueError as exc:
         raise click.UsageError(str(exc)) from exc
     summary = {
-        "controller": controller, "scenario": scenario, "seed": seed,
-        "itse": res.itse, "status": res.status, "reason": res.reason, "t_end": res.t_end,
+        "controller": controller,
+        "scenario": scenario,
+        "seed": seed,
+        "itse": res.itse,
+        "status": res.status,
+        "reason": res.reason,
+        "t_end": res.t_end,
         **cost_summary(res),
     }
     if plot_file is not None:
@@ -104,17 +127,29 @@ def simulate(controller: str, gains_file: Optional[Path], scenario: str, duratio
     click.echo(line)
     if summary.get("U_peak"):
         up = ", ".join(f"{v:.3g}" for v in summary["U_peak"])
-        click.echo(f"      peak |U1..U4| {up}; peak rotor speed {summary['rotor_speed_peak']:.0f}"
-                   f" rad/s; peak tilt {summary['tilt_peak_deg']:.1f} deg")
+        click.echo(
+            f"      peak |U1..U4| {up}; peak rotor speed {summary['rotor_speed_peak']:.0f}"
+            f" rad/s; peak tilt {summary['tilt_peak_deg']:.1f} deg"
+        )
     if plot_file is not None:
         click.echo(f"      plot: {plot_file}")
 
 
 @click.command()
-@click.option("--repeat", type=click.IntRange(min=1), default=20, show_default=True,
-              help="Simulations timed per controller.")
-@click.option("--batch", type=click.IntRange(min=1), default=80, show_default=True,
-              help="Candidates in the evaluate() comparison.")
+@click.option(
+    "--repeat",
+    type=click.IntRange(min=1),
+    default=20,
+    show_default=True,
+    help="Simulations timed per controller.",
+)
+@click.option(
+    "--batch",
+    type=click.IntRange(min=1),
+    default=80,
+    show_default=True,
+    help="Candidates in the evaluate() comparison.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 def bench(repeat: int, batch: int, as_json: bool) -> None:
     """Engine speed on one core: 20 s simulations per second, ns per RK4 step."""
@@ -126,8 +161,12 @@ def bench(repeat: int, batch: int, as_json: bool) -> None:
         return
     click.echo(f"{'ctrl':<6}{'sims/s':>10}{'ms/sim':>9}{'ns/step':>10}{'batch/single':>14}")
     for r in rows:
-        click.echo(f"{r['controller']:<6}{r['sims_per_s']:>10.1f}{r['ms_per_sim']:>9.3f}"
-                   f"{r['ns_per_step']:>10.1f}{r['batch_over_single']:>14.3f}")
-    click.echo("(batch/single: time of one evaluate() of the batch over the same runs one by one)",
-               err=True)
+        click.echo(
+            f"{r['controller']:<6}{r['sims_per_s']:>10.1f}{r['ms_per_sim']:>9.3f}"
+            f"{r['ns_per_step']:>10.1f}{r['batch_over_single']:>14.3f}"
+        )
+    click.echo(
+        "(batch/single: time of one evaluate() of the batch over the same runs one by one)",
+        err=True,
+    )
     sys.stdout.flush()

@@ -1,9 +1,9 @@
 // One suite over all five controllers (Sec. 3), plus the simulator's contract:
 // divergence, early abandon and seeded reproducibility.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "controller.hpp"
 #include "cost.hpp"
@@ -82,7 +82,8 @@ TEST_P(EveryController, HoldsHoverFromHalfMetreOffset) {
 }
 
 TEST_P(EveryController, TracksTheSpiralWithItsExampleGains) {
-  const SimSummary s = simulate(*example(), make_scenario("nominal"), SimConfig(), SpiralReference());
+  const SimSummary s =
+      simulate(*example(), make_scenario("nominal"), SimConfig(), SpiralReference());
   ASSERT_EQ(s.status, Status::kOk) << s.reason;
   EXPECT_TRUE(std::isfinite(s.itse));
   EXPECT_LT(s.itse, 1.0);  // the stated bound for every shipped example
@@ -93,7 +94,8 @@ TEST_P(EveryController, TracksTheSpiralWithItsExampleGains) {
 TEST_P(EveryController, DivergingGainsReportDivergedAndNeverNaN) {
   Recording rec;
   const SimConfig cfg;
-  const SimSummary s = simulate(*unstable(), make_scenario("nominal"), cfg, SpiralReference(), &rec);
+  const SimSummary s =
+      simulate(*unstable(), make_scenario("nominal"), cfg, SpiralReference(), &rec);
   EXPECT_EQ(s.status, Status::kDiverged);
   EXPECT_FALSE(s.reason.empty());
   EXPECT_LT(s.t_end, cfg.duration);
@@ -155,8 +157,8 @@ TEST(Controllers, UnknownNameListsTheAllowedOnes) {
 TEST(Controllers, BscLawIsEquation33) {
   // u = e + dd_ref + a1 de + a2 (de + a1 e), by hand for one axis.
   std::vector<double> g(18, 50.0);
-  g[0] = 2.0;   // x.a1
-  g[1] = 3.0;   // x.a2
+  g[0] = 2.0;  // x.a1
+  g[1] = 3.0;  // x.a2
   const auto c = make_controller("bsc", g);
   const AxisSignals s{0.4, -0.3, 0.0, 1.5};
   EXPECT_NEAR(c->law(kX, s), 0.4 + 1.5 + 2.0 * -0.3 + 3.0 * (-0.3 + 2.0 * 0.4), 1e-15);
@@ -165,7 +167,11 @@ TEST(Controllers, BscLawIsEquation33) {
 TEST(Controllers, IsmcLawIsEquation64WithTanh) {
   std::vector<double> g(36, 50.0);
   const double beta = 2.0, d1 = 0.5, d2 = 0.7, d3 = 3.0, v = 0.2;
-  g[6] = beta; g[7] = d1; g[8] = d2; g[9] = d3; g[10] = v;  // y axis
+  g[6] = beta;
+  g[7] = d1;
+  g[8] = d2;
+  g[9] = d3;
+  g[10] = v;  // y axis
   const auto c = make_controller("ismc", g);
   const AxisSignals s{0.1, 0.2, -0.05, 0.3};
   const double sigma = beta * 0.1 + 0.2 + d1 * -0.05;

@@ -1,8 +1,8 @@
 // The filtered differentiator N s / (s + N) against its analytic responses.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "filter.hpp"
 

@@ -2,24 +2,24 @@
 // shipped example gains read from the package's JSON files.
 #pragma once
 
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
 #include <fstream>
 #include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
-#include <gtest/gtest.h>
-
 #include "controller.hpp"
 
-#define EXPECT_EIGEN_NEAR(a, b, tol)                                                      \
-  do {                                                                                    \
-    const auto& qb_a = (a);                                                               \
-    const auto& qb_b = (b);                                                               \
-    const double qb_d = (qb_a - qb_b).cwiseAbs().maxCoeff();                              \
-    EXPECT_LE(qb_d, (tol)) << "left:  " << qb_a.transpose() << "\nright: "                \
-                           << qb_b.transpose() << "\nmax |difference| " << qb_d;         \
+#define EXPECT_EIGEN_NEAR(a, b, tol)                                                           \
+  do {                                                                                         \
+    const auto& qb_a = (a);                                                                    \
+    const auto& qb_b = (b);                                                                    \
+    const double qb_d = (qb_a - qb_b).cwiseAbs().maxCoeff();                                   \
+    EXPECT_LE(qb_d, (tol)) << "left:  " << qb_a.transpose() << "\nright: " << qb_b.transpose() \
+                           << "\nmax |difference| " << qb_d;                                   \
   } while (0)
 
 namespace quadbench::test {

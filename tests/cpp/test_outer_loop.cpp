@@ -1,8 +1,8 @@
 // The outer loop (Eqs. 10-12): commanded attitude and thrust give back ux, uy, uz.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
-
-#include <gtest/gtest.h>
 
 #include "outer_loop.hpp"
 #include "plant.hpp"

@@ -1,8 +1,8 @@
 // The plant and RK4 against analytic truths.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
-
-#include <gtest/gtest.h>
 
 #include "mixing.hpp"
 #include "plant.hpp"
@@ -80,8 +80,12 @@ TEST(Plant, DerivativeMatchesEquationOneTermByTerm) {
   in.dist << 0.1, -0.2, 0.3;
   const State ds = plant_derivative(p, 5.2, s, in);
   const double ph = 0.1, th = -0.2, ps = 0.3, a = 60.0 / 5.2;
-  EXPECT_NEAR(ds[6], (std::sin(ps) * std::sin(ph) + std::cos(ps) * std::sin(th) * std::cos(ph)) * a + 0.1, 1e-12);
-  EXPECT_NEAR(ds[7], (std::sin(ps) * std::sin(th) * std::cos(ph) - std::cos(ps) * std::sin(ph)) * a - 0.2, 1e-12);
+  EXPECT_NEAR(ds[6],
+              (std::sin(ps) * std::sin(ph) + std::cos(ps) * std::sin(th) * std::cos(ph)) * a + 0.1,
+              1e-12);
+  EXPECT_NEAR(ds[7],
+              (std::sin(ps) * std::sin(th) * std::cos(ph) - std::cos(ps) * std::sin(ph)) * a - 0.2,
+              1e-12);
   EXPECT_NEAR(ds[8], -9.81 + std::cos(th) * std::cos(ph) * a + 0.3, 1e-12);
   EXPECT_NEAR(ds[9], ((p.Jyy - p.Jzz) * -0.8 * 0.9 - p.Jr * 120.0 * -0.8 + 0.01) / p.Jxx, 1e-9);
   EXPECT_NEAR(ds[10], ((p.Jzz - p.Jxx) * 0.7 * 0.9 + p.Jr * 120.0 * 0.7 - 0.02) / p.Jyy, 1e-9);
@@ -123,7 +127,8 @@ TEST(Mixing, RoundTripsThroughRotorSpeeds) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> speed(200.0, 900.0);
   for (int i = 0; i < 100; ++i) {
-    const Eigen::Vector4d w2 = Eigen::Vector4d(speed(rng), speed(rng), speed(rng), speed(rng)).cwiseAbs2();
+    const Eigen::Vector4d w2 =
+        Eigen::Vector4d(speed(rng), speed(rng), speed(rng), speed(rng)).cwiseAbs2();
     const Inputs U = inputs_from_speeds_squared(p, w2);
     EXPECT_EIGEN_NEAR(rotor_speeds_squared(p, U), w2, 1e-6 * w2.maxCoeff());
     const Rotors r = rotors_for(p, U);

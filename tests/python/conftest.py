@@ -7,7 +7,9 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 def pytest_addoption(parser):
     parser.addoption(
-        "--random-cases", type=int, default=20,
+        "--random-cases",
+        type=int,
+        default=20,
         help="size of randomised engine checks (larger for a longer, deeper run)",
     )
 

@@ -11,12 +11,14 @@ L, JR, KT, KM = 0.32, 6e-5, 3.13e-5, 7.5e-7
 
 def rotor_wr(U: np.ndarray) -> float:
     """Wr = -w1 + w2 - w3 + w4 from the + mixing, solved as a linear system."""
-    mix = np.array([
-        [KT, KT, KT, KT],
-        [0.0, -L * KT, 0.0, L * KT],
-        [-L * KT, 0.0, L * KT, 0.0],
-        [-KM, KM, -KM, KM],
-    ])
+    mix = np.array(
+        [
+            [KT, KT, KT, KT],
+            [0.0, -L * KT, 0.0, L * KT],
+            [-L * KT, 0.0, L * KT, 0.0],
+            [-KM, KM, -KM, KM],
+        ]
+    )
     w2 = np.linalg.solve(mix, U)
     w = np.sqrt(np.clip(w2, 0.0, None))
     return -w[0] + w[1] - w[2] + w[3]
@@ -25,12 +27,19 @@ def rotor_wr(U: np.ndarray) -> float:
 def rhs(s: np.ndarray, U: np.ndarray, wr: float, mass: float, dist: np.ndarray) -> np.ndarray:
     x, y, z, ph, th, ps, dx, dy, dz, dph, dth, dps = s
     a = U[0] / mass
-    return np.array([
-        dx, dy, dz, dph, dth, dps,
-        (np.sin(ps) * np.sin(ph) + np.cos(ps) * np.sin(th) * np.cos(ph)) * a + dist[0],
-        (np.sin(ps) * np.sin(th) * np.cos(ph) - np.cos(ps) * np.sin(ph)) * a + dist[1],
-        -G + np.cos(th) * np.cos(ph) * a + dist[2],
-        ((JYY - JZZ) * dth * dps - JR * wr * dth + U[1]) / JXX,
-        ((JZZ - JXX) * dph * dps + JR * wr * dph + U[2]) / JYY,
-        ((JXX - JYY) * dph * dth + U[3]) / JZZ,
-    ])
+    return np.array(
+        [
+            dx,
+            dy,
+            dz,
+            dph,
+            dth,
+            dps,
+            (np.sin(ps) * np.sin(ph) + np.cos(ps) * np.sin(th) * np.cos(ph)) * a + dist[0],
+            (np.sin(ps) * np.sin(th) * np.cos(ph) - np.cos(ps) * np.sin(ph)) * a + dist[1],
+            -G + np.cos(th) * np.cos(ph) * a + dist[2],
+            ((JYY - JZZ) * dth * dps - JR * wr * dth + U[1]) / JXX,
+            ((JZZ - JXX) * dph * dps + JR * wr * dph + U[2]) / JYY,
+            ((JXX - JYY) * dph * dth + U[3]) / JZZ,
+        ]
+    )

@@ -46,8 +46,21 @@ def test_simulate_with_gains_file_robust_and_plot(run, tmp_path):
     gains = tmp_path / "bsc.json"
     pyquad.save_gains(gains, "bsc", pyquad.example_gains("bsc") * 0.9)
     plot = tmp_path / "run.png"
-    r = run("simulate", "--ctrl", "bsc", "--gains", str(gains), "--scenario", "robust",
-            "--seed", "3", "--duration", "2", "--plot", str(plot))
+    r = run(
+        "simulate",
+        "--ctrl",
+        "bsc",
+        "--gains",
+        str(gains),
+        "--scenario",
+        "robust",
+        "--seed",
+        "3",
+        "--duration",
+        "2",
+        "--plot",
+        str(plot),
+    )
     assert r.exit_code == 0, r.output
     assert "ITSE" in r.output and "robust" in r.output
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

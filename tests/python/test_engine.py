@@ -18,8 +18,14 @@ def _held_solve_ivp(s0, U, dt, mass, dist):
     for k in range(len(U)):
         wr = rotor_wr(U[k])
         d = dist[k] if dist is not None else np.zeros(3)
-        sol = solve_ivp(lambda _t, y: rhs(y, U[k], wr, mass, d), (0.0, dt), s,
-                        method="DOP853", rtol=1e-12, atol=1e-13)
+        sol = solve_ivp(
+            lambda _t, y, u=U[k], wr=wr, d=d: rhs(y, u, wr, mass, d),
+            (0.0, dt),
+            s,
+            method="DOP853",
+            rtol=1e-12,
+            atol=1e-13,
+        )
         s = sol.y[:, -1]
         out.append(s)
     return np.array(out)
@@ -45,12 +51,18 @@ def test_integrate_plant_agrees_with_solve_ivp(scenario):
     # the engine matches the tight-tolerance solution to 1e-10.
     sub = 8
     fine = pyquad.integrate_plant(
-        s0, np.repeat(U, sub, axis=0), dt=1e-3 / sub, mass=mass,
+        s0,
+        np.repeat(U, sub, axis=0),
+        dt=1e-3 / sub,
+        mass=mass,
         disturbance=None if dist is None else np.repeat(dist, sub, axis=0),
     )[::sub]
     assert_allclose(fine, truth, rtol=1e-10, atol=1e-10)
     half = pyquad.integrate_plant(
-        s0, np.repeat(U, 2, axis=0), dt=5e-4, mass=mass,
+        s0,
+        np.repeat(U, 2, axis=0),
+        dt=5e-4,
+        mass=mass,
         disturbance=None if dist is None else np.repeat(dist, 2, axis=0),
     )[::2]
     ratio = err / np.abs(half - truth).max()
@@ -169,7 +181,8 @@ def test_param_spec_matches_table_2(random_cases):
         for name, lo, hi in zip(spec.names, spec.lower, spec.upper):
             sym = name.split(".")[1]
             expected = {"N": (10, 100), "v": (0.001, 100)}.get(
-                sym, (-10, 100) if ctrl == "pid" else (0, 100))
+                sym, (-10, 100) if ctrl == "pid" else (0, 100)
+            )
             assert (lo, hi) == expected, name
     # Random in-bounds gain sets never produce NaN: the run ends ok, diverged or abandoned.
     rng = np.random.default_rng(1)
