@@ -22,7 +22,7 @@ import numpy as np
 from . import __version__
 from .engine import CONTROLLERS, SCENARIOS, SimResult, evaluate, simulate
 from .gains import example_gains, load_gains, parse_gains
-from .metrics import TrackingCost, tracking_cost, verdict
+from .metrics import HOVER_ROTOR_SPEED, TrackingCost, tracking_cost, verdict
 
 PathLike = Union[str, Path]
 
@@ -35,6 +35,9 @@ PAPER_TABLE: dict[str, str] = {"nominal": "Table 3", "robust": "Table 4"}
 
 #: Disturbance seeds of the Monte Carlo study: 0..N-1.
 DEFAULT_MC_SEEDS = 20
+#: Rotor-speed limit of reproduce's actuator check (beyond the paper): twice the hover
+#: speed, i.e. a thrust-to-weight ratio of 4, generous for a real heavy multirotor.
+ROTOR_LIMIT_OVER_HOVER = 2.0
 
 
 def paper_verdict(scenario: str, controller: str) -> str:
@@ -291,6 +294,7 @@ class ScenarioResult:
     rows: tuple[RunRow, ...]
     provenance: dict = field(default_factory=dict)
     runs: dict = field(default_factory=dict, compare=False)  # controller -> SimResult
+    max_rotor_speed: Optional[float] = None  # rad/s; None: no actuator limit (the paper's)
 
     @property
     def table_name(self) -> str:
@@ -312,6 +316,7 @@ class ScenarioResult:
         return {
             "kind": "scenario", "table": self.table_name, "scenario": self.scenario,
             "seed": self.seed, "duration": self.duration, "dt": self.dt,
+            "max_rotor_speed": self.max_rotor_speed,
             "ranking": self.ranking(), "rows": [r.as_dict() for r in self.rows],
             "provenance": self.provenance,
         }
@@ -321,7 +326,7 @@ class ScenarioResult:
         return cls(
             scenario=d["scenario"], seed=int(d["seed"]), duration=float(d["duration"]),
             dt=float(d["dt"]), rows=tuple(RunRow.from_dict(r) for r in d["rows"]),
-            provenance=d.get("provenance", {}),
+            provenance=d.get("provenance", {}), max_rotor_speed=d.get("max_rotor_speed"),
         )
 
     def __repr__(self) -> str:
@@ -336,21 +341,28 @@ def run_scenario(
     seed: int = 0,
     duration: float = 20.0,
     dt: float = 0.001,
+    max_rotor_speed: Optional[float] = None,
     command: Optional[str] = None,
 ) -> ScenarioResult:
     """Every controller of ``gains_set`` once in ``scenario``: the rows of Table 3 or 4.
 
-    The recorded runs are kept in ``.runs`` for the figures.
+    ``max_rotor_speed`` (rad/s) clips the rotors - an actuator limit the paper does not
+    have, for checking what its gains do on a real vehicle. The recorded runs are kept in
+    ``.runs`` for the figures.
     """
     if scenario not in SCENARIOS:
         raise ValueError(f"scenario: unknown name {scenario!r}; allowed: {', '.join(SCENARIOS)}")
     rows, runs = [], {}
     for c, entry in gains_set.items():
-        res = simulate(c, entry.gains, scenario, duration, dt, seed)
+        res = simulate(c, entry.gains, scenario, duration, dt, seed,
+                       max_rotor_speed=max_rotor_speed)
         runs[c] = res
         rows.append(_row(res, seed, entry.source))
-    prov = provenance(gains_set, command, scenario=scenario, seed=seed, duration=duration, dt=dt)
-    return ScenarioResult(scenario, int(seed), float(duration), float(dt), tuple(rows), prov, runs)
+    limit = None if max_rotor_speed is None else float(max_rotor_speed)
+    prov = provenance(gains_set, command, scenario=scenario, seed=seed, duration=duration, dt=dt,
+                      max_rotor_speed=limit)
+    return ScenarioResult(scenario, int(seed), float(duration), float(dt), tuple(rows), prov, runs,
+                          limit)
 
 
 def _row(res: SimResult, seed: int, source: str) -> RunRow:
@@ -555,30 +567,39 @@ FIGURE_STEMS = {"nominal": "figure4_nominal", "robust": "figure5_robust",
                 "montecarlo": "montecarlo_boxplot"}
 
 
-def write_scenario(result: ScenarioResult, out_dir: PathLike, *, figures: bool = True) -> list[Path]:
+def write_scenario(result: ScenarioResult, out_dir: PathLike, *, figures: bool = True,
+                   per_controller: bool = True) -> list[Path]:
     """Table (md, csv, tex, json) and, with ``figures``, the overlay and per-controller
     figures (png, pdf) of a scenario result into ``out_dir``."""
     from . import tables
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    stem = STEMS[result.scenario]
+    stem, fstem, rstem = result_stems(result)
     paths = tables.write_table(tables.scenario_table(result), out / stem)
     paths.append(save_json(result, out / f"{stem}.json"))
     if figures and result.runs:
         from . import figures as figs
 
-        paths += figs.overlay_figure(result.runs, out / FIGURE_STEMS[result.scenario],
-                                     title=_figure_title(result))
-        for c, res in result.runs.items():
-            paths += figs.controller_figure(res, out / "runs" / f"{result.scenario}_{c}")
+        paths += figs.overlay_figure(result.runs, out / fstem, title=_figure_title(result))
+        for c, res in (result.runs.items() if per_controller else ()):
+            paths += figs.controller_figure(res, out / "runs" / f"{rstem}_{c}")
     return paths
+
+
+def result_stems(result: ScenarioResult) -> tuple[str, str, str]:
+    """File stems of a scenario result: table, overlay figure, per-controller figures."""
+    suffix = "" if result.max_rotor_speed is None else "_limited"
+    return (STEMS[result.scenario] + suffix, FIGURE_STEMS[result.scenario] + suffix,
+            result.scenario + suffix)
 
 
 def _figure_title(result: ScenarioResult) -> str:
     what = ("nominal plant" if result.scenario == "nominal"
             else f"+20 % mass and random disturbance (seed {result.seed})")
     fig = "Figure 4" if result.scenario == "nominal" else "Figure 5"
+    if result.max_rotor_speed is not None:
+        what += f", rotors limited to {result.max_rotor_speed:.0f} rad/s"
     return f"{fig} - responses with {what}"
 
 
@@ -631,6 +652,7 @@ class ReproduceResult:
     nominal: ScenarioResult
     robust: ScenarioResult
     montecarlo: MonteCarloResult
+    limited: tuple[ScenarioResult, ScenarioResult]
     shipped: Optional[tuple[ScenarioResult, ScenarioResult]]
     report: Path
     wall_time: float
@@ -693,9 +715,16 @@ def reproduce(
     nom = nominal_table(tuned, duration=duration, dt=dt, command=command)
     rob = robustness_table(tuned, duration=duration, dt=dt, command=command)
     mc = monte_carlo(tuned, seeds, duration=duration, dt=dt, command=command)
+    limit = ROTOR_LIMIT_OVER_HOVER * HOVER_ROTOR_SPEED
+    limited = (nominal_table(tuned, duration=duration, dt=dt, max_rotor_speed=limit,
+                             command=command),
+               robustness_table(tuned, duration=duration, dt=dt, max_rotor_speed=limit,
+                                command=command))
     write_scenario(nom, out, figures=figures)
     write_scenario(rob, out, figures=figures)
     write_montecarlo(mc, out, figures=figures)
+    for lim in limited:
+        write_scenario(lim, out, figures=figures, per_controller=False)
     shipped = None
     if all(shipped_gains_available(c) for c in ctrls):
         ship = load_gains_set(None, ctrls)
@@ -706,7 +735,7 @@ def reproduce(
 
     report = write_report(
         out, budget=b, tuning=records, nominal=nom, robust=rob, montecarlo=mc,
-        shipped=shipped, command=command, wall_time=wall, workers=workers, figures=figures,
+        limited=limited, shipped=shipped, command=command, wall_time=wall, workers=workers, figures=figures,
     )
     log(f"report: {report} ({wall:.0f} s)")
-    return ReproduceResult(out, b, tuple(records), nom, rob, mc, shipped, report, wall)
+    return ReproduceResult(out, b, tuple(records), nom, rob, mc, limited, shipped, report, wall)

@@ -11,6 +11,7 @@ from . import __version__
 from .experiments import (
     FIGURE_STEMS,
     STEMS,
+    result_stems,
     Budget,
     MonteCarloResult,
     ScenarioResult,
@@ -26,11 +27,13 @@ def _files(stem: str) -> str:
     return ", ".join(f"[{ext}]({stem}.{ext})" for ext in ("md", "csv", "tex", "json"))
 
 
-def _scenario_section(res: ScenarioResult, figures: bool) -> list[str]:
+def _scenario_section(res: ScenarioResult, figures: bool, level: str = "##") -> list[str]:
     fig = "Figure 4" if res.scenario == "nominal" else "Figure 5"
-    stem = STEMS[res.scenario]
+    stem, fstem, rstem = result_stems(res)
+    limited = res.max_rotor_speed is not None
     out = [
-        f"## {res.table_name}: {res.scenario} scenario",
+        f"{level} {res.table_name}: {res.scenario} scenario"
+        + (f", rotors limited to {res.max_rotor_speed:.0f} rad/s" if limited else ""),
         "",
         to_markdown(scenario_table(res)),
         f"Files: {_files(stem)}.",
@@ -41,17 +44,12 @@ def _scenario_section(res: ScenarioResult, figures: bool) -> list[str]:
         out += ["Unstable runs: " + "; ".join(f"{r.controller.upper()} {r.verdict}"
                                                 for r in unstable) + ".", ""]
     if figures:
-        fstem = FIGURE_STEMS[res.scenario]
-        out += [
-            f"### {fig}",
-            "",
-            f"![{fig}]({fstem}.png)",
-            "",
-            f"[PDF]({fstem}.pdf). Tracking errors and U1..U4 per controller: "
-            + ", ".join(f"[{r.controller.upper()}](runs/{res.scenario}_{r.controller}.png)"
-                        for r in res.rows) + ".",
-            "",
-        ]
+        out += [f"![{fig}]({fstem}.png)", "", f"{fig}: [PNG]({fstem}.png), [PDF]({fstem}.pdf)."]
+        if not limited:
+            out[-1] += " Tracking errors and U1..U4 per controller: " + ", ".join(
+                f"[{r.controller.upper()}](runs/{rstem}_{r.controller}.png)" for r in res.rows
+            ) + "."
+        out.append("")
     return out
 
 
@@ -80,6 +78,7 @@ def write_report(
     nominal: ScenarioResult,
     robust: ScenarioResult,
     montecarlo: MonteCarloResult,
+    limited: Sequence[ScenarioResult] = (),
     shipped: Optional[tuple[ScenarioResult, ScenarioResult]] = None,
     command: Optional[str] = None,
     wall_time: float = float("nan"),
@@ -155,6 +154,18 @@ def write_report(
     ]
     if figures:
         lines += [f"![Monte Carlo box plot]({FIGURE_STEMS['montecarlo']}.png)", ""]
+    if limited:
+        lim = limited[0].max_rotor_speed or float("nan")
+        lines += [
+            "## Beyond the paper: the same gains with a rotor-speed limit",
+            "",
+            f"The paper's model has no actuator limits. Here the rotors are clipped at "
+            f"{lim:.0f} rad/s ({lim / HOVER_ROTOR_SPEED:.1f}x the hover speed, a "
+            f"thrust-to-weight ratio of {(lim / HOVER_ROTOR_SPEED) ** 2:.0f}), the gains unchanged.",
+            "",
+        ]
+        for res in limited:
+            lines += _scenario_section(res, figures, level="###")
     p = out / "report.md"
     p.write_text("\n".join(lines) + "\n")
     return p

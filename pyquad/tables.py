@@ -34,8 +34,15 @@ def _num(v: float, digits: int = 4) -> str:
     return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.{digits}g}"
 
 
+def _eff(v: float) -> str:
+    # Three significant digits, but no exponent for the large thrusts a table may hold.
+    if isinstance(v, float) and math.isfinite(v) and abs(v) >= 1000:
+        return f"{v:.0f}"
+    return _num(v, 3)
+
+
 def _pair(peak: float, rms: float) -> str:
-    return f"{_num(peak, 3)} / {_num(rms, 3)}"
+    return f"{_eff(peak)} / {_eff(rms)}"
 
 
 def scenario_table(result: ScenarioResult) -> Table:
@@ -51,7 +58,7 @@ def scenario_table(result: ScenarioResult) -> Table:
         rows.append((
             r.controller.upper(), r.verdict, r.paper_verdict,
             *(_pair(p, q) for p, q in zip(c.U_peak, c.U_rms)),
-            f"{_num(c.rotor_speed_peak, 4)} ({c.rotor_speed_ratio:.2f}x hover)",
+            f"{_eff(c.rotor_speed_peak)} ({c.rotor_speed_ratio:.2f}x hover)",
             f"{c.thrust_to_weight:.2f}", f"{c.tilt_peak_deg:.1f}",
         ))
         raw.append((
@@ -67,6 +74,9 @@ def scenario_table(result: ScenarioResult) -> Table:
     )
     what = ("nominal plant" if result.scenario == "nominal"
             else f"+20 % mass and random disturbance, seed {result.seed}")
+    if result.max_rotor_speed is not None:
+        what += (f", rotor speeds limited to {result.max_rotor_speed:.0f} rad/s "
+                 f"({result.max_rotor_speed / HOVER_ROTOR_SPEED:.2f}x hover; not in the paper)")
     caption = (f"{result.table_name}: ITSE of the five controllers, {what} "
                f"(T = {result.duration:g} s, dt = {result.dt:g} s)")
     ranking = " < ".join(c.upper() for c in result.ranking())
@@ -75,10 +85,12 @@ def scenario_table(result: ScenarioResult) -> Table:
         f"Paper: {_paper_ranking(result.scenario)}.",
         f"Peak/RMS over the run (to divergence for an unstable run). T/W: peak U1 over the "
         f"hover thrust m g = {HOVER_THRUST:.1f} N; hover rotor speed "
-        f"{HOVER_ROTOR_SPEED:.0f} rad/s. The paper states no actuator limits, so none are applied.",
+        f"{HOVER_ROTOR_SPEED:.0f} rad/s. The paper states no actuator limits, so none are applied; "
+        "a real multirotor of this size has a thrust-to-weight ratio of about 2 to 3.",
     )
     return Table(caption, columns, tuple(rows), csv_columns, tuple(raw), notes,
-                 label=f"tab:{result.scenario}")
+                 label=f"tab:{result.scenario}" + ("" if result.max_rotor_speed is None
+                                                   else "-limited"))
 
 
 def _paper_ranking(scenario: str) -> str:

@@ -71,6 +71,12 @@ def sim_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
+limit_option = click.option(
+    "--max-rotor-speed", type=click.FloatRange(min=0, min_open=True), default=None,
+    help="Clip the rotors at this speed, rad/s (an actuator limit the paper does not have; "
+         "output files get a _limited suffix).")
+
+
 def _gains(gains_dir: Optional[Path], example: bool, controllers: Sequence[str]) -> dict:
     ctrls = tuple(c.lower() for c in controllers) or pyquad.CONTROLLERS
     if example and gains_dir is not None:
@@ -91,13 +97,14 @@ def _print_written(paths: Sequence[Path], out_dir: Path) -> None:
 
 def _scenario_command(ctx: click.Context, scenario: str, gains_dir: Optional[Path],
                       example_gains: bool, controllers: Sequence[str], seed: int,
-                      duration: float, dt: float, out_dir: Path, no_figures: bool) -> None:
+                      duration: float, dt: float, out_dir: Path, no_figures: bool,
+                      max_rotor_speed: Optional[float]) -> None:
     from pyquad import tables
 
     gs = _gains(gains_dir, example_gains, controllers)
     try:
         res = ex.run_scenario(gs, scenario, seed=seed, duration=duration, dt=dt,
-                              command=_command_line(ctx))
+                              max_rotor_speed=max_rotor_speed, command=_command_line(ctx))
     except ValueError as exc:
         raise click.UsageError(str(exc)) from exc
     paths = ex.write_scenario(res, out_dir, figures=not no_figures)
@@ -108,27 +115,29 @@ def _scenario_command(ctx: click.Context, scenario: str, gains_dir: Optional[Pat
 @click.command()
 @gains_options
 @sim_options
+@limit_option
 @click.pass_context
 def nominal(ctx: click.Context, gains_dir: Optional[Path], example_gains: bool,
             controllers: tuple[str, ...], duration: float, dt: float, out_dir: Path,
-            no_figures: bool) -> None:
+            no_figures: bool, max_rotor_speed: Optional[float]) -> None:
     """Table 3 and Figure 4: the nominal plant, our ITSE beside the paper's."""
     _scenario_command(ctx, "nominal", gains_dir, example_gains, controllers, 0, duration, dt,
-                      out_dir, no_figures)
+                      out_dir, no_figures, max_rotor_speed)
 
 
 @click.command()
 @gains_options
 @sim_options
+@limit_option
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
               help="Disturbance seed.")
 @click.pass_context
 def robustness(ctx: click.Context, gains_dir: Optional[Path], example_gains: bool,
                controllers: tuple[str, ...], duration: float, dt: float, out_dir: Path,
-               no_figures: bool, seed: int) -> None:
+               no_figures: bool, max_rotor_speed: Optional[float], seed: int) -> None:
     """Table 4 and Figure 5: +20 % mass and random disturbance, same gains."""
     _scenario_command(ctx, "robust", gains_dir, example_gains, controllers, seed, duration, dt,
-                      out_dir, no_figures)
+                      out_dir, no_figures, max_rotor_speed)
 
 
 @click.command()

@@ -205,6 +205,16 @@ def test_cli_tables_write_all_formats(tmp_path):
     _assert_image(out / "montecarlo_boxplot.png")
 
 
+def test_cli_rotor_speed_limit(tmp_path):
+    r = _run(["robustness", "--example-gains", "--duration", str(SHORT), "--out", str(tmp_path),
+              "--max-rotor-speed", "900", "--no-figures"])
+    assert r.exit_code == 0, r.output
+    got = ex.load_result(tmp_path / "table4_robust_limited.json")
+    assert got.max_rotor_speed == 900.0 and "limited to 900 rad/s" in r.output
+    for row in got.rows:
+        assert row.cost.rotor_speed_peak <= 900.0 * (1 + 1e-12)
+
+
 def test_cli_gains_dir_in_tune_layout(tmp_path):
     for c in pyquad.CONTROLLERS:
         pyquad.save_gains(tmp_path / "g" / c / "gains.json", c, pyquad.example_gains(c), seed=7)
@@ -315,7 +325,9 @@ def test_reproduce_smoke_tiny_budget(tmp_path):
 
     for link in re.findall(r"\]\(([^)]+)\)", report):
         assert (out / link).is_file(), link
-    for stem in ("table3_nominal", "table4_robust", "montecarlo"):
+    assert "rotor-speed limit" in report
+    for stem in ("table3_nominal", "table4_robust", "montecarlo", "table3_nominal_limited",
+                 "table4_robust_limited"):
         assert (out / f"{stem}.md").is_file()
     _assert_image(out / "figure4_nominal.png")
     _assert_image(out / "figure5_robust.pdf")
