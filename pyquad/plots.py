@@ -37,13 +37,14 @@ def plot_run(res: SimResult, path: str | Path) -> Path:
     ax.set_xlabel("t (s)")
     ax.set_ylabel("error")
     ax.legend(fontsize=7, ncol=3)
-    for i, (label, unit) in enumerate((("U1", "N"), ("U2", "N m"), ("U3", "N m"))):
+    panels = (("U1 (N)", (0,)), ("U2 (N m)", (1,)), ("U3, U4 (N m)", (2, 3)))
+    for i, (label, columns) in enumerate(panels):
         ax = fig.add_subplot(grid[i, 2])
-        ax.plot(res.t, res.U[:, i], lw=1)
-        if i == 2:
-            ax.plot(res.t, res.U[:, 3], lw=1, label="U4")
+        for c in columns:
+            ax.plot(res.t, res.U[:, c], lw=1, label=f"U{c + 1}")
+        if len(columns) > 1:
             ax.legend(fontsize=8)
-        ax.set_ylabel(f"{label} ({unit})")
+        ax.set_ylabel(label)
     ax.set_xlabel("t (s)")
     status = res.status if res.status == "ok" else f"{res.status} at {res.t_end:g} s"
     fig.suptitle(f"{res.controller.upper()} - {res.scenario}: ITSE {res.itse:.4g} ({status})")
