@@ -192,3 +192,40 @@ def test_param_spec_matches_table_2(random_cases):
         ev = pyquad.evaluate(ctrl, batch, duration=2.0)
         assert np.isfinite(ev.itse).all() and np.isfinite(ev.cost).all()
         assert set(ev.status) <= {"ok", "diverged"}
+
+
+def test_evaluate_releases_the_gil():
+    # While one thread is inside a long evaluate(), another keeps running Python: the
+    # longest pause it sees is far shorter than the call (with the GIL held it would
+    # be stopped for the whole call).
+    import sys
+    import threading
+    import time
+
+    g = pyquad.example_gains("bsc")
+    batch = np.repeat(g[None, :], 60, axis=0)
+    done = threading.Event()
+    span = {}
+
+    def work():
+        t0 = time.perf_counter()
+        pyquad.evaluate("bsc", batch)
+        span["call"] = time.perf_counter() - t0
+        done.set()
+
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(1e-4)
+    try:
+        worker = threading.Thread(target=work)
+        last = time.perf_counter()
+        worker.start()
+        gap = 0.0
+        while not done.is_set():
+            now = time.perf_counter()
+            gap = max(gap, now - last)
+            last = now
+        worker.join()
+    finally:
+        sys.setswitchinterval(old)
+    assert span["call"] > 0.1
+    assert gap < 0.5 * span["call"], (gap, span["call"])
