@@ -89,8 +89,10 @@ def test_one_and_two_workers_give_identical_results(tmp_path):
 
 
 def test_early_abandon_changes_nothing_but_saves_steps(tmp_path):
-    on = small(tmp_path, "on", early_abandon=True, iterations=6)
-    off = small(tmp_path, "off", early_abandon=False, iterations=6)
+    # Enough generations for stable parents to appear, so that trials can lose to them.
+    kw = {"population": 16, "iterations": 20}
+    on = small(tmp_path, "on", early_abandon=True, **kw)
+    off = small(tmp_path, "off", early_abandon=False, **kw)
     assert_same_run(on, off)
     m_on, m_off = metadata(on), metadata(off)
     assert m_off["abandoned_runs"] == 0
