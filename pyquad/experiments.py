@@ -69,7 +69,7 @@ class Budget:
 #: "paper" is Table 2's; "quick" is sized so that ``reproduce`` finishes in about ten
 #: minutes on two cores (measured; see docs/results.md).
 BUDGETS: dict[str, Budget] = {
-    "quick": Budget("quick", population=40, iterations=150),
+    "quick": Budget("quick", population=40, iterations=400),
     "paper": Budget("paper", population=80, iterations=1000),
 }
 

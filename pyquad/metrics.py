@@ -30,6 +30,7 @@ class TrackingCost:
     tilt_peak_deg: float  # max of |phi| and |theta|
     thrust_to_weight: float  # peak U1 over the nominal hover thrust m g
     rotor_speed_ratio: float  # peak rotor speed over the hover rotor speed
+    negative_thrust_time: float = 0.0  # s during which U needs some rotor's w^2 < 0
 
     def as_dict(self) -> dict:
         d = asdict(self)
@@ -46,6 +47,7 @@ class TrackingCost:
             tilt_peak_deg=float(d["tilt_peak_deg"]),
             thrust_to_weight=float(d["thrust_to_weight"]),
             rotor_speed_ratio=float(d["rotor_speed_ratio"]),
+            negative_thrust_time=float(d.get("negative_thrust_time", 0.0)),
         )
 
     def __repr__(self) -> str:
@@ -53,8 +55,20 @@ class TrackingCost:
         return (
             f"TrackingCost(peak |U| [{up}], peak rotor speed {self.rotor_speed_peak:.0f} rad/s "
             f"({self.rotor_speed_ratio:.2f}x hover), T/W {self.thrust_to_weight:.2f}, "
-            f"tilt {self.tilt_peak_deg:.1f} deg)"
+            f"tilt {self.tilt_peak_deg:.1f} deg, negative rotor thrust for "
+            f"{self.negative_thrust_time:g} s)"
         )
+
+
+def rotor_speeds_squared(U: np.ndarray) -> np.ndarray:
+    """(n x 4) w_i^2 that produce U by the "+" mixing of SPEC (before any clipping)."""
+    kt, km, arm = PARAMS["kt"], PARAMS["km"], PARAMS["l"]
+    a = U[:, 0] / kt
+    b = U[:, 1] / (arm * kt)
+    c = U[:, 2] / (arm * kt)
+    d = U[:, 3] / km
+    even, odd = 0.5 * (a + d), 0.5 * (a - d)  # w2^2 + w4^2, w1^2 + w3^2
+    return np.column_stack((0.5 * (odd - c), 0.5 * (even - b), 0.5 * (odd + c), 0.5 * (even + b)))
 
 
 def tracking_cost(res: SimResult) -> TrackingCost:
@@ -65,7 +79,8 @@ def tracking_cost(res: SimResult) -> TrackingCost:
     """
     if len(res.t) == 0:
         nan4 = (math.nan,) * 4
-        return TrackingCost(nan4, nan4, math.nan, math.nan, math.nan, math.nan)  # type: ignore[arg-type]
+        return TrackingCost(nan4, nan4, math.nan, math.nan, math.nan, math.nan,  # type: ignore[arg-type]
+                            math.nan)
     U = np.asarray(res.U, dtype=float)
     peak = np.max(np.abs(U), axis=0)
     rms = np.sqrt(np.mean(U**2, axis=0))
@@ -77,7 +92,18 @@ def tracking_cost(res: SimResult) -> TrackingCost:
         tilt_peak_deg=float(np.degrees(np.max(np.abs(res.state[:, 3:5])))),
         thrust_to_weight=float(peak[0] / HOVER_THRUST),
         rotor_speed_ratio=w_peak / HOVER_ROTOR_SPEED,
+        negative_thrust_time=_negative_time(res),
     )
+
+
+def _negative_time(res: SimResult) -> float:
+    # Where U asks a rotor for negative thrust, no real (fixed-pitch) rotor delivers it; the
+    # paper's model applies U regardless. A small relative tolerance ignores round-off.
+    w2 = rotor_speeds_squared(np.asarray(res.U, dtype=float))
+    tol = 1e-9 * np.max(np.abs(w2), axis=1, initial=1.0)
+    steps = int(np.sum(np.any(w2 < -tol[:, None], axis=1)))
+    dt = float(res.t[1] - res.t[0]) if len(res.t) > 1 else 0.0
+    return steps * dt
 
 
 def verdict(status: str, itse: float, t_end: float, reason: str, digits: int = 4) -> str:

@@ -55,12 +55,10 @@ def _scenario_section(res: ScenarioResult, figures: bool, level: str = "##") -> 
 
 def _comparison(nom: ScenarioResult, rob: ScenarioResult,
                 shipped: Optional[tuple[ScenarioResult, ScenarioResult]]) -> list[str]:
-    head = "| Controller | Table 3 ours | Table 3 paper | Table 4 ours | Table 4 paper |"
-    cols = 5
+    cols = ["Controller", "Table 3 ours", "Table 3 paper", "Table 4 ours", "Table 4 paper"]
     if shipped:
-        head = head[:-1] + " Table 3 shipped | Table 4 shipped |"
-        cols = 7
-    out = [head, "|---" + "|---:" * (cols - 1) + "|"]
+        cols += ["Table 3 shipped gains", "Table 4 shipped gains"]
+    out = ["| " + " | ".join(cols) + " |", "|---" + "|---:" * (len(cols) - 1) + "|"]
     for r in nom.rows:
         rr = rob.row(r.controller)
         cells = [r.controller.upper(), r.verdict, r.paper_verdict, rr.verdict, rr.paper_verdict]
@@ -99,7 +97,7 @@ def write_report(
         "",
         f"- Package: quadbench {__version__} (Python {platform.python_version()})",
         f"- Command: `{command or 'pyquad.experiments.reproduce()'}`",
-        f"- Tuning budget: {budget.name}, population {budget.population} x "
+        f"- Tuning budget: {budget.name.split(' ')[0]}, population {budget.population} x "
         f"{budget.iterations} iterations per controller, minimising the nominal ITSE "
         f"(Eq. 68); {workers} workers",
         f"- Simulation: RK4, dt = {nominal.dt:g} s, T = {nominal.duration:g} s, spiral of "
@@ -161,7 +159,9 @@ def write_report(
             "",
             f"The paper's model has no actuator limits. Here the rotors are clipped at "
             f"{lim:.0f} rad/s ({lim / HOVER_ROTOR_SPEED:.1f}x the hover speed, a "
-            f"thrust-to-weight ratio of {(lim / HOVER_ROTOR_SPEED) ** 2:.0f}), the gains unchanged.",
+            f"thrust-to-weight ratio of {(lim / HOVER_ROTOR_SPEED) ** 2:.0f}) and U is what the "
+            "clipped rotors produce (so no rotor gives negative thrust either); the gains are "
+            "unchanged.",
             "",
         ]
         for res in limited:

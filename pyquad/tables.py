@@ -50,7 +50,7 @@ def scenario_table(result: ScenarioResult) -> Table:
     columns = (
         "Controller", "ITSE (ours)", "ITSE (paper)", "U1 peak / RMS (N)",
         "U2 peak / RMS (N m)", "U3 peak / RMS (N m)", "U4 peak / RMS (N m)",
-        "Peak rotor speed (rad/s)", "Peak T/W", "Peak tilt (deg)",
+        "Peak rotor speed (rad/s)", "Peak T/W", "Peak tilt (deg)", "Negative rotor thrust (s)",
     )
     rows, raw = [], []
     for r in result.rows:
@@ -59,18 +59,18 @@ def scenario_table(result: ScenarioResult) -> Table:
             r.controller.upper(), r.verdict, r.paper_verdict,
             *(_pair(p, q) for p, q in zip(c.U_peak, c.U_rms)),
             f"{_eff(c.rotor_speed_peak)} ({c.rotor_speed_ratio:.2f}x hover)",
-            f"{c.thrust_to_weight:.2f}", f"{c.tilt_peak_deg:.1f}",
+            f"{c.thrust_to_weight:.2f}", f"{c.tilt_peak_deg:.1f}", f"{c.negative_thrust_time:.3g}",
         ))
         raw.append((
             r.controller, r.scenario, r.seed, r.itse, r.status, r.t_end, r.reason,
             r.paper_verdict, *c.U_peak, *c.U_rms, c.rotor_speed_peak, c.rotor_speed_ratio,
-            c.thrust_to_weight, c.tilt_peak_deg, r.source,
+            c.thrust_to_weight, c.tilt_peak_deg, c.negative_thrust_time, r.source,
         ))
     csv_columns = (
         "controller", "scenario", "seed", "itse", "status", "t_end", "reason", "paper_itse",
         "U1_peak", "U2_peak", "U3_peak", "U4_peak", "U1_rms", "U2_rms", "U3_rms", "U4_rms",
         "rotor_speed_peak", "rotor_speed_over_hover", "thrust_to_weight", "tilt_peak_deg",
-        "gains_source",
+        "negative_thrust_s", "gains_source",
     )
     what = ("nominal plant" if result.scenario == "nominal"
             else f"+20 % mass and random disturbance, seed {result.seed}")
@@ -85,8 +85,13 @@ def scenario_table(result: ScenarioResult) -> Table:
         f"Paper: {_paper_ranking(result.scenario)}.",
         f"Peak/RMS over the run (to divergence for an unstable run). T/W: peak U1 over the "
         f"hover thrust m g = {HOVER_THRUST:.1f} N; hover rotor speed "
-        f"{HOVER_ROTOR_SPEED:.0f} rad/s. The paper states no actuator limits, so none are applied; "
-        "a real multirotor of this size has a thrust-to-weight ratio of about 2 to 3.",
+        f"{HOVER_ROTOR_SPEED:.0f} rad/s. "
+        + ("The paper states no actuator limits, so none are applied; "
+           if result.max_rotor_speed is None else
+           "The rotor-speed limit is ours; the paper's model has none; ")
+        + "a real multirotor of this size has a thrust-to-weight ratio of about 2 to 3. "
+        "Negative rotor thrust: time during which U1..U4 need some rotor's w^2 < 0, which "
+        "a fixed-pitch rotor cannot give; the paper's plant applies U regardless.",
     )
     return Table(caption, columns, tuple(rows), csv_columns, tuple(raw), notes,
                  label=f"tab:{result.scenario}" + ("" if result.max_rotor_speed is None

@@ -63,6 +63,12 @@ def test_tracking_cost_of_a_run():
     assert c.thrust_to_weight == pytest.approx(c.U_peak[0] / HOVER_THRUST)
     assert c.tilt_peak_deg == pytest.approx(np.degrees(np.max(np.abs(res.state[:, 3:5]))))
     assert ex.TrackingCost.from_dict(c.as_dict()) == c
+    from pyquad.metrics import rotor_speeds_squared
+
+    w2 = rotor_speeds_squared(res.U)  # the engine's mixing, inverted independently
+    assert_allclose(np.sqrt(np.clip(w2, 0, None)), res.rotor_speeds, rtol=1e-9, atol=1e-6)
+    assert c.negative_thrust_time == pytest.approx(np.sum(np.any(w2 < 0, axis=1)) * 0.001,
+                                                   abs=0.0015)
 
 
 def test_verdict_text():
@@ -81,7 +87,8 @@ def test_scenario_tables_have_all_controllers_and_both_columns(short_results, wh
     t = tables.scenario_table(res)
     assert [r[0] for r in t.rows] == [c.upper() for c in pyquad.CONTROLLERS]
     md, tex, text_csv = tables.to_markdown(t), tables.to_latex(t), tables.to_csv(t)
-    for needle in ("ITSE (ours)", "ITSE (paper)", "Peak rotor speed", "Peak tilt", "U1 peak / RMS"):
+    for needle in ("ITSE (ours)", "ITSE (paper)", "Peak rotor speed", "Peak tilt", "U1 peak / RMS",
+                   "Peak T/W", "Negative rotor thrust"):
         assert needle in md
         assert tables.latex_escape(needle) in tex
     rows = list(csv.DictReader(io.StringIO(text_csv)))
@@ -282,6 +289,8 @@ def test_shipped_gains_reproduce_the_committed_numbers(tmp_path, command, name):
         assert_allclose(g.t_end, c.t_end, rtol=1e-12)
         assert_allclose(g.cost.U_peak, c.cost.U_peak, rtol=1e-9)
         assert_allclose(g.cost.rotor_speed_peak, c.cost.rotor_speed_peak, rtol=1e-9)
+        assert_allclose(g.cost.tilt_peak_deg, c.cost.tilt_peak_deg, rtol=1e-9)
+        assert_allclose(g.cost.negative_thrust_time, c.cost.negative_thrust_time, atol=1e-12)
     for ctrl in pyquad.CONTROLLERS:
         assert got.provenance["gains"][ctrl]["source"] == ref.provenance["gains"][ctrl]["source"]
 
