@@ -15,7 +15,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable, Optional, Union
+from typing import Any, Callable, Union
 
 import numpy as np
 
@@ -27,7 +27,7 @@ from .metrics import HOVER_ROTOR_SPEED, TrackingCost, tracking_cost, verdict
 PathLike = Union[str, Path]
 
 #: The paper's ITSE, Table 3 (nominal) and Table 4 (robust); None where it reports "unstable".
-PAPER_ITSE: dict[str, dict[str, Optional[float]]] = {
+PAPER_ITSE: dict[str, dict[str, float | None]] = {
     "nominal": {"pid": 0.1564, "bsc": 0.1253, "ibsc": 0.1355, "smc": 0.6579, "ismc": 0.2896},
     "robust": {"pid": None, "bsc": 0.5262, "ibsc": None, "smc": 6.9857, "ismc": None},
 }
@@ -66,16 +66,17 @@ class Budget:
         return f"Budget({self.name!r}, {self.population} x {self.iterations})"
 
 
-#: "paper" is Table 2's; "quick" is sized so that ``reproduce`` finishes in about ten
-#: minutes on two cores (measured; see docs/results.md).
+#: "paper" is Table 2's; "quick" has a fifth of its evaluations: ``reproduce`` took 141 s
+#: with it on two cores and came within 0.5-8 % of the paper-budget ITSE (docs/results.md).
 BUDGETS: dict[str, Budget] = {
     "quick": Budget("quick", population=40, iterations=400),
     "paper": Budget("paper", population=80, iterations=1000),
 }
 
 
-def get_budget(budget: Union[str, Budget], population: Optional[int] = None,
-               iterations: Optional[int] = None) -> Budget:
+def get_budget(
+    budget: str | Budget, population: int | None = None, iterations: int | None = None
+) -> Budget:
     """A named budget, optionally with its population or iterations overridden."""
     if isinstance(budget, str):
         if budget not in BUDGETS:
@@ -120,7 +121,8 @@ def _check_controllers(controllers: Iterable[str]) -> tuple[str, ...]:
     bad = [c for c in out if c not in CONTROLLERS]
     if bad:
         raise ValueError(
-            f"controller: unknown name(s) {', '.join(map(repr, bad))}; allowed: {', '.join(CONTROLLERS)}"
+            f"controller: unknown name(s) {', '.join(map(repr, bad))}; "
+            f"allowed: {', '.join(CONTROLLERS)}"
         )
     if not out:
         raise ValueError("controller: at least one is needed")
@@ -170,7 +172,7 @@ def gains_file_in(gains_dir: PathLike, controller: str) -> Path:
     if not d.exists():
         raise GainsError(f"{d}: gains directory does not exist")
     if not d.is_dir():
-        raise GainsError(f"{d}: is not a directory (expected the --out directory of quadbench tune)")
+        raise GainsError(f"{d}: is not a directory (expected the --out of quadbench tune)")
     candidates = (d / controller / "gains.json", d / f"{controller}.json")
     for p in candidates:
         if p.is_file():
@@ -181,7 +183,7 @@ def gains_file_in(gains_dir: PathLike, controller: str) -> Path:
 
 
 def load_gains_set(
-    gains_dir: Optional[PathLike] = None,
+    gains_dir: PathLike | None = None,
     controllers: Iterable[str] = CONTROLLERS,
     *,
     example: bool = False,
@@ -198,8 +200,12 @@ def load_gains_set(
     out: dict[str, GainsEntry] = {}
     for c in ctrls:
         if example:
-            out[c] = GainsEntry(c, example_gains(c), "example gains (pyquad/data/example_gains)",
-                                {"note": "hand-chosen, not tuned"})
+            out[c] = GainsEntry(
+                c,
+                example_gains(c),
+                "example gains (pyquad/data/example_gains)",
+                {"note": "hand-chosen, not tuned"},
+            )
         elif gains_dir is not None:
             p = gains_file_in(gains_dir, c)
             out[c] = _entry_from_file(p, c, str(p))
@@ -220,7 +226,7 @@ def gains_provenance(gains_set: GainsSet) -> dict[str, dict]:
     }
 
 
-def provenance(gains_set: GainsSet, command: Optional[str] = None, **extra: Any) -> dict:
+def provenance(gains_set: GainsSet, command: str | None = None, **extra: Any) -> dict:
     d: dict[str, Any] = {"package": "quadbench", "version": __version__}
     if command:
         d["command"] = command
@@ -255,7 +261,7 @@ class RunRow:
         return verdict(self.status, self.itse, self.t_end, self.reason)
 
     @property
-    def paper_itse(self) -> Optional[float]:
+    def paper_itse(self) -> float | None:
         return PAPER_ITSE.get(self.scenario, {}).get(self.controller, math.nan)
 
     @property
@@ -264,18 +270,30 @@ class RunRow:
 
     def as_dict(self) -> dict:
         return {
-            "controller": self.controller, "scenario": self.scenario, "seed": self.seed,
-            "itse": self.itse, "status": self.status, "reason": self.reason,
-            "t_end": self.t_end, "verdict": self.verdict, "paper": self.paper_verdict,
-            "cost": self.cost.as_dict(), "source": self.source,
+            "controller": self.controller,
+            "scenario": self.scenario,
+            "seed": self.seed,
+            "itse": self.itse,
+            "status": self.status,
+            "reason": self.reason,
+            "t_end": self.t_end,
+            "verdict": self.verdict,
+            "paper": self.paper_verdict,
+            "cost": self.cost.as_dict(),
+            "source": self.source,
         }
 
     @classmethod
     def from_dict(cls, d: dict) -> RunRow:
         return cls(
-            controller=d["controller"], scenario=d["scenario"], seed=int(d["seed"]),
-            itse=float(d["itse"]), status=d["status"], reason=d["reason"],
-            t_end=float(d["t_end"]), cost=TrackingCost.from_dict(d["cost"]),
+            controller=d["controller"],
+            scenario=d["scenario"],
+            seed=int(d["seed"]),
+            itse=float(d["itse"]),
+            status=d["status"],
+            reason=d["reason"],
+            t_end=float(d["t_end"]),
+            cost=TrackingCost.from_dict(d["cost"]),
             source=d.get("source", ""),
         )
 
@@ -294,7 +312,7 @@ class ScenarioResult:
     rows: tuple[RunRow, ...]
     provenance: dict = field(default_factory=dict)
     runs: dict = field(default_factory=dict, compare=False)  # controller -> SimResult
-    max_rotor_speed: Optional[float] = None  # rad/s; None: no actuator limit (the paper's)
+    max_rotor_speed: float | None = None  # rad/s; None: no actuator limit (the paper's)
 
     @property
     def table_name(self) -> str:
@@ -314,19 +332,28 @@ class ScenarioResult:
 
     def as_dict(self) -> dict:
         return {
-            "kind": "scenario", "table": self.table_name, "scenario": self.scenario,
-            "seed": self.seed, "duration": self.duration, "dt": self.dt,
+            "kind": "scenario",
+            "table": self.table_name,
+            "scenario": self.scenario,
+            "seed": self.seed,
+            "duration": self.duration,
+            "dt": self.dt,
             "max_rotor_speed": self.max_rotor_speed,
-            "ranking": self.ranking(), "rows": [r.as_dict() for r in self.rows],
+            "ranking": self.ranking(),
+            "rows": [r.as_dict() for r in self.rows],
             "provenance": self.provenance,
         }
 
     @classmethod
     def from_dict(cls, d: dict) -> ScenarioResult:
         return cls(
-            scenario=d["scenario"], seed=int(d["seed"]), duration=float(d["duration"]),
-            dt=float(d["dt"]), rows=tuple(RunRow.from_dict(r) for r in d["rows"]),
-            provenance=d.get("provenance", {}), max_rotor_speed=d.get("max_rotor_speed"),
+            scenario=d["scenario"],
+            seed=int(d["seed"]),
+            duration=float(d["duration"]),
+            dt=float(d["dt"]),
+            rows=tuple(RunRow.from_dict(r) for r in d["rows"]),
+            provenance=d.get("provenance", {}),
+            max_rotor_speed=d.get("max_rotor_speed"),
         )
 
     def __repr__(self) -> str:
@@ -341,8 +368,8 @@ def run_scenario(
     seed: int = 0,
     duration: float = 20.0,
     dt: float = 0.001,
-    max_rotor_speed: Optional[float] = None,
-    command: Optional[str] = None,
+    max_rotor_speed: float | None = None,
+    command: str | None = None,
 ) -> ScenarioResult:
     """Every controller of ``gains_set`` once in ``scenario``: the rows of Table 3 or 4.
 
@@ -354,22 +381,37 @@ def run_scenario(
         raise ValueError(f"scenario: unknown name {scenario!r}; allowed: {', '.join(SCENARIOS)}")
     rows, runs = [], {}
     for c, entry in gains_set.items():
-        res = simulate(c, entry.gains, scenario, duration, dt, seed,
-                       max_rotor_speed=max_rotor_speed)
+        res = simulate(
+            c, entry.gains, scenario, duration, dt, seed, max_rotor_speed=max_rotor_speed
+        )
         runs[c] = res
         rows.append(_row(res, seed, entry.source))
     limit = None if max_rotor_speed is None else float(max_rotor_speed)
-    prov = provenance(gains_set, command, scenario=scenario, seed=seed, duration=duration, dt=dt,
-                      max_rotor_speed=limit)
-    return ScenarioResult(scenario, int(seed), float(duration), float(dt), tuple(rows), prov, runs,
-                          limit)
+    prov = provenance(
+        gains_set,
+        command,
+        scenario=scenario,
+        seed=seed,
+        duration=duration,
+        dt=dt,
+        max_rotor_speed=limit,
+    )
+    return ScenarioResult(
+        scenario, int(seed), float(duration), float(dt), tuple(rows), prov, runs, limit
+    )
 
 
 def _row(res: SimResult, seed: int, source: str) -> RunRow:
     return RunRow(
-        controller=res.controller, scenario=res.scenario, seed=int(seed), itse=float(res.itse),
-        status=res.status, reason=res.reason, t_end=float(res.t_end),
-        cost=tracking_cost(res), source=source,
+        controller=res.controller,
+        scenario=res.scenario,
+        seed=int(seed),
+        itse=float(res.itse),
+        status=res.status,
+        reason=res.reason,
+        t_end=float(res.t_end),
+        cost=tracking_cost(res),
+        source=source,
     )
 
 
@@ -425,7 +467,7 @@ class MonteCarloRow:
         return float(np.max(v)) if v.size else math.nan
 
     @property
-    def worst_seed(self) -> Optional[int]:
+    def worst_seed(self) -> int | None:
         ok = [(v, s) for v, s, st in zip(self.itse, self.seeds, self.status) if st == "ok"]
         return max(ok)[1] if ok else None
 
@@ -435,27 +477,41 @@ class MonteCarloRow:
 
     def summary(self) -> dict:
         return {
-            "mean": self.mean, "std": self.std, "worst": self.worst,
-            "worst_seed": self.worst_seed, "unstable_share": self.unstable_share,
-            "n_runs": len(self.seeds), "n_unstable": self.n_unstable,
+            "mean": self.mean,
+            "std": self.std,
+            "worst": self.worst,
+            "worst_seed": self.worst_seed,
+            "unstable_share": self.unstable_share,
+            "n_runs": len(self.seeds),
+            "n_unstable": self.n_unstable,
             "unstable_seeds": self.unstable_seeds,
         }
 
     def as_dict(self) -> dict:
         return {
-            "controller": self.controller, "seeds": list(self.seeds), "itse": list(self.itse),
-            "status": list(self.status), "t_end": list(self.t_end), "summary": self.summary(),
+            "controller": self.controller,
+            "seeds": list(self.seeds),
+            "itse": list(self.itse),
+            "status": list(self.status),
+            "t_end": list(self.t_end),
+            "summary": self.summary(),
         }
 
     @classmethod
     def from_dict(cls, d: dict) -> MonteCarloRow:
-        return cls(d["controller"], tuple(int(s) for s in d["seeds"]),
-                   tuple(float(v) for v in d["itse"]), tuple(d["status"]),
-                   tuple(float(v) for v in d["t_end"]))
+        return cls(
+            d["controller"],
+            tuple(int(s) for s in d["seeds"]),
+            tuple(float(v) for v in d["itse"]),
+            tuple(d["status"]),
+            tuple(float(v) for v in d["t_end"]),
+        )
 
     def __repr__(self) -> str:
-        return (f"MonteCarloRow({self.controller}, {len(self.seeds)} seeds: mean {self.mean:.4g}, "
-                f"worst {self.worst:.4g}, unstable {self.n_unstable})")
+        return (
+            f"MonteCarloRow({self.controller}, {len(self.seeds)} seeds: mean {self.mean:.4g}, "
+            f"worst {self.worst:.4g}, unstable {self.n_unstable})"
+        )
 
 
 @dataclass(frozen=True, repr=False)
@@ -478,21 +534,33 @@ class MonteCarloResult:
 
     def as_dict(self) -> dict:
         return {
-            "kind": "montecarlo", "scenario": self.scenario, "duration": self.duration,
-            "dt": self.dt, "seeds": list(self.seeds), "rows": [r.as_dict() for r in self.rows],
+            "kind": "montecarlo",
+            "scenario": self.scenario,
+            "duration": self.duration,
+            "dt": self.dt,
+            "seeds": list(self.seeds),
+            "rows": [r.as_dict() for r in self.rows],
             "provenance": self.provenance,
         }
 
     @classmethod
     def from_dict(cls, d: dict) -> MonteCarloResult:
-        return cls(d["scenario"], float(d["duration"]), float(d["dt"]),
-                   tuple(MonteCarloRow.from_dict(r) for r in d["rows"]), d.get("provenance", {}))
+        return cls(
+            d["scenario"],
+            float(d["duration"]),
+            float(d["dt"]),
+            tuple(MonteCarloRow.from_dict(r) for r in d["rows"]),
+            d.get("provenance", {}),
+        )
 
     def __repr__(self) -> str:
-        return f"MonteCarloResult({self.scenario}, {len(self.seeds)} seeds, {len(self.rows)} controllers)"
+        return (
+            f"MonteCarloResult({self.scenario}, {len(self.seeds)} seeds, "
+            f"{len(self.rows)} controllers)"
+        )
 
 
-def _seed_list(seeds: Union[int, Sequence[int]]) -> tuple[int, ...]:
+def _seed_list(seeds: int | Sequence[int]) -> tuple[int, ...]:
     if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
         if seeds < 1:
             raise ValueError(f"seeds: {seeds} is not allowed; allowed: an integer >= 1")
@@ -505,12 +573,12 @@ def _seed_list(seeds: Union[int, Sequence[int]]) -> tuple[int, ...]:
 
 def monte_carlo(
     gains_set: GainsSet,
-    seeds: Union[int, Sequence[int]] = DEFAULT_MC_SEEDS,
+    seeds: int | Sequence[int] = DEFAULT_MC_SEEDS,
     *,
     scenario: str = "robust",
     duration: float = 20.0,
     dt: float = 0.001,
-    command: Optional[str] = None,
+    command: str | None = None,
 ) -> MonteCarloResult:
     """The robust scenario over many disturbance seeds (``seeds``: N for 0..N-1, or a list)."""
     seed_list = _seed_list(seeds)
@@ -524,29 +592,30 @@ def monte_carlo(
             status.append(str(r.status[0]))
             t_end.append(float(r.t_end[0]))
         rows.append(MonteCarloRow(c, seed_list, tuple(itse), tuple(status), tuple(t_end)))
-    prov = provenance(gains_set, command, scenario=scenario, seeds=list(seed_list),
-                      duration=duration, dt=dt)
+    prov = provenance(
+        gains_set, command, scenario=scenario, seeds=list(seed_list), duration=duration, dt=dt
+    )
     return MonteCarloResult(scenario, float(duration), float(dt), tuple(rows), prov)
 
 
 # --------------------------------------------------------------------------- saving
 
 
-def save_json(result: Union[ScenarioResult, MonteCarloResult], path: PathLike) -> Path:
+def save_json(result: ScenarioResult | MonteCarloResult, path: PathLike) -> Path:
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     p.write_text(json.dumps(result.as_dict(), indent=2, allow_nan=True) + "\n")
     return p
 
 
-def load_result(path: PathLike) -> Union[ScenarioResult, MonteCarloResult]:
+def load_result(path: PathLike) -> ScenarioResult | MonteCarloResult:
     d = json.loads(Path(path).read_text())
     if d.get("kind") == "montecarlo":
         return MonteCarloResult.from_dict(d)
     return ScenarioResult.from_dict(d)
 
 
-def committed_result(name: str) -> Union[ScenarioResult, MonteCarloResult]:
+def committed_result(name: str) -> ScenarioResult | MonteCarloResult:
     """A reference result committed in the package (``pyquad/data/results``), made by
     ``quadbench nominal``, ``robustness`` or ``montecarlo`` on the shipped tuned gains:
     ``name`` is "nominal", "robust" or "montecarlo"."""
@@ -563,12 +632,16 @@ def committed_result(name: str) -> Union[ScenarioResult, MonteCarloResult]:
 
 #: Output file stems under --out, per experiment.
 STEMS = {"nominal": "table3_nominal", "robust": "table4_robust", "montecarlo": "montecarlo"}
-FIGURE_STEMS = {"nominal": "figure4_nominal", "robust": "figure5_robust",
-                "montecarlo": "montecarlo_boxplot"}
+FIGURE_STEMS = {
+    "nominal": "figure4_nominal",
+    "robust": "figure5_robust",
+    "montecarlo": "montecarlo_boxplot",
+}
 
 
-def write_scenario(result: ScenarioResult, out_dir: PathLike, *, figures: bool = True,
-                   per_controller: bool = True) -> list[Path]:
+def write_scenario(
+    result: ScenarioResult, out_dir: PathLike, *, figures: bool = True, per_controller: bool = True
+) -> list[Path]:
     """Table (md, csv, tex, json) and, with ``figures``, the overlay and per-controller
     figures (png, pdf) of a scenario result into ``out_dir``."""
     from . import tables
@@ -582,7 +655,7 @@ def write_scenario(result: ScenarioResult, out_dir: PathLike, *, figures: bool =
         from . import figures as figs
 
         paths += figs.overlay_figure(result.runs, out / fstem, title=_figure_title(result))
-        for c, res in (result.runs.items() if per_controller else ()):
+        for c, res in result.runs.items() if per_controller else ():
             paths += figs.controller_figure(res, out / "runs" / f"{rstem}_{c}")
     return paths
 
@@ -590,20 +663,28 @@ def write_scenario(result: ScenarioResult, out_dir: PathLike, *, figures: bool =
 def result_stems(result: ScenarioResult) -> tuple[str, str, str]:
     """File stems of a scenario result: table, overlay figure, per-controller figures."""
     suffix = "" if result.max_rotor_speed is None else "_limited"
-    return (STEMS[result.scenario] + suffix, FIGURE_STEMS[result.scenario] + suffix,
-            result.scenario + suffix)
+    return (
+        STEMS[result.scenario] + suffix,
+        FIGURE_STEMS[result.scenario] + suffix,
+        result.scenario + suffix,
+    )
 
 
 def _figure_title(result: ScenarioResult) -> str:
-    what = ("nominal plant" if result.scenario == "nominal"
-            else f"+20 % mass and random disturbance (seed {result.seed})")
+    what = (
+        "nominal plant"
+        if result.scenario == "nominal"
+        else f"+20 % mass and random disturbance (seed {result.seed})"
+    )
     fig = "Figure 4" if result.scenario == "nominal" else "Figure 5"
     if result.max_rotor_speed is not None:
         what += f", rotors limited to {result.max_rotor_speed:.0f} rad/s"
     return f"{fig} - responses with {what}"
 
 
-def write_montecarlo(result: MonteCarloResult, out_dir: PathLike, *, figures: bool = True) -> list[Path]:
+def write_montecarlo(
+    result: MonteCarloResult, out_dir: PathLike, *, figures: bool = True
+) -> list[Path]:
     from . import tables
 
     out = Path(out_dir)
@@ -634,14 +715,23 @@ class TuneRecord:
     gains_file: str
 
     def as_dict(self) -> dict:
-        return {"controller": self.controller, "budget": self.budget.name,
-                "population": self.budget.population, "iterations": self.budget.iterations,
-                "seed": self.seed, "optimizer": self.optimizer, "best_itse": self.best_itse,
-                "wall_time": self.wall_time, "gains_file": self.gains_file}
+        return {
+            "controller": self.controller,
+            "budget": self.budget.name,
+            "population": self.budget.population,
+            "iterations": self.budget.iterations,
+            "seed": self.seed,
+            "optimizer": self.optimizer,
+            "best_itse": self.best_itse,
+            "wall_time": self.wall_time,
+            "gains_file": self.gains_file,
+        }
 
     def __repr__(self) -> str:
-        return (f"TuneRecord({self.controller}, {self.budget!r}, ITSE {self.best_itse:.4g}, "
-                f"{self.wall_time:.1f} s)")
+        return (
+            f"TuneRecord({self.controller}, {self.budget!r}, ITSE {self.best_itse:.4g}, "
+            f"{self.wall_time:.1f} s)"
+        )
 
 
 @dataclass(frozen=True, repr=False)
@@ -653,30 +743,32 @@ class ReproduceResult:
     robust: ScenarioResult
     montecarlo: MonteCarloResult
     limited: tuple[ScenarioResult, ScenarioResult]
-    shipped: Optional[tuple[ScenarioResult, ScenarioResult]]
+    shipped: tuple[ScenarioResult, ScenarioResult] | None
     report: Path
     wall_time: float
 
     def __repr__(self) -> str:
-        return (f"ReproduceResult({self.budget!r}, {len(self.tuning)} controllers, "
-                f"{self.wall_time:.0f} s, report {self.report})")
+        return (
+            f"ReproduceResult({self.budget!r}, {len(self.tuning)} controllers, "
+            f"{self.wall_time:.0f} s, report {self.report})"
+        )
 
 
 def reproduce(
-    budget: Union[str, Budget] = "quick",
+    budget: str | Budget = "quick",
     out_dir: PathLike = "reproduce",
     *,
     controllers: Iterable[str] = CONTROLLERS,
     seed: int = 0,
     workers: int = 2,
-    seeds: Union[int, Sequence[int]] = DEFAULT_MC_SEEDS,
+    seeds: int | Sequence[int] = DEFAULT_MC_SEEDS,
     duration: float = 20.0,
     dt: float = 0.001,
     optimizer: str = "fpa-ga",
     resume: bool = False,
     figures: bool = True,
     progress: bool = True,
-    command: Optional[str] = None,
+    command: str | None = None,
     log: Callable[[str], None] = print,
 ) -> ReproduceResult:
     """Tune every controller (nominal ITSE, Sec. 4), run Table 3, Table 4 and the Monte Carlo
@@ -698,28 +790,54 @@ def reproduce(
     for c in ctrls:
         log(f"tuning {c}: {b.population} x {b.iterations}, seed {seed}, {workers} workers")
         tr = tuning.tune(
-            c, scenario="nominal", population=b.population, iterations=b.iterations,
-            seed=seed, workers=workers, optimizer=optimizer, out_dir=str(out / "tuning"),
-            resume=resume, duration=duration, dt=dt, progress=progress,
+            c,
+            scenario="nominal",
+            population=b.population,
+            iterations=b.iterations,
+            seed=seed,
+            workers=workers,
+            optimizer=optimizer,
+            out_dir=str(out / "tuning"),
+            resume=resume,
+            duration=duration,
+            dt=dt,
+            progress=progress,
         )
         gfile = gains_file_in(out / "tuning", c)
-        records.append(TuneRecord(c, b, seed, optimizer, float(tr.best_itse),
-                                  float(tr.wall_time), gfile.relative_to(out).as_posix()))
+        records.append(
+            TuneRecord(
+                c,
+                b,
+                seed,
+                optimizer,
+                float(tr.best_itse),
+                float(tr.wall_time),
+                gfile.relative_to(out).as_posix(),
+            )
+        )
         log(f"tuned {c}: ITSE {tr.best_itse:.6g} in {tr.wall_time:.1f} s")
     tuned = load_gains_set(out / "tuning", ctrls)
     # Sources relative to the report, so the report does not depend on where it was run.
-    tuned = {c: GainsEntry(c, e.gains, Path(e.source).relative_to(out).as_posix()
-                           if Path(e.source).is_relative_to(out) else e.source, e.provenance)
-             for c, e in tuned.items()}
+    tuned = {
+        c: GainsEntry(
+            c,
+            e.gains,
+            Path(e.source).relative_to(out).as_posix()
+            if Path(e.source).is_relative_to(out)
+            else e.source,
+            e.provenance,
+        )
+        for c, e in tuned.items()
+    }
     log("running Table 3 (nominal), Table 4 (robust) and the Monte Carlo study")
     nom = nominal_table(tuned, duration=duration, dt=dt, command=command)
     rob = robustness_table(tuned, duration=duration, dt=dt, command=command)
     mc = monte_carlo(tuned, seeds, duration=duration, dt=dt, command=command)
     limit = ROTOR_LIMIT_OVER_HOVER * HOVER_ROTOR_SPEED
-    limited = (nominal_table(tuned, duration=duration, dt=dt, max_rotor_speed=limit,
-                             command=command),
-               robustness_table(tuned, duration=duration, dt=dt, max_rotor_speed=limit,
-                                command=command))
+    limited = (
+        nominal_table(tuned, duration=duration, dt=dt, max_rotor_speed=limit, command=command),
+        robustness_table(tuned, duration=duration, dt=dt, max_rotor_speed=limit, command=command),
+    )
     write_scenario(nom, out, figures=figures)
     write_scenario(rob, out, figures=figures)
     write_montecarlo(mc, out, figures=figures)
@@ -728,14 +846,26 @@ def reproduce(
     shipped = None
     if all(shipped_gains_available(c) for c in ctrls):
         ship = load_gains_set(None, ctrls)
-        shipped = (nominal_table(ship, duration=duration, dt=dt),
-                   robustness_table(ship, duration=duration, dt=dt))
+        shipped = (
+            nominal_table(ship, duration=duration, dt=dt),
+            robustness_table(ship, duration=duration, dt=dt),
+        )
     wall = time.perf_counter() - t0
     from .report import write_report
 
     report = write_report(
-        out, budget=b, tuning=records, nominal=nom, robust=rob, montecarlo=mc,
-        limited=limited, shipped=shipped, command=command, wall_time=wall, workers=workers, figures=figures,
+        out,
+        budget=b,
+        tuning=records,
+        nominal=nom,
+        robust=rob,
+        montecarlo=mc,
+        limited=limited,
+        shipped=shipped,
+        command=command,
+        wall_time=wall,
+        workers=workers,
+        figures=figures,
     )
     log(f"report: {report} ({wall:.0f} s)")
     return ReproduceResult(out, b, tuple(records), nom, rob, mc, limited, shipped, report, wall)

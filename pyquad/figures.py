@@ -42,8 +42,11 @@ def _save(fig: plt.Figure, stem: PathLike, dpi: int = 120) -> list[Path]:
 
 def _label(res: SimResult) -> str:
     v = verdict(res.status, res.itse, res.t_end, res.reason)
-    return f"{res.controller.upper()} (ITSE {v})" if res.status == "ok" else \
-        f"{res.controller.upper()} ({v})"
+    return (
+        f"{res.controller.upper()} (ITSE {v})"
+        if res.status == "ok"
+        else f"{res.controller.upper()} ({v})"
+    )
 
 
 def _limits(ref: np.ndarray, stable: list[np.ndarray]) -> tuple[float, float]:
@@ -124,8 +127,10 @@ def controller_figure(res: SimResult, stem: PathLike) -> list[Path]:
         ax.set_ylabel(f"U{i + 1} ({units[i]})")
         ax.grid(alpha=0.3)
     ax.set_xlabel("t (s)")
-    fig.suptitle(f"{res.controller.upper()}, {res.scenario}: tracking errors and control inputs "
-                 f"- {_label(res)}")
+    fig.suptitle(
+        f"{res.controller.upper()}, {res.scenario}: tracking errors and control inputs "
+        f"- {_label(res)}"
+    )
     return _save(fig, stem, dpi=100)
 
 
@@ -138,8 +143,13 @@ def boxplot_figure(result: MonteCarloResult, stem: PathLike) -> list[Path]:
     pos = np.arange(1, len(names) + 1)
     nonempty = [(p, d) for p, d in zip(pos, data) if d.size]
     if nonempty:
-        bp = ax.boxplot([d for _, d in nonempty], positions=[p for p, _ in nonempty],
-                        widths=0.55, patch_artist=True, showfliers=True)
+        bp = ax.boxplot(
+            [d for _, d in nonempty],
+            positions=[p for p, _ in nonempty],
+            widths=0.55,
+            patch_artist=True,
+            showfliers=True,
+        )
         for patch, (p, _) in zip(bp["boxes"], nonempty):
             patch.set_facecolor(COLORS.get(names[p - 1], "lightgray"))
             patch.set_alpha(0.45)
@@ -154,11 +164,20 @@ def boxplot_figure(result: MonteCarloResult, stem: PathLike) -> list[Path]:
     ax.set_xticklabels([c.upper() for c in names])
     ymax = ax.get_ylim()[1]
     for p, r in zip(pos, result.rows):
-        ax.text(p, ymax, f"unstable {r.n_unstable}/{len(r.seeds)}", ha="center", va="bottom",
-                fontsize=8, color="firebrick" if r.n_unstable else "dimgray")
+        ax.text(
+            p,
+            ymax,
+            f"unstable {r.n_unstable}/{len(r.seeds)}",
+            ha="center",
+            va="bottom",
+            fontsize=8,
+            color="firebrick" if r.n_unstable else "dimgray",
+        )
     ax.set_ylabel("ITSE (stable runs)")
-    ax.set_title(f"Monte Carlo: {result.scenario} scenario over {len(result.seeds)} disturbance "
-                 "seeds", pad=18)
+    ax.set_title(
+        f"Monte Carlo: {result.scenario} scenario over {len(result.seeds)} disturbance seeds",
+        pad=18,
+    )
     ax.grid(alpha=0.3, axis="y", which="both")
     if not paper_label:
         ax.legend(loc="lower right", fontsize=8)

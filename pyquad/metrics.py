@@ -79,8 +79,15 @@ def tracking_cost(res: SimResult) -> TrackingCost:
     """
     if len(res.t) == 0:
         nan4 = (math.nan,) * 4
-        return TrackingCost(nan4, nan4, math.nan, math.nan, math.nan, math.nan,  # type: ignore[arg-type]
-                            math.nan)
+        return TrackingCost(
+            nan4,
+            nan4,
+            math.nan,
+            math.nan,
+            math.nan,
+            math.nan,  # type: ignore[arg-type]
+            math.nan,
+        )
     U = np.asarray(res.U, dtype=float)
     peak = np.max(np.abs(U), axis=0)
     rms = np.sqrt(np.mean(U**2, axis=0))
@@ -109,7 +116,8 @@ def _negative_time(res: SimResult) -> float:
 def verdict(status: str, itse: float, t_end: float, reason: str, digits: int = 4) -> str:
     """ITSE as a table reads it: the number, or "unstable (t = 3.2 s, |phi| reached pi/2)"."""
     if status == "diverged":
-        return f"unstable (t = {t_end:.3g} s, {reason})" if reason else f"unstable (t = {t_end:.3g} s)"
+        why = f", {reason}" if reason else ""
+        return f"unstable (t = {t_end:.3g} s{why})"
     if status == "abandoned":
         return f"> {itse:.{digits}g} (abandoned at t = {t_end:.3g} s)"
     return f"{itse:.{digits}g}"

@@ -5,17 +5,17 @@ from __future__ import annotations
 import platform
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Optional, Union
+from typing import Union
 
 from . import __version__
 from .experiments import (
     FIGURE_STEMS,
     STEMS,
-    result_stems,
     Budget,
     MonteCarloResult,
     ScenarioResult,
     TuneRecord,
+    result_stems,
 )
 from .metrics import HOVER_ROTOR_SPEED, HOVER_THRUST
 from .tables import montecarlo_table, scenario_table, to_markdown
@@ -41,20 +41,29 @@ def _scenario_section(res: ScenarioResult, figures: bool, level: str = "##") -> 
     ]
     unstable = [r for r in res.rows if not r.stable]
     if unstable:
-        out += ["Unstable runs: " + "; ".join(f"{r.controller.upper()} {r.verdict}"
-                                                for r in unstable) + ".", ""]
+        out += [
+            "Unstable runs: "
+            + "; ".join(f"{r.controller.upper()} {r.verdict}" for r in unstable)
+            + ".",
+            "",
+        ]
     if figures:
         out += [f"![{fig}]({fstem}.png)", "", f"{fig}: [PNG]({fstem}.png), [PDF]({fstem}.pdf)."]
         if not limited:
-            out[-1] += " Tracking errors and U1..U4 per controller: " + ", ".join(
-                f"[{r.controller.upper()}](runs/{rstem}_{r.controller}.png)" for r in res.rows
-            ) + "."
+            out[-1] += (
+                " Tracking errors and U1..U4 per controller: "
+                + ", ".join(
+                    f"[{r.controller.upper()}](runs/{rstem}_{r.controller}.png)" for r in res.rows
+                )
+                + "."
+            )
         out.append("")
     return out
 
 
-def _comparison(nom: ScenarioResult, rob: ScenarioResult,
-                shipped: Optional[tuple[ScenarioResult, ScenarioResult]]) -> list[str]:
+def _comparison(
+    nom: ScenarioResult, rob: ScenarioResult, shipped: tuple[ScenarioResult, ScenarioResult] | None
+) -> list[str]:
     cols = ["Controller", "Table 3 ours", "Table 3 paper", "Table 4 ours", "Table 4 paper"]
     if shipped:
         cols += ["Table 3 shipped gains", "Table 4 shipped gains"]
@@ -77,8 +86,8 @@ def write_report(
     robust: ScenarioResult,
     montecarlo: MonteCarloResult,
     limited: Sequence[ScenarioResult] = (),
-    shipped: Optional[tuple[ScenarioResult, ScenarioResult]] = None,
-    command: Optional[str] = None,
+    shipped: tuple[ScenarioResult, ScenarioResult] | None = None,
+    command: str | None = None,
     wall_time: float = float("nan"),
     workers: int = 2,
     figures: bool = True,
@@ -89,8 +98,8 @@ def write_report(
     lines = [
         "# quadbench reproduction report",
         "",
-        "Kareem, Oleiwi, Mohamed, \"Optimal Trajectory Tracking: A Comparative Study of "
-        "Autonomous Quadcopter Controllers\", Sec. 5: Tables 3 and 4, Figures 4 and 5, and a "
+        'Kareem, Oleiwi, Mohamed, "Optimal Trajectory Tracking: A Comparative Study of '
+        'Autonomous Quadcopter Controllers", Sec. 5: Tables 3 and 4, Figures 4 and 5, and a '
         "Monte Carlo robustness study beyond the paper.",
         "",
         "## Provenance",
@@ -105,7 +114,9 @@ def write_report(
         f"- Table 3: nominal plant (5.2 kg, no disturbance). Table 4: robust scenario "
         f"(+20 % mass, disturbance 2 sin(5t) r) with disturbance seed {robust.seed}",
         f"- Monte Carlo: robust scenario, disturbance seeds {seeds[0]}..{seeds[-1]} "
-        f"({len(seeds)} runs per controller)" if seeds else "- Monte Carlo: no seeds",
+        f"({len(seeds)} runs per controller)"
+        if seeds
+        else "- Monte Carlo: no seeds",
         "- Every number below comes from the gains in the Tuning table; each table's JSON "
         "file repeats this provenance with the gains' own (seed, budget, optimizer, ITSE).",
         f"- Total wall time: {wall_time:.0f} s",
@@ -127,7 +138,7 @@ def write_report(
     lines += [""]
     if shipped:
         lines += [
-            "\"shipped\": the package's full paper-budget tuned gains "
+            '"shipped": the package\'s full paper-budget tuned gains '
             "(`pyquad.tuned_gains`), same scenarios, for comparison with this run's budget.",
             "",
         ]

@@ -48,54 +48,115 @@ def _pair(peak: float, rms: float) -> str:
 def scenario_table(result: ScenarioResult) -> Table:
     """Table 3 or 4: our ITSE beside the paper's, and what the tracking cost."""
     columns = (
-        "Controller", "ITSE (ours)", "ITSE (paper)", "U1 peak / RMS (N)",
-        "U2 peak / RMS (N m)", "U3 peak / RMS (N m)", "U4 peak / RMS (N m)",
-        "Peak rotor speed (rad/s)", "Peak T/W", "Peak tilt (deg)", "Negative rotor thrust (s)",
+        "Controller",
+        "ITSE (ours)",
+        "ITSE (paper)",
+        "U1 peak / RMS (N)",
+        "U2 peak / RMS (N m)",
+        "U3 peak / RMS (N m)",
+        "U4 peak / RMS (N m)",
+        "Peak rotor speed (rad/s)",
+        "Peak T/W",
+        "Peak tilt (deg)",
+        "Negative rotor thrust (s)",
     )
     rows, raw = [], []
     for r in result.rows:
         c = r.cost
-        rows.append((
-            r.controller.upper(), r.verdict, r.paper_verdict,
-            *(_pair(p, q) for p, q in zip(c.U_peak, c.U_rms)),
-            f"{_eff(c.rotor_speed_peak)} ({c.rotor_speed_ratio:.2f}x hover)",
-            f"{c.thrust_to_weight:.2f}", f"{c.tilt_peak_deg:.1f}", f"{c.negative_thrust_time:.3g}",
-        ))
-        raw.append((
-            r.controller, r.scenario, r.seed, r.itse, r.status, r.t_end, r.reason,
-            r.paper_verdict, *c.U_peak, *c.U_rms, c.rotor_speed_peak, c.rotor_speed_ratio,
-            c.thrust_to_weight, c.tilt_peak_deg, c.negative_thrust_time, r.source,
-        ))
+        rows.append(
+            (
+                r.controller.upper(),
+                r.verdict,
+                r.paper_verdict,
+                *(_pair(p, q) for p, q in zip(c.U_peak, c.U_rms)),
+                f"{_eff(c.rotor_speed_peak)} ({c.rotor_speed_ratio:.2f}x hover)",
+                f"{c.thrust_to_weight:.2f}",
+                f"{c.tilt_peak_deg:.1f}",
+                f"{c.negative_thrust_time:.3g}",
+            )
+        )
+        raw.append(
+            (
+                r.controller,
+                r.scenario,
+                r.seed,
+                r.itse,
+                r.status,
+                r.t_end,
+                r.reason,
+                r.paper_verdict,
+                *c.U_peak,
+                *c.U_rms,
+                c.rotor_speed_peak,
+                c.rotor_speed_ratio,
+                c.thrust_to_weight,
+                c.tilt_peak_deg,
+                c.negative_thrust_time,
+                r.source,
+            )
+        )
     csv_columns = (
-        "controller", "scenario", "seed", "itse", "status", "t_end", "reason", "paper_itse",
-        "U1_peak", "U2_peak", "U3_peak", "U4_peak", "U1_rms", "U2_rms", "U3_rms", "U4_rms",
-        "rotor_speed_peak", "rotor_speed_over_hover", "thrust_to_weight", "tilt_peak_deg",
-        "negative_thrust_s", "gains_source",
+        "controller",
+        "scenario",
+        "seed",
+        "itse",
+        "status",
+        "t_end",
+        "reason",
+        "paper_itse",
+        "U1_peak",
+        "U2_peak",
+        "U3_peak",
+        "U4_peak",
+        "U1_rms",
+        "U2_rms",
+        "U3_rms",
+        "U4_rms",
+        "rotor_speed_peak",
+        "rotor_speed_over_hover",
+        "thrust_to_weight",
+        "tilt_peak_deg",
+        "negative_thrust_s",
+        "gains_source",
     )
-    what = ("nominal plant" if result.scenario == "nominal"
-            else f"+20 % mass and random disturbance, seed {result.seed}")
+    what = (
+        "nominal plant"
+        if result.scenario == "nominal"
+        else f"+20 % mass and random disturbance, seed {result.seed}"
+    )
     if result.max_rotor_speed is not None:
-        what += (f", rotor speeds limited to {result.max_rotor_speed:.0f} rad/s "
-                 f"({result.max_rotor_speed / HOVER_ROTOR_SPEED:.2f}x hover; not in the paper)")
-    caption = (f"{result.table_name}: ITSE of the five controllers, {what} "
-               f"(T = {result.duration:g} s, dt = {result.dt:g} s)")
+        what += (
+            f", rotor speeds limited to {result.max_rotor_speed:.0f} rad/s "
+            f"({result.max_rotor_speed / HOVER_ROTOR_SPEED:.2f}x hover; not in the paper)"
+        )
+    caption = (
+        f"{result.table_name}: ITSE of the five controllers, {what} "
+        f"(T = {result.duration:g} s, dt = {result.dt:g} s)"
+    )
     ranking = " < ".join(c.upper() for c in result.ranking())
     notes = (
-        f"Ranking (ours, best first): {ranking}. "
-        f"Paper: {_paper_ranking(result.scenario)}.",
+        f"Ranking (ours, best first): {ranking}. Paper: {_paper_ranking(result.scenario)}.",
         f"Peak/RMS over the run (to divergence for an unstable run). T/W: peak U1 over the "
         f"hover thrust m g = {HOVER_THRUST:.1f} N; hover rotor speed "
         f"{HOVER_ROTOR_SPEED:.0f} rad/s. "
-        + ("The paper states no actuator limits, so none are applied; "
-           if result.max_rotor_speed is None else
-           "The rotor-speed limit is ours; the paper's model has none; ")
+        + (
+            "The paper states no actuator limits, so none are applied; "
+            if result.max_rotor_speed is None
+            else "The rotor-speed limit is ours; the paper's model has none; "
+        )
         + "a real multirotor of this size has a thrust-to-weight ratio of about 2 to 3. "
         "Negative rotor thrust: time during which U1..U4 need some rotor's w^2 < 0, which "
         "a fixed-pitch rotor cannot give; the paper's plant applies U regardless.",
     )
-    return Table(caption, columns, tuple(rows), csv_columns, tuple(raw), notes,
-                 label=f"tab:{result.scenario}" + ("" if result.max_rotor_speed is None
-                                                   else "-limited"))
+    return Table(
+        caption,
+        columns,
+        tuple(rows),
+        csv_columns,
+        tuple(raw),
+        notes,
+        label=f"tab:{result.scenario}" + ("" if result.max_rotor_speed is None else "-limited"),
+    )
 
 
 def _paper_ranking(scenario: str) -> str:
@@ -113,29 +174,68 @@ def _paper_ranking(scenario: str) -> str:
 def montecarlo_table(result: MonteCarloResult) -> Table:
     """Per controller: mean, standard deviation and worst ITSE over stable runs, unstable share."""
     n = len(result.seeds)
-    columns = ("Controller", "Runs", "Mean ITSE", "Std ITSE", "Worst ITSE (seed)",
-               "Unstable", "Paper, Table 4")
+    columns = (
+        "Controller",
+        "Runs",
+        "Mean ITSE",
+        "Std ITSE",
+        "Worst ITSE (seed)",
+        "Unstable",
+        "Paper, Table 4",
+    )
     rows, raw = [], []
     for r in result.rows:
         s = r.summary()
         worst = "-" if s["worst_seed"] is None else f"{_num(s['worst'])} ({s['worst_seed']})"
-        rows.append((
-            r.controller.upper(), str(s["n_runs"]), _num(s["mean"]), _num(s["std"]), worst,
-            f"{s['n_unstable']}/{s['n_runs']} ({100 * s['unstable_share']:.0f} %)",
-            paper_verdict("robust", r.controller),
-        ))
-        raw.append((r.controller, s["n_runs"], s["mean"], s["std"], s["worst"], s["worst_seed"],
-                    s["n_unstable"], s["unstable_share"], paper_verdict("robust", r.controller)))
+        rows.append(
+            (
+                r.controller.upper(),
+                str(s["n_runs"]),
+                _num(s["mean"]),
+                _num(s["std"]),
+                worst,
+                f"{s['n_unstable']}/{s['n_runs']} ({100 * s['unstable_share']:.0f} %)",
+                paper_verdict("robust", r.controller),
+            )
+        )
+        raw.append(
+            (
+                r.controller,
+                s["n_runs"],
+                s["mean"],
+                s["std"],
+                s["worst"],
+                s["worst_seed"],
+                s["n_unstable"],
+                s["unstable_share"],
+                paper_verdict("robust", r.controller),
+            )
+        )
     seeds = result.seeds
-    seed_text = f"seeds {seeds[0]}..{seeds[-1]}" if seeds == tuple(range(seeds[0], seeds[-1] + 1)) \
+    seed_text = (
+        f"seeds {seeds[0]}..{seeds[-1]}"
+        if seeds == tuple(range(seeds[0], seeds[-1] + 1))
         else "seeds " + ", ".join(map(str, seeds))
-    caption = (f"Monte Carlo robustness: the {result.scenario} scenario over {n} disturbance "
-               f"{seed_text} (T = {result.duration:g} s)")
+    )
+    caption = (
+        f"Monte Carlo robustness: the {result.scenario} scenario over {n} disturbance "
+        f"{seed_text} (T = {result.duration:g} s)"
+    )
     notes = ("Mean, sample standard deviation and worst ITSE are over the stable runs.",)
-    csv_columns = ("controller", "runs", "mean_itse", "std_itse", "worst_itse", "worst_seed",
-                   "n_unstable", "unstable_share", "paper_table4")
-    return Table(caption, columns, tuple(rows), csv_columns, tuple(raw), notes,
-                 label="tab:montecarlo")
+    csv_columns = (
+        "controller",
+        "runs",
+        "mean_itse",
+        "std_itse",
+        "worst_itse",
+        "worst_seed",
+        "n_unstable",
+        "unstable_share",
+        "paper_table4",
+    )
+    return Table(
+        caption, columns, tuple(rows), csv_columns, tuple(raw), notes, label="tab:montecarlo"
+    )
 
 
 # --------------------------------------------------------------------------- renderers
@@ -166,9 +266,19 @@ def to_csv(table: Table) -> str:
 
 
 _LATEX_ESCAPES = {
-    "\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
-    "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}",
-    "|": r"\textbar{}", "<": r"\textless{}", ">": r"\textgreater{}",
+    "\\": r"\textbackslash{}",
+    "&": r"\&",
+    "%": r"\%",
+    "$": r"\$",
+    "#": r"\#",
+    "_": r"\_",
+    "{": r"\{",
+    "}": r"\}",
+    "~": r"\textasciitilde{}",
+    "^": r"\textasciicircum{}",
+    "|": r"\textbar{}",
+    "<": r"\textless{}",
+    ">": r"\textgreater{}",
 }
 
 

@@ -6,7 +6,7 @@ import functools
 import shlex
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Callable, Optional
+from typing import Any, Callable
 
 import click
 from click.core import ParameterSource
@@ -40,14 +40,26 @@ def _command_line(ctx: click.Context) -> str:
 def gains_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     """--gains-dir, --example-gains and --ctrl, shared by the table commands."""
 
-    @click.option("--gains-dir", type=click.Path(path_type=Path), default=None,
-                  help="Directory of tuned gains: the --out of `quadbench tune` "
-                       "(DIR/<ctrl>/gains.json) or DIR/<ctrl>.json. Default: the shipped "
-                       "tuned gains.")
-    @click.option("--example-gains", is_flag=True,
-                  help="Use the hand-chosen example gains instead of tuned ones.")
-    @click.option("--ctrl", "controllers", type=CTRL, multiple=True,
-                  help="Controller (repeatable). Default: all five.")
+    @click.option(
+        "--gains-dir",
+        type=click.Path(path_type=Path),
+        default=None,
+        help="Directory of tuned gains: the --out of `quadbench tune` "
+        "(DIR/<ctrl>/gains.json) or DIR/<ctrl>.json. Default: the shipped "
+        "tuned gains.",
+    )
+    @click.option(
+        "--example-gains",
+        is_flag=True,
+        help="Use the hand-chosen example gains instead of tuned ones.",
+    )
+    @click.option(
+        "--ctrl",
+        "controllers",
+        type=CTRL,
+        multiple=True,
+        help="Controller (repeatable). Default: all five.",
+    )
     @functools.wraps(fn)
     def wrapper(*args: Any, **kw: Any) -> Any:
         return fn(*args, **kw)
@@ -56,13 +68,28 @@ def gains_options(fn: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def sim_options(fn: Callable[..., Any]) -> Callable[..., Any]:
-    @click.option("--duration", type=click.FloatRange(min=0, min_open=True), default=20.0,
-                  show_default=True, help="Simulated time, s.")
-    @click.option("--dt", type=click.FloatRange(min=0, min_open=True), default=0.001,
-                  show_default=True, help="Step, s.")
-    @click.option("--out", "out_dir", type=click.Path(path_type=Path, file_okay=False),
-                  default=Path("results"), show_default=True,
-                  help="Directory for tables (md, csv, tex, json) and figures (png, pdf).")
+    @click.option(
+        "--duration",
+        type=click.FloatRange(min=0, min_open=True),
+        default=20.0,
+        show_default=True,
+        help="Simulated time, s.",
+    )
+    @click.option(
+        "--dt",
+        type=click.FloatRange(min=0, min_open=True),
+        default=0.001,
+        show_default=True,
+        help="Step, s.",
+    )
+    @click.option(
+        "--out",
+        "out_dir",
+        type=click.Path(path_type=Path, file_okay=False),
+        default=Path("results"),
+        show_default=True,
+        help="Directory for tables (md, csv, tex, json) and figures (png, pdf).",
+    )
     @click.option("--no-figures", is_flag=True, help="Write the tables only.")
     @functools.wraps(fn)
     def wrapper(*args: Any, **kw: Any) -> Any:
@@ -72,12 +99,15 @@ def sim_options(fn: Callable[..., Any]) -> Callable[..., Any]:
 
 
 limit_option = click.option(
-    "--max-rotor-speed", type=click.FloatRange(min=0, min_open=True), default=None,
+    "--max-rotor-speed",
+    type=click.FloatRange(min=0, min_open=True),
+    default=None,
     help="Clip the rotors at this speed, rad/s (an actuator limit the paper does not have; "
-         "output files get a _limited suffix).")
+    "output files get a _limited suffix).",
+)
 
 
-def _gains(gains_dir: Optional[Path], example: bool, controllers: Sequence[str]) -> dict:
+def _gains(gains_dir: Path | None, example: bool, controllers: Sequence[str]) -> dict:
     ctrls = tuple(c.lower() for c in controllers) or pyquad.CONTROLLERS
     if example and gains_dir is not None:
         raise click.UsageError("give either --gains-dir or --example-gains, not both")
@@ -95,16 +125,32 @@ def _print_written(paths: Sequence[Path], out_dir: Path) -> None:
     click.echo(f"wrote {len(paths)} files ({', '.join(kinds)}) under {out_dir}", err=True)
 
 
-def _scenario_command(ctx: click.Context, scenario: str, gains_dir: Optional[Path],
-                      example_gains: bool, controllers: Sequence[str], seed: int,
-                      duration: float, dt: float, out_dir: Path, no_figures: bool,
-                      max_rotor_speed: Optional[float]) -> None:
+def _scenario_command(
+    ctx: click.Context,
+    scenario: str,
+    gains_dir: Path | None,
+    example_gains: bool,
+    controllers: Sequence[str],
+    seed: int,
+    duration: float,
+    dt: float,
+    out_dir: Path,
+    no_figures: bool,
+    max_rotor_speed: float | None,
+) -> None:
     from pyquad import tables
 
     gs = _gains(gains_dir, example_gains, controllers)
     try:
-        res = ex.run_scenario(gs, scenario, seed=seed, duration=duration, dt=dt,
-                              max_rotor_speed=max_rotor_speed, command=_command_line(ctx))
+        res = ex.run_scenario(
+            gs,
+            scenario,
+            seed=seed,
+            duration=duration,
+            dt=dt,
+            max_rotor_speed=max_rotor_speed,
+            command=_command_line(ctx),
+        )
     except ValueError as exc:
         raise click.UsageError(str(exc)) from exc
     paths = ex.write_scenario(res, out_dir, figures=not no_figures)
@@ -117,38 +163,91 @@ def _scenario_command(ctx: click.Context, scenario: str, gains_dir: Optional[Pat
 @sim_options
 @limit_option
 @click.pass_context
-def nominal(ctx: click.Context, gains_dir: Optional[Path], example_gains: bool,
-            controllers: tuple[str, ...], duration: float, dt: float, out_dir: Path,
-            no_figures: bool, max_rotor_speed: Optional[float]) -> None:
+def nominal(
+    ctx: click.Context,
+    gains_dir: Path | None,
+    example_gains: bool,
+    controllers: tuple[str, ...],
+    duration: float,
+    dt: float,
+    out_dir: Path,
+    no_figures: bool,
+    max_rotor_speed: float | None,
+) -> None:
     """Table 3 and Figure 4: the nominal plant, our ITSE beside the paper's."""
-    _scenario_command(ctx, "nominal", gains_dir, example_gains, controllers, 0, duration, dt,
-                      out_dir, no_figures, max_rotor_speed)
+    _scenario_command(
+        ctx,
+        "nominal",
+        gains_dir,
+        example_gains,
+        controllers,
+        0,
+        duration,
+        dt,
+        out_dir,
+        no_figures,
+        max_rotor_speed,
+    )
 
 
 @click.command()
 @gains_options
 @sim_options
 @limit_option
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
-              help="Disturbance seed.")
+@click.option(
+    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Disturbance seed."
+)
 @click.pass_context
-def robustness(ctx: click.Context, gains_dir: Optional[Path], example_gains: bool,
-               controllers: tuple[str, ...], duration: float, dt: float, out_dir: Path,
-               no_figures: bool, max_rotor_speed: Optional[float], seed: int) -> None:
+def robustness(
+    ctx: click.Context,
+    gains_dir: Path | None,
+    example_gains: bool,
+    controllers: tuple[str, ...],
+    duration: float,
+    dt: float,
+    out_dir: Path,
+    no_figures: bool,
+    max_rotor_speed: float | None,
+    seed: int,
+) -> None:
     """Table 4 and Figure 5: +20 % mass and random disturbance, same gains."""
-    _scenario_command(ctx, "robust", gains_dir, example_gains, controllers, seed, duration, dt,
-                      out_dir, no_figures, max_rotor_speed)
+    _scenario_command(
+        ctx,
+        "robust",
+        gains_dir,
+        example_gains,
+        controllers,
+        seed,
+        duration,
+        dt,
+        out_dir,
+        no_figures,
+        max_rotor_speed,
+    )
 
 
 @click.command()
 @gains_options
 @sim_options
-@click.option("--seeds", type=click.IntRange(min=1), default=ex.DEFAULT_MC_SEEDS,
-              show_default=True, help="Number of disturbance seeds (0..N-1).")
+@click.option(
+    "--seeds",
+    type=click.IntRange(min=1),
+    default=ex.DEFAULT_MC_SEEDS,
+    show_default=True,
+    help="Number of disturbance seeds (0..N-1).",
+)
 @click.pass_context
-def montecarlo(ctx: click.Context, gains_dir: Optional[Path], example_gains: bool,
-               controllers: tuple[str, ...], duration: float, dt: float, out_dir: Path,
-               no_figures: bool, seeds: int) -> None:
+def montecarlo(
+    ctx: click.Context,
+    gains_dir: Path | None,
+    example_gains: bool,
+    controllers: tuple[str, ...],
+    duration: float,
+    dt: float,
+    out_dir: Path,
+    no_figures: bool,
+    seeds: int,
+) -> None:
     """Monte Carlo robustness: the robust scenario over N disturbance seeds, per controller
     mean, std and worst ITSE and the share of unstable runs, with a box plot."""
     from pyquad import tables
@@ -161,46 +260,110 @@ def montecarlo(ctx: click.Context, gains_dir: Optional[Path], example_gains: boo
 
 
 @click.command()
-@click.option("--budget", type=click.Choice(list(ex.BUDGETS)), default="quick",
-              show_default=True,
-              help="Tuning budget per controller: quick "
-                   f"({ex.BUDGETS['quick'].population} x {ex.BUDGETS['quick'].iterations}, "
-                   "about 10 min in all) or paper (Table 2: 80 x 1000).")
-@click.option("--population", type=click.IntRange(min=2), default=None,
-              help="Override the budget's population.")
-@click.option("--iterations", type=click.IntRange(min=0), default=None,
-              help="Override the budget's iterations.")
-@click.option("--out", "out_dir", type=click.Path(path_type=Path, file_okay=False),
-              default=Path("reproduce"), show_default=True,
-              help="Directory for the tuning runs, tables, figures and report.md.")
-@click.option("--ctrl", "controllers", type=CTRL, multiple=True,
-              help="Controller (repeatable). Default: all five.")
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
-              help="Tuner seed.")
-@click.option("--workers", type=click.IntRange(min=1), default=2, show_default=True,
-              help="Tuner worker processes.")
-@click.option("--seeds", type=click.IntRange(min=1), default=ex.DEFAULT_MC_SEEDS,
-              show_default=True, help="Monte Carlo disturbance seeds (0..N-1).")
-@click.option("--duration", type=click.FloatRange(min=0, min_open=True), default=20.0,
-              show_default=True, help="Simulated time, s (tuning and experiments).")
-@click.option("--dt", type=click.FloatRange(min=0, min_open=True), default=0.001,
-              show_default=True, help="Step, s.")
+@click.option(
+    "--budget",
+    type=click.Choice(list(ex.BUDGETS)),
+    default="quick",
+    show_default=True,
+    help="Tuning budget per controller: quick "
+    f"({ex.BUDGETS['quick'].population} x {ex.BUDGETS['quick'].iterations}, "
+    "about 2-3 min in all on 2 cores) or paper (Table 2: 80 x 1000, about 8-10 min).",
+)
+@click.option(
+    "--population",
+    type=click.IntRange(min=2),
+    default=None,
+    help="Override the budget's population.",
+)
+@click.option(
+    "--iterations",
+    type=click.IntRange(min=0),
+    default=None,
+    help="Override the budget's iterations.",
+)
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(path_type=Path, file_okay=False),
+    default=Path("reproduce"),
+    show_default=True,
+    help="Directory for the tuning runs, tables, figures and report.md.",
+)
+@click.option(
+    "--ctrl",
+    "controllers",
+    type=CTRL,
+    multiple=True,
+    help="Controller (repeatable). Default: all five.",
+)
+@click.option(
+    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Tuner seed."
+)
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1),
+    default=2,
+    show_default=True,
+    help="Tuner worker processes.",
+)
+@click.option(
+    "--seeds",
+    type=click.IntRange(min=1),
+    default=ex.DEFAULT_MC_SEEDS,
+    show_default=True,
+    help="Monte Carlo disturbance seeds (0..N-1).",
+)
+@click.option(
+    "--duration",
+    type=click.FloatRange(min=0, min_open=True),
+    default=20.0,
+    show_default=True,
+    help="Simulated time, s (tuning and experiments).",
+)
+@click.option(
+    "--dt",
+    type=click.FloatRange(min=0, min_open=True),
+    default=0.001,
+    show_default=True,
+    help="Step, s.",
+)
 @click.option("--resume", is_flag=True, help="Continue an interrupted tuning in --out.")
 @click.option("--no-figures", is_flag=True, help="Tables and report only.")
 @click.option("--quiet", is_flag=True, help="No progress bars.")
 @click.pass_context
-def reproduce(ctx: click.Context, budget: str, population: Optional[int],
-              iterations: Optional[int], out_dir: Path, controllers: tuple[str, ...], seed: int,
-              workers: int, seeds: int, duration: float, dt: float, resume: bool,
-              no_figures: bool, quiet: bool) -> None:
+def reproduce(
+    ctx: click.Context,
+    budget: str,
+    population: int | None,
+    iterations: int | None,
+    out_dir: Path,
+    controllers: tuple[str, ...],
+    seed: int,
+    workers: int,
+    seeds: int,
+    duration: float,
+    dt: float,
+    resume: bool,
+    no_figures: bool,
+    quiet: bool,
+) -> None:
     """Tune all five controllers, run Tables 3 and 4 and the Monte Carlo study, and write
     OUT/report.md with the tables, figures and provenance of every number."""
     try:
         b = ex.get_budget(budget, population, iterations)
         res = ex.reproduce(
-            b, out_dir, controllers=tuple(c.lower() for c in controllers) or pyquad.CONTROLLERS,
-            seed=seed, workers=workers, seeds=seeds, duration=duration, dt=dt, resume=resume,
-            figures=not no_figures, progress=not quiet, command=_command_line(ctx),
+            b,
+            out_dir,
+            controllers=tuple(c.lower() for c in controllers) or pyquad.CONTROLLERS,
+            seed=seed,
+            workers=workers,
+            seeds=seeds,
+            duration=duration,
+            dt=dt,
+            resume=resume,
+            figures=not no_figures,
+            progress=not quiet,
+            command=_command_line(ctx),
             log=lambda m: click.echo(m, err=True),
         )
     except ex.GainsError as exc:

@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 from numpy.testing import assert_allclose
+from quadbench_cli.main import cli
 
 import pyquad
 from pyquad import experiments as ex
 from pyquad import tables
 from pyquad.metrics import HOVER_THRUST, tracking_cost, verdict
-from quadbench_cli.main import cli
 
 SHORT = 2.0  # s; plumbing tests need no full 20 s run
 
@@ -67,14 +67,17 @@ def test_tracking_cost_of_a_run():
 
     w2 = rotor_speeds_squared(res.U)  # the engine's mixing, inverted independently
     assert_allclose(np.sqrt(np.clip(w2, 0, None)), res.rotor_speeds, rtol=1e-9, atol=1e-6)
-    assert c.negative_thrust_time == pytest.approx(np.sum(np.any(w2 < 0, axis=1)) * 0.001,
-                                                   abs=0.0015)
+    assert c.negative_thrust_time == pytest.approx(
+        np.sum(np.any(w2 < 0, axis=1)) * 0.001, abs=0.0015
+    )
 
 
 def test_verdict_text():
     assert verdict("ok", 0.12534, 20.0, "") == "0.1253"
-    assert verdict("diverged", 1.0, 3.2, "|phi| reached pi/2") == \
-        "unstable (t = 3.2 s, |phi| reached pi/2)"
+    assert (
+        verdict("diverged", 1.0, 3.2, "|phi| reached pi/2")
+        == "unstable (t = 3.2 s, |phi| reached pi/2)"
+    )
     assert verdict("abandoned", 5.0, 7.0, "").startswith("> 5")
 
 
@@ -87,8 +90,15 @@ def test_scenario_tables_have_all_controllers_and_both_columns(short_results, wh
     t = tables.scenario_table(res)
     assert [r[0] for r in t.rows] == [c.upper() for c in pyquad.CONTROLLERS]
     md, tex, text_csv = tables.to_markdown(t), tables.to_latex(t), tables.to_csv(t)
-    for needle in ("ITSE (ours)", "ITSE (paper)", "Peak rotor speed", "Peak tilt", "U1 peak / RMS",
-                   "Peak T/W", "Negative rotor thrust"):
+    for needle in (
+        "ITSE (ours)",
+        "ITSE (paper)",
+        "Peak rotor speed",
+        "Peak tilt",
+        "U1 peak / RMS",
+        "Peak T/W",
+        "Negative rotor thrust",
+    ):
         assert needle in md
         assert tables.latex_escape(needle) in tex
     rows = list(csv.DictReader(io.StringIO(text_csv)))
@@ -100,8 +110,9 @@ def test_scenario_tables_have_all_controllers_and_both_columns(short_results, wh
             assert math.isfinite(float(r[k]))
     paper = ex.PAPER_ITSE[res.scenario]
     for c in pyquad.CONTROLLERS:
-        assert (("unstable" if paper[c] is None else f"{paper[c]:.4f}")
-                in dict((r[0], r[2]) for r in t.rows)[c.upper()])
+        assert ("unstable" if paper[c] is None else f"{paper[c]:.4f}") in dict(
+            (r[0], r[2]) for r in t.rows
+        )[c.upper()]
     assert tex.startswith(r"\begin{table}") and tex.rstrip().endswith(r"\end{table}")
 
 
@@ -132,7 +143,8 @@ def test_monte_carlo_statistics_match_single_runs(example_set):
     gs = _with({c: example_set[c] for c in ("bsc", "pid")}, "pid", _unstable_pid())
     mc = ex.monte_carlo(gs, [0, 3, 5], duration=SHORT)
     bsc = mc.row("bsc")
-    itse = [pyquad.simulate("bsc", gs["bsc"].gains, "robust", SHORT, seed=s).itse for s in (0, 3, 5)]
+    g = gs["bsc"].gains
+    itse = [pyquad.simulate("bsc", g, "robust", SHORT, seed=s).itse for s in (0, 3, 5)]
     assert_allclose(bsc.itse, itse, rtol=1e-12)
     assert bsc.mean == pytest.approx(np.mean(itse))
     assert bsc.std == pytest.approx(np.std(itse, ddof=1))
@@ -200,21 +212,53 @@ def test_cli_tables_write_all_formats(tmp_path):
             _assert_image(out / "runs" / f"nominal_{c}.{ext}")
     prov = json.loads((out / "table3_nominal.json").read_text())["provenance"]
     assert prov["command"].startswith("quadbench nominal --example-gains")
-    r = _run(["robustness", "--example-gains", "--duration", str(SHORT), "--out", str(out),
-              "--seed", "4", "--no-figures"])
+    r = _run(
+        [
+            "robustness",
+            "--example-gains",
+            "--duration",
+            str(SHORT),
+            "--out",
+            str(out),
+            "--seed",
+            "4",
+            "--no-figures",
+        ]
+    )
     assert r.exit_code == 0, r.output
     assert json.loads((out / "table4_robust.json").read_text())["seed"] == 4
     assert not (out / "figure5_robust.png").exists()
-    r = _run(["montecarlo", "--example-gains", "--duration", str(SHORT), "--out", str(out),
-              "--seeds", "2"])
+    r = _run(
+        [
+            "montecarlo",
+            "--example-gains",
+            "--duration",
+            str(SHORT),
+            "--out",
+            str(out),
+            "--seeds",
+            "2",
+        ]
+    )
     assert r.exit_code == 0, r.output
     assert "Mean ITSE" in r.output
     _assert_image(out / "montecarlo_boxplot.png")
 
 
 def test_cli_rotor_speed_limit(tmp_path):
-    r = _run(["robustness", "--example-gains", "--duration", str(SHORT), "--out", str(tmp_path),
-              "--max-rotor-speed", "900", "--no-figures"])
+    r = _run(
+        [
+            "robustness",
+            "--example-gains",
+            "--duration",
+            str(SHORT),
+            "--out",
+            str(tmp_path),
+            "--max-rotor-speed",
+            "900",
+            "--no-figures",
+        ]
+    )
     assert r.exit_code == 0, r.output
     got = ex.load_result(tmp_path / "table4_robust_limited.json")
     assert got.max_rotor_speed == 900.0 and "limited to 900 rad/s" in r.output
@@ -225,8 +269,18 @@ def test_cli_rotor_speed_limit(tmp_path):
 def test_cli_gains_dir_in_tune_layout(tmp_path):
     for c in pyquad.CONTROLLERS:
         pyquad.save_gains(tmp_path / "g" / c / "gains.json", c, pyquad.example_gains(c), seed=7)
-    r = _run(["nominal", "--gains-dir", str(tmp_path / "g"), "--duration", str(SHORT),
-              "--out", str(tmp_path / "o"), "--no-figures"])
+    r = _run(
+        [
+            "nominal",
+            "--gains-dir",
+            str(tmp_path / "g"),
+            "--duration",
+            str(SHORT),
+            "--out",
+            str(tmp_path / "o"),
+            "--no-figures",
+        ]
+    )
     assert r.exit_code == 0, r.output
     got = json.loads((tmp_path / "o" / "table3_nominal.json").read_text())
     ref = ex.nominal_table(ex.load_gains_set(example=True), duration=SHORT)
@@ -259,7 +313,8 @@ def test_cli_bad_options_give_clear_errors(tmp_path):
     pyquad.save_gains(gdir / "bsc" / "gains.json", "smc", pyquad.example_gains("smc"))
     out = _bad(tmp_path, ["montecarlo", "--gains-dir", str(gdir), "--ctrl", "bsc", *base])
     assert "gains.json" in out and "'smc'" in out and "expected 'bsc'" in out
-    (gdir / "bsc" / "gains.json").write_text(json.dumps({"controller": "bsc", "gains": {"x.a1": 1}}))
+    short = {"controller": "bsc", "gains": {"x.a1": 1}}
+    (gdir / "bsc" / "gains.json").write_text(json.dumps(short))
     out = _bad(tmp_path, ["nominal", "--gains-dir", str(gdir), "--ctrl", "bsc", *base])
     assert "gains.json" in out and "missing" in out
     out = _bad(tmp_path, ["nominal", "--gains-dir", str(gdir), "--example-gains", *base])
@@ -318,16 +373,38 @@ def test_budgets():
 def test_reproduce_smoke_tiny_budget(tmp_path):
     pytest.importorskip("pyquad.tuning", reason="the tuner is not in the package yet")
     out = tmp_path / "rep"
-    r = _run(["reproduce", "--population", "6", "--iterations", "1", "--duration", "1",
-              "--seeds", "2", "--workers", "1", "--quiet", "--out", str(out)])
+    r = _run(
+        [
+            "reproduce",
+            "--population",
+            "6",
+            "--iterations",
+            "1",
+            "--duration",
+            "1",
+            "--seeds",
+            "2",
+            "--workers",
+            "1",
+            "--quiet",
+            "--out",
+            str(out),
+        ]
+    )
     assert r.exit_code == 0, r.output
     report = (out / "report.md").read_text()
     for c in pyquad.CONTROLLERS:
         assert f"| {c.upper()} |" in report
         _, gains = pyquad.load_gains(out / "tuning" / c / "gains.json")
         assert len(gains) == len(pyquad.param_spec(c))
-    for needle in ("Table 3", "Table 4", "Monte Carlo", "Provenance", "6 x 1",
-                   "quadbench reproduce --population 6 --iterations 1"):
+    for needle in (
+        "Table 3",
+        "Table 4",
+        "Monte Carlo",
+        "Provenance",
+        "6 x 1",
+        "quadbench reproduce --population 6 --iterations 1",
+    ):
         assert needle in report
     # every file the report links to exists
     import re
@@ -335,8 +412,13 @@ def test_reproduce_smoke_tiny_budget(tmp_path):
     for link in re.findall(r"\]\(([^)]+)\)", report):
         assert (out / link).is_file(), link
     assert "rotor-speed limit" in report
-    for stem in ("table3_nominal", "table4_robust", "montecarlo", "table3_nominal_limited",
-                 "table4_robust_limited"):
+    for stem in (
+        "table3_nominal",
+        "table4_robust",
+        "montecarlo",
+        "table3_nominal_limited",
+        "table4_robust_limited",
+    ):
         assert (out / f"{stem}.md").is_file()
     _assert_image(out / "figure4_nominal.png")
     _assert_image(out / "figure5_robust.pdf")
