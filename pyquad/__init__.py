@@ -18,6 +18,7 @@ from .engine import (
     stable_itse_bound,
 )
 from .gains import example_gains, gains_dict, load_gains, save_gains
+from .tuning import tuned_gains
 
 __all__ = [
     "AXES",
@@ -39,4 +40,5 @@ __all__ = [
     "save_gains",
     "simulate",
     "stable_itse_bound",
+    "tuned_gains",
 ]

@@ -175,7 +175,8 @@ def simulate(
     ``gains`` is a sequence in ``param_spec(controller)`` order or a name -> value map.
     The run stops early when it diverges or its ITSE exceeds ``itse_threshold``
     ("abandoned", with the partial ITSE). ``max_rotor_speed`` (rad/s) optionally
-    clips the rotors, an actuator limit the paper does not have.
+    clips the rotors to [0, limit] and applies the U they produce - an actuator limit
+    the paper does not have; any finite limit also forbids negative rotor thrust.
     """
     _check_name("controller", controller, CONTROLLERS)
     _check_name("scenario", scenario, SCENARIOS)

@@ -10,6 +10,7 @@ import click
 import numpy as np
 
 import pyquad
+from pyquad.metrics import tracking_cost
 
 CTRL = click.Choice(list(pyquad.CONTROLLERS), case_sensitive=False)
 SCENARIO = click.Choice(list(pyquad.SCENARIOS), case_sensitive=False)
@@ -46,20 +47,6 @@ def _load(controller: str, gains_file: Path | None) -> np.ndarray:
             f"{gains_file} holds gains for {file_ctrl}, not {controller}", param_hint="--gains"
         )
     return gains
-
-
-def cost_summary(res: pyquad.SimResult) -> dict:
-    """What tracking cost: peaks and RMS of U, peak rotor speed, tilt reached."""
-    if len(res.t) == 0:
-        return {}
-    U = res.U
-    tilt = np.degrees(np.max(np.abs(res.state[:, 3:5])))
-    return {
-        "U_peak": [float(v) for v in np.max(np.abs(U), axis=0)],
-        "U_rms": [float(v) for v in np.sqrt(np.mean(U**2, axis=0))],
-        "rotor_speed_peak": float(np.max(res.rotor_speeds)),
-        "tilt_peak_deg": float(tilt),
-    }
 
 
 @click.command()
@@ -111,7 +98,7 @@ def simulate(
         "status": res.status,
         "reason": res.reason,
         "t_end": res.t_end,
-        **cost_summary(res),
+        **tracking_cost(res).as_dict(),
     }
     if plot_file is not None:
         from pyquad.plots import plot_run
@@ -125,11 +112,12 @@ def simulate(
     if res.status != "ok":
         line += f" at t = {res.t_end:g} s ({res.reason})"
     click.echo(line)
-    if summary.get("U_peak"):
+    if len(res.t):
         up = ", ".join(f"{v:.3g}" for v in summary["U_peak"])
         click.echo(
-            f"      peak |U1..U4| {up}; peak rotor speed {summary['rotor_speed_peak']:.0f}"
-            f" rad/s; peak tilt {summary['tilt_peak_deg']:.1f} deg"
+            f"      peak |U1..U4| {up} (T/W {summary['thrust_to_weight']:.1f}); peak rotor speed"
+            f" {summary['rotor_speed_peak']:.0f} rad/s ({summary['rotor_speed_ratio']:.1f}x"
+            f" hover); peak tilt {summary['tilt_peak_deg']:.1f} deg"
         )
     if plot_file is not None:
         click.echo(f"      plot: {plot_file}")
