@@ -1,8 +1,8 @@
 """Evaluation executors: a batch of gains split into one chunk per worker.
 
 Workers receive plain data (controller name, a numpy array of gains, scenario name, duration,
-dt, seed, thresholds) and call ``pyquad.evaluate`` themselves; nothing bound from C++ is
-pickled. The same ``Evaluator`` runs on a local process pool or on a Dask cluster
+dt, seed, thresholds, rotor-speed limit) and call ``pyquad.evaluate`` themselves; nothing
+bound from C++ is pickled. The same ``Evaluator`` runs on a local process pool or on a Dask cluster
 (``distributed.Client(address).get_executor()``).
 """
 
@@ -26,9 +26,22 @@ def evaluate_chunk(
     dt: float,
     seed: int,
     thresholds: np.ndarray | None,
+    max_rotor_speed: float | None = None,
 ) -> dict[str, np.ndarray]:
-    """Worker entry point: one engine call, the result as plain arrays."""
-    r = evaluate(controller, gains, scenario, duration, dt, seed, thresholds)
+    """Worker entry point: one engine call, the result as plain arrays.
+
+    ``max_rotor_speed`` (rad/s, None for no limit) clips the rotors as in ``pyquad.evaluate``.
+    """
+    r = evaluate(
+        controller,
+        gains,
+        scenario,
+        duration,
+        dt,
+        seed,
+        thresholds,
+        max_rotor_speed=max_rotor_speed,
+    )
     return {
         "itse": r.itse,
         "cost": r.cost,
@@ -63,6 +76,7 @@ class Evaluator:
 
     ``workers`` is the number of chunks a batch is split into (contiguous rows), one per
     worker; results are concatenated in order, so they never depend on the worker count.
+    ``max_rotor_speed`` (rad/s, None for no limit) is the rotor-speed limit of every run.
     Use as a context manager: the pool (or Dask client) is created once and closed at exit.
     """
 
@@ -76,6 +90,7 @@ class Evaluator:
         *,
         workers: int = 2,
         dask_address: str | None = None,
+        max_rotor_speed: float | None = None,
     ) -> None:
         if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
             raise ValueError(f"workers: {workers!r} is not allowed; allowed: an integer >= 1")
@@ -83,6 +98,7 @@ class Evaluator:
         self.duration, self.dt, self.seed = float(duration), float(dt), int(seed)
         self.workers = int(workers)
         self.dask_address = dask_address
+        self.max_rotor_speed = None if max_rotor_speed is None else float(max_rotor_speed)
         self._executor: Executor | None = None
         self._client: Any = None
 
@@ -151,6 +167,7 @@ class Evaluator:
                 self.dt,
                 self.seed,
                 None if th is None else th[a:b],
+                self.max_rotor_speed,
             )
             for a, b in zip(bounds[:-1], bounds[1:])
         ]

@@ -52,6 +52,7 @@ MATCHED_FIELDS = (
     "dt",
     "seed",
     "population",
+    "max_rotor_speed",
 )
 
 
@@ -112,6 +113,28 @@ def _check_positive(name: str, value: Any) -> float:
     return v
 
 
+def check_max_rotor_speed(value: Any) -> float | None:
+    """None (no limit) or a finite speed > 0, rad/s, as a float."""
+    if value is None:
+        return None
+    try:
+        v = math.nan if isinstance(value, bool) else float(value)
+    except (TypeError, ValueError):
+        v = math.nan
+    if not (math.isfinite(v) and v > 0):
+        raise TuningError(
+            f"max_rotor_speed: {value!r} is not allowed; allowed: None (no limit) or a "
+            f"finite number > 0, rad/s"
+        )
+    return v
+
+
+def _number(value: float) -> str:
+    """``value`` as short as it reads back exactly (1277 rather than 1277.0)."""
+    short = f"{value:g}"
+    return short if float(short) == value else repr(value)
+
+
 def resume_command(settings: dict[str, Any], out_dir: str | Path, workers: int) -> str:
     """The ``quadbench tune`` command line that reproduces (or resumes) a run."""
     parts = [
@@ -127,6 +150,8 @@ def resume_command(settings: dict[str, Any], out_dir: str | Path, workers: int) 
         parts.append(f"--duration {settings['duration']:g}")
     if settings["dt"] != 0.001:
         parts.append(f"--dt {settings['dt']:g}")
+    if settings.get("max_rotor_speed") is not None:
+        parts.append(f"--max-rotor-speed {_number(settings['max_rotor_speed'])}")
     parts.append(f"--workers {workers}")
     if out_dir is not None:
         parts.append(f"--out {out_dir}")
@@ -304,6 +329,7 @@ def tune(
     resume: bool = False,
     duration: float = 20.0,
     dt: float = 0.001,
+    max_rotor_speed: float | None = None,
     dask_address: str | None = None,
     early_abandon: bool = True,
     progress: bool = True,
@@ -314,8 +340,10 @@ def tune(
     """Tune ``controller``'s gains by minimising the ITSE of ``scenario`` (Table 2 defaults).
 
     ``early_abandon`` stops a trial once its running ITSE exceeds its parent's (it would be
-    rejected anyway), which changes no result. ``callback(row)`` is called after each
-    generation's checkpoint. Ctrl-C raises ``TuningInterrupted`` (a KeyboardInterrupt)
+    rejected anyway), which changes no result. ``max_rotor_speed`` (rad/s, None for no limit)
+    clips the rotors of every evaluation and of the final check run, as in ``pyquad.evaluate``:
+    the gains are then tuned for a vehicle with bounded actuators. ``callback(row)`` is called
+    after each generation's checkpoint. Ctrl-C raises ``TuningInterrupted`` (a KeyboardInterrupt)
     with the command that resumes. Raises ``TuningError`` for bad options and for checkpoint
     conflicts (an existing run without ``resume``, a mismatched or corrupt checkpoint).
     """
@@ -330,6 +358,7 @@ def tune(
     dt = _check_positive("dt", dt)
     if dt > duration:
         raise TuningError(f"dt: {dt!r} is not allowed; allowed: 0 < dt <= duration ({duration})")
+    max_rotor_speed = check_max_rotor_speed(max_rotor_speed)
 
     spec = param_spec(controller)
     try:
@@ -354,6 +383,7 @@ def tune(
         "seed": seed,
         "population": population,
         "iterations": iterations,
+        "max_rotor_speed": max_rotor_speed,
     }
     run_dir = Path(out_dir) / controller
     ckpt = run_dir / "checkpoint.json"
@@ -386,7 +416,8 @@ def tune(
                 f"{ckpt}: the run used optimizer {doc['settings'].get('optimizer')!r},"
                 f" which cannot resume; use another --out"
             )
-        saved = dict(doc["settings"], generations_done=doc["generation"])
+        # Checkpoints older than the rotor-speed limit were all made without one.
+        saved = {"max_rotor_speed": None, **doc["settings"], "generations_done": doc["generation"]}
         _check_match(run_dir, saved, settings)
         try:
             opt.set_state(doc["optimizer_state"], arrays)
@@ -443,7 +474,14 @@ def tune(
 
     try:
         with Evaluator(
-            controller, scenario, duration, dt, seed, workers=workers, dask_address=dask_address
+            controller,
+            scenario,
+            duration,
+            dt,
+            seed,
+            workers=workers,
+            dask_address=dask_address,
+            max_rotor_speed=max_rotor_speed,
         ) as evaluate_batch:
             try:
                 if not history:
@@ -507,7 +545,9 @@ def tune(
     wall = wall_before + time.perf_counter() - t0
 
     best_x, best_cost = np.array(opt.best_x), float(opt.best_cost)
-    check = simulate(controller, best_x, scenario, duration, dt, seed)
+    check = simulate(
+        controller, best_x, scenario, duration, dt, seed, max_rotor_speed=max_rotor_speed
+    )
     budget = {
         "population": population,
         "iterations": iterations,
@@ -524,6 +564,7 @@ def tune(
         "seed": seed,
         "duration": duration,
         "dt": dt,
+        "max_rotor_speed": max_rotor_speed,
         **budget,
         "early_abandon": bool(early_abandon),
         "workers": workers,
@@ -556,6 +597,7 @@ def tune(
         wall_time=wall,
         duration=duration,
         dt=dt,
+        max_rotor_speed=max_rotor_speed,
         version=__version__,
         command=command,
     )
@@ -563,7 +605,9 @@ def tune(
     plot_convergence(
         history,
         run_dir / "convergence.png",
-        f"{controller}, {optimizer}, {scenario}: best {best_cost:.4g}",
+        f"{controller}, {optimizer}, {scenario}"
+        + ("" if max_rotor_speed is None else f", rotors <= {max_rotor_speed:.0f} rad/s")
+        + f": best {best_cost:.4g}",
     )
     _atomic_write_bytes(run_dir / "metadata.json", (json.dumps(metadata, indent=2) + "\n").encode())
     return TuneResult(

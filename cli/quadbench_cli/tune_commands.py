@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 import pyquad
+from pyquad.metrics import HOVER_ROTOR_SPEED
 from pyquad.optim import OPTIMIZERS
 from pyquad.tuning import TuningError, TuningInterrupted, resume_command
 from pyquad.tuning import tune as run_tune
@@ -81,6 +82,15 @@ from pyquad.tuning import tune as run_tune
 )
 @click.option("--dt", type=float, default=0.001, show_default=True, help="Step, seconds.")
 @click.option(
+    "--max-rotor-speed",
+    type=click.FloatRange(min=0, min_open=True),
+    default=None,
+    metavar="W",
+    help="Tune for rotors clipped at W rad/s (U is what the clipped rotors produce). "
+    f"Default: none, the paper's unlimited actuators. Hover takes about "
+    f"{HOVER_ROTOR_SPEED:.0f} rad/s at the nominal 5.2 kg (pyquad.metrics.HOVER_ROTOR_SPEED).",
+)
+@click.option(
     "--dask",
     "dask_address",
     metavar="ADDRESS",
@@ -106,6 +116,7 @@ def tune(
     resume: bool,
     duration: float,
     dt: float,
+    max_rotor_speed: float | None,
     dask_address: str | None,
     no_early_abandon: bool,
     no_progress: bool,
@@ -124,6 +135,7 @@ def tune(
         "seed": seed,
         "duration": duration,
         "dt": dt,
+        "max_rotor_speed": max_rotor_speed,
     }
     try:
         res = run_tune(
@@ -138,6 +150,7 @@ def tune(
             resume=resume,
             duration=duration,
             dt=dt,
+            max_rotor_speed=max_rotor_speed,
             dask_address=dask_address,
             early_abandon=not no_early_abandon,
             progress=not no_progress,
@@ -149,8 +162,9 @@ def tune(
     except (TuningError, ValueError) as exc:
         raise click.ClickException(str(exc)) from exc
     meta = res.out_dir / "metadata.json"
+    limit = "" if max_rotor_speed is None else f" (rotors <= {max_rotor_speed:g} rad/s)"
     click.echo(
-        f"{controller} {optimizer} {scenario}: best ITSE {res.best_itse:.6g} after "
+        f"{controller} {optimizer} {scenario}{limit}: best ITSE {res.best_itse:.6g} after "
         f"{res.history[-1]['evaluations'] if res.history else 0} evaluations in "
         f"{res.wall_time:.1f} s"
     )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import shutil
 from pathlib import Path
 
@@ -12,10 +13,12 @@ from click.testing import CliRunner
 
 import pyquad
 from pyquad.optim import OPTIMIZERS
+from pyquad.parallel import Evaluator
 from pyquad.tuning import TuningError, TuningInterrupted, tune, tuned_gains
 
 # Tiny budgets and short flights keep the suite fast; the logic does not depend on size.
 TINY = {"population": 10, "iterations": 4, "duration": 1.0, "progress": False}
+LIMIT = 1277.0  # rad/s, twice the hover speed
 
 
 def small(tmp_path: Path, name: str, **kw):
@@ -146,6 +149,7 @@ def test_existing_run_is_never_overwritten_without_resume(tmp_path):
         ({"duration": 2.0}, "duration"),
         ({"scenario": "robust"}, "scenario"),
         ({"optimizer_settings": {"crossover": 0.5}}, "optimizer_settings"),
+        ({"max_rotor_speed": LIMIT}, "max_rotor_speed"),
     ],
 )
 def test_mismatched_checkpoint_names_the_field(tmp_path, change, field):
@@ -215,12 +219,77 @@ def test_pickle_only_optimizers_refuse_resume(tmp_path, name):
         ({"population": 2}, "population"),
         ({"workers": 0}, "workers"),
         ({"scenario": "windy"}, "scenario: unknown name"),
+        ({"max_rotor_speed": 0}, "max_rotor_speed: 0 is not allowed; allowed: None"),
+        ({"max_rotor_speed": -1.0}, "max_rotor_speed: -1.0 is not allowed; allowed: None"),
+        ({"max_rotor_speed": math.nan}, "max_rotor_speed: nan is not allowed; allowed: None"),
+        ({"max_rotor_speed": math.inf}, "max_rotor_speed: inf is not allowed"),
+        ({"max_rotor_speed": "fast"}, "max_rotor_speed: 'fast' is not allowed"),
+        ({"max_rotor_speed": True}, "max_rotor_speed: True is not allowed"),
     ],
 )
 def test_bad_options_give_clear_errors(tmp_path, kw, words):
     with pytest.raises(TuningError, match=words):
         small(tmp_path, "bad", **kw)
     assert not (tmp_path / "bad").exists()
+
+
+def test_evaluator_passes_the_rotor_limit_to_its_workers():
+    spec = pyquad.param_spec("bsc")
+    u = np.random.default_rng(3).uniform(size=(3, len(spec)))
+    batch = np.vstack([pyquad.example_gains("bsc"), spec.lower + u * (spec.upper - spec.lower)])
+    ref = pyquad.evaluate("bsc", batch, duration=1.0, max_rotor_speed=900.0)
+    with Evaluator("bsc", duration=1.0, workers=2, max_rotor_speed=900.0) as ev:
+        got = ev(batch)
+    np.testing.assert_array_equal(got.cost, ref.cost)
+    np.testing.assert_array_equal(got.status, ref.status)
+    assert not np.array_equal(ref.cost, pyquad.evaluate("bsc", batch, duration=1.0).cost)
+
+
+def test_tuning_with_a_rotor_limit(tmp_path):
+    res = small(tmp_path, "limited", max_rotor_speed=LIMIT)
+    # The engine's own limited run of the best gains is the reported best ITSE.
+    sim = pyquad.simulate("bsc", res.best_gains, duration=1.0, max_rotor_speed=LIMIT)
+    assert sim.status == "ok"
+    assert sim.itse == pytest.approx(res.best_itse, rel=1e-12)
+    assert np.max(sim.rotor_speeds) <= LIMIT * (1 + 1e-12)
+    meta = metadata(res)
+    assert meta["max_rotor_speed"] == LIMIT
+    assert meta["check"] == {"itse": sim.itse, "status": "ok"}
+    doc = json.loads((res.out_dir / "gains.json").read_text())
+    assert doc["max_rotor_speed"] == LIMIT
+    assert "--max-rotor-speed 1277 " in doc["command"]
+    ckpt = json.loads((res.out_dir / "checkpoint.json").read_text())
+    assert ckpt["settings"]["max_rotor_speed"] == LIMIT
+    # The limit changes what is found, and a run without it records None.
+    free = small(tmp_path, "free")
+    assert free.best_itse != res.best_itse
+    assert not np.array_equal(free.best_gains, res.best_gains)
+    assert metadata(free)["max_rotor_speed"] is None
+    assert "--max-rotor-speed" not in metadata(free)["command"]
+
+
+def test_limited_checkpoint_refuses_an_unlimited_resume(tmp_path):
+    res = small(tmp_path, "run", iterations=2, max_rotor_speed=LIMIT)
+    before = snapshot(res.out_dir)
+    with pytest.raises(TuningError, match="max_rotor_speed=1277.0, this run asks for max_rotor"):
+        small(tmp_path, "run", iterations=4, resume=True)
+    with pytest.raises(TuningError, match="max_rotor_speed=900.0"):
+        small(tmp_path, "run", iterations=4, resume=True, max_rotor_speed=900.0)
+    assert snapshot(res.out_dir) == before
+    resumed = small(tmp_path, "run", iterations=4, resume=True, max_rotor_speed=LIMIT)
+    assert_same_run(resumed, small(tmp_path, "ref", iterations=4, max_rotor_speed=LIMIT))
+
+
+def test_checkpoint_without_a_rotor_limit_key_reads_as_no_limit(tmp_path):
+    ref = small(tmp_path, "ref", iterations=4)
+    small(tmp_path, "old", iterations=2)
+    path = tmp_path / "old" / "bsc" / "checkpoint.json"
+    doc = json.loads(path.read_text())
+    del doc["settings"]["max_rotor_speed"]  # as written before the limit existed
+    path.write_text(json.dumps(doc, indent=1) + "\n")
+    with pytest.raises(TuningError, match="max_rotor_speed=None"):
+        small(tmp_path, "old", iterations=4, resume=True, max_rotor_speed=LIMIT)
+    assert_same_run(ref, small(tmp_path, "old", iterations=4, resume=True))
 
 
 def test_unknown_controller_is_a_clear_error(tmp_path):
@@ -296,6 +365,34 @@ def test_cli_tune_writes_gains_that_simulate_loads(tmp_path):
     assert r3.exit_code != 0 and "--resume" in r3.output
     r4 = runner.invoke(cli, ["tune", "--ctrl", "bsc", "--optimizer", "pso"])
     assert r4.exit_code != 0 and "pso" in r4.output
+
+
+def test_cli_tune_with_a_rotor_limit_records_it(tmp_path):
+    from quadbench_cli.main import cli
+
+    runner = CliRunner()
+    args = ["tune", "--ctrl", "bsc", "--population", "8", "--iterations", "2", "--duration", "1"]
+    args += ["--workers", "1", "--no-progress", "--out", str(tmp_path)]
+    r = runner.invoke(cli, [*args, "--max-rotor-speed", "1277"])
+    assert r.exit_code == 0, r.output
+    assert "rotors <= 1277 rad/s" in r.output
+    doc = json.loads((tmp_path / "bsc" / "gains.json").read_text())
+    assert doc["max_rotor_speed"] == LIMIT
+    assert doc["command"] == (
+        "quadbench tune --ctrl bsc --scenario nominal --optimizer fpa-ga --population 8 "
+        "--iterations 2 --seed 0 --duration 1 --max-rotor-speed 1277 --workers 1"
+    )
+    sim = pyquad.simulate("bsc", doc["gains"], duration=1.0, max_rotor_speed=LIMIT)
+    assert sim.itse == pytest.approx(doc["itse"], rel=1e-12)
+    # Resuming without the limit names the mismatch; bad values name the option.
+    r2 = runner.invoke(cli, [*args, "--resume"])
+    assert r2.exit_code == 1 and "max_rotor_speed=1277.0" in r2.output
+    for bad in ("0", "-1"):
+        r3 = runner.invoke(cli, [*args, "--max-rotor-speed", bad])
+        assert r3.exit_code == 2 and "--max-rotor-speed" in r3.output, r3.output
+    r4 = runner.invoke(cli, [*args, "--max-rotor-speed", "nan"])
+    assert r4.exit_code == 1 and "max_rotor_speed: nan is not allowed" in r4.output
+    assert "Traceback" not in r2.output + r3.output + r4.output
 
 
 def test_cli_ctrl_c_exits_130_and_says_how_to_resume(tmp_path, monkeypatch):
