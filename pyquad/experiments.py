@@ -521,6 +521,7 @@ class MonteCarloResult:
     dt: float
     rows: tuple[MonteCarloRow, ...]
     provenance: dict = field(default_factory=dict)
+    max_rotor_speed: float | None = None  # rad/s; None: no actuator limit (the paper's)
 
     @property
     def seeds(self) -> tuple[int, ...]:
@@ -533,15 +534,21 @@ class MonteCarloResult:
         raise KeyError(controller)
 
     def as_dict(self) -> dict:
-        return {
+        d: dict[str, Any] = {
             "kind": "montecarlo",
             "scenario": self.scenario,
             "duration": self.duration,
             "dt": self.dt,
-            "seeds": list(self.seeds),
-            "rows": [r.as_dict() for r in self.rows],
-            "provenance": self.provenance,
         }
+        if self.max_rotor_speed is not None:
+            # Only when set, so an unlimited study's file is the one it always was.
+            d["max_rotor_speed"] = self.max_rotor_speed
+        d.update(
+            seeds=list(self.seeds),
+            rows=[r.as_dict() for r in self.rows],
+            provenance=self.provenance,
+        )
+        return d
 
     @classmethod
     def from_dict(cls, d: dict) -> MonteCarloResult:
@@ -551,6 +558,7 @@ class MonteCarloResult:
             float(d["dt"]),
             tuple(MonteCarloRow.from_dict(r) for r in d["rows"]),
             d.get("provenance", {}),
+            d.get("max_rotor_speed"),
         )
 
     def __repr__(self) -> str:
@@ -578,24 +586,36 @@ def monte_carlo(
     scenario: str = "robust",
     duration: float = 20.0,
     dt: float = 0.001,
+    max_rotor_speed: float | None = None,
     command: str | None = None,
 ) -> MonteCarloResult:
-    """The robust scenario over many disturbance seeds (``seeds``: N for 0..N-1, or a list)."""
+    """The robust scenario over many disturbance seeds (``seeds``: N for 0..N-1, or a list).
+
+    ``max_rotor_speed`` (rad/s) clips the rotors of every run, as in ``run_scenario``.
+    """
     seed_list = _seed_list(seeds)
+    limit = None if max_rotor_speed is None else float(max_rotor_speed)
     rows = []
     for c, entry in gains_set.items():
         batch = entry.gains[None, :]
         itse, status, t_end = [], [], []
         for s in seed_list:
-            r = evaluate(c, batch, scenario, duration, dt, s)
+            r = evaluate(c, batch, scenario, duration, dt, s, max_rotor_speed=limit)
             itse.append(float(r.itse[0]))
             status.append(str(r.status[0]))
             t_end.append(float(r.t_end[0]))
         rows.append(MonteCarloRow(c, seed_list, tuple(itse), tuple(status), tuple(t_end)))
+    extra: dict[str, Any] = {} if limit is None else {"max_rotor_speed": limit}
     prov = provenance(
-        gains_set, command, scenario=scenario, seeds=list(seed_list), duration=duration, dt=dt
+        gains_set,
+        command,
+        scenario=scenario,
+        seeds=list(seed_list),
+        duration=duration,
+        dt=dt,
+        **extra,
     )
-    return MonteCarloResult(scenario, float(duration), float(dt), tuple(rows), prov)
+    return MonteCarloResult(scenario, float(duration), float(dt), tuple(rows), prov, limit)
 
 
 # --------------------------------------------------------------------------- saving
@@ -660,9 +680,13 @@ def write_scenario(
     return paths
 
 
+def _limit_suffix(max_rotor_speed: float | None) -> str:
+    return "" if max_rotor_speed is None else "_limited"
+
+
 def result_stems(result: ScenarioResult) -> tuple[str, str, str]:
     """File stems of a scenario result: table, overlay figure, per-controller figures."""
-    suffix = "" if result.max_rotor_speed is None else "_limited"
+    suffix = _limit_suffix(result.max_rotor_speed)
     return (
         STEMS[result.scenario] + suffix,
         FIGURE_STEMS[result.scenario] + suffix,
@@ -682,6 +706,12 @@ def _figure_title(result: ScenarioResult) -> str:
     return f"{fig} - responses with {what}"
 
 
+def montecarlo_stems(result: MonteCarloResult) -> tuple[str, str]:
+    """File stems of a Monte Carlo result: table, box plot."""
+    suffix = _limit_suffix(result.max_rotor_speed)
+    return STEMS["montecarlo"] + suffix, FIGURE_STEMS["montecarlo"] + suffix
+
+
 def write_montecarlo(
     result: MonteCarloResult, out_dir: PathLike, *, figures: bool = True
 ) -> list[Path]:
@@ -689,13 +719,13 @@ def write_montecarlo(
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    stem = STEMS["montecarlo"]
+    stem, fstem = montecarlo_stems(result)
     paths = tables.write_table(tables.montecarlo_table(result), out / stem)
     paths.append(save_json(result, out / f"{stem}.json"))
     if figures:
         from . import figures as figs
 
-        paths += figs.boxplot_figure(result, out / FIGURE_STEMS["montecarlo"])
+        paths += figs.boxplot_figure(result, out / fstem)
     return paths
 
 
@@ -742,10 +772,11 @@ class ReproduceResult:
     nominal: ScenarioResult
     robust: ScenarioResult
     montecarlo: MonteCarloResult
-    limited: tuple[ScenarioResult, ScenarioResult]
+    limited: tuple[ScenarioResult, ...]  # the actuator check; empty if tuned with a limit
     shipped: tuple[ScenarioResult, ScenarioResult] | None
     report: Path
     wall_time: float
+    max_rotor_speed: float | None = None  # rad/s of tuning and every table; None: no limit
 
     def __repr__(self) -> str:
         return (
@@ -765,6 +796,7 @@ def reproduce(
     duration: float = 20.0,
     dt: float = 0.001,
     optimizer: str = "fpa-ga",
+    max_rotor_speed: float | None = None,
     resume: bool = False,
     figures: bool = True,
     progress: bool = True,
@@ -778,17 +810,28 @@ def reproduce(
     Tuning output goes to ``out_dir/tuning/<ctrl>/``; ``resume`` continues an interrupted
     tuning there. With the shipped tuned gains present, the report also gives their
     Table 3/4 numbers for comparison.
+
+    Without ``max_rotor_speed`` the model is the paper's, and the report adds an actuator
+    check: the tuned gains rerun with the rotors limited to twice the hover speed. With
+    ``max_rotor_speed`` (rad/s) the rotors are limited to it everywhere - in tuning, in
+    Tables 3 and 4 and in the Monte Carlo study, and for the shipped gains compared with -
+    so the whole study is of one vehicle with bounded actuators.
     """
     from . import tuning  # the tuner lives in its own module; imported only when needed
 
     ctrls = _check_controllers(controllers)
     b = get_budget(budget)
+    # Checked before any tuning starts; the tuner's own check gives the same message.
+    limit = tuning.check_max_rotor_speed(max_rotor_speed)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     records = []
     for c in ctrls:
-        log(f"tuning {c}: {b.population} x {b.iterations}, seed {seed}, {workers} workers")
+        log(
+            f"tuning {c}: {b.population} x {b.iterations}, seed {seed}, {workers} workers"
+            + ("" if limit is None else f", rotors <= {limit:g} rad/s")
+        )
         tr = tuning.tune(
             c,
             scenario="nominal",
@@ -801,6 +844,7 @@ def reproduce(
             resume=resume,
             duration=duration,
             dt=dt,
+            max_rotor_speed=limit,
             progress=progress,
         )
         gfile = gains_file_in(out / "tuning", c)
@@ -830,14 +874,17 @@ def reproduce(
         for c, e in tuned.items()
     }
     log("running Table 3 (nominal), Table 4 (robust) and the Monte Carlo study")
-    nom = nominal_table(tuned, duration=duration, dt=dt, command=command)
-    rob = robustness_table(tuned, duration=duration, dt=dt, command=command)
-    mc = monte_carlo(tuned, seeds, duration=duration, dt=dt, command=command)
-    limit = ROTOR_LIMIT_OVER_HOVER * HOVER_ROTOR_SPEED
-    limited = (
-        nominal_table(tuned, duration=duration, dt=dt, max_rotor_speed=limit, command=command),
-        robustness_table(tuned, duration=duration, dt=dt, max_rotor_speed=limit, command=command),
-    )
+    sim = {"duration": duration, "dt": dt, "max_rotor_speed": limit}
+    nom = nominal_table(tuned, **sim, command=command)
+    rob = robustness_table(tuned, **sim, command=command)
+    mc = monte_carlo(tuned, seeds, **sim, command=command)
+    limited: tuple[ScenarioResult, ...] = ()
+    if limit is None:
+        check = dict(sim, max_rotor_speed=ROTOR_LIMIT_OVER_HOVER * HOVER_ROTOR_SPEED)
+        limited = (
+            nominal_table(tuned, **check, command=command),
+            robustness_table(tuned, **check, command=command),
+        )
     write_scenario(nom, out, figures=figures)
     write_scenario(rob, out, figures=figures)
     write_montecarlo(mc, out, figures=figures)
@@ -846,10 +893,7 @@ def reproduce(
     shipped = None
     if all(shipped_gains_available(c) for c in ctrls):
         ship = load_gains_set(None, ctrls)
-        shipped = (
-            nominal_table(ship, duration=duration, dt=dt),
-            robustness_table(ship, duration=duration, dt=dt),
-        )
+        shipped = (nominal_table(ship, **sim), robustness_table(ship, **sim))
     wall = time.perf_counter() - t0
     from .report import write_report
 
@@ -868,4 +912,6 @@ def reproduce(
         figures=figures,
     )
     log(f"report: {report} ({wall:.0f} s)")
-    return ReproduceResult(out, b, tuple(records), nom, rob, mc, limited, shipped, report, wall)
+    return ReproduceResult(
+        out, b, tuple(records), nom, rob, mc, limited, shipped, report, wall, limit
+    )

@@ -9,12 +9,11 @@ from typing import Union
 
 from . import __version__
 from .experiments import (
-    FIGURE_STEMS,
-    STEMS,
     Budget,
     MonteCarloResult,
     ScenarioResult,
     TuneRecord,
+    montecarlo_stems,
     result_stems,
 )
 from .metrics import HOVER_ROTOR_SPEED, HOVER_THRUST
@@ -27,7 +26,18 @@ def _files(stem: str) -> str:
     return ", ".join(f"[{ext}]({stem}.{ext})" for ext in ("md", "csv", "tex", "json"))
 
 
-def _scenario_section(res: ScenarioResult, figures: bool, level: str = "##") -> list[str]:
+def _limit_words(limit: float) -> str:
+    ratio = limit / HOVER_ROTOR_SPEED
+    return (
+        f"{limit:.0f} rad/s ({ratio:.1f}x the hover speed, a thrust-to-weight ratio of "
+        f"{ratio**2:.0f})"
+    )
+
+
+def _scenario_section(
+    res: ScenarioResult, figures: bool, level: str = "##", per_controller: bool = True
+) -> list[str]:
+    """``per_controller``: link the per-controller figures (written unless an actuator check)."""
     fig = "Figure 4" if res.scenario == "nominal" else "Figure 5"
     stem, fstem, rstem = result_stems(res)
     limited = res.max_rotor_speed is not None
@@ -49,7 +59,7 @@ def _scenario_section(res: ScenarioResult, figures: bool, level: str = "##") -> 
         ]
     if figures:
         out += [f"![{fig}]({fstem}.png)", "", f"{fig}: [PNG]({fstem}.png), [PDF]({fstem}.pdf)."]
-        if not limited:
+        if per_controller:
             out[-1] += (
                 " Tracking errors and U1..U4 per controller: "
                 + ", ".join(
@@ -95,6 +105,9 @@ def write_report(
     """Write ``out_dir/report.md`` (links are relative to it) and return its path."""
     out = Path(out_dir)
     seeds = montecarlo.seeds
+    # A rotor-speed limit of the whole study (tuning and every table), not the actuator check.
+    limit = nominal.max_rotor_speed
+    tuned_for = "" if limit is None else f", rotors limited to {limit:.0f} rad/s"
     lines = [
         "# quadbench reproduction report",
         "",
@@ -108,7 +121,7 @@ def write_report(
         f"- Command: `{command or 'pyquad.experiments.reproduce()'}`",
         f"- Tuning budget: {budget.name.split(' ')[0]}, population {budget.population} x "
         f"{budget.iterations} iterations per controller, minimising the nominal ITSE "
-        f"(Eq. 68); {workers} workers",
+        f"(Eq. 68){tuned_for}; {workers} workers",
         f"- Simulation: RK4, dt = {nominal.dt:g} s, T = {nominal.duration:g} s, spiral of "
         "Eq. 67 from (5, 0, 0)",
         f"- Table 3: nominal plant (5.2 kg, no disturbance). Table 4: robust scenario "
@@ -117,6 +130,15 @@ def write_report(
         f"({len(seeds)} runs per controller)"
         if seeds
         else "- Monte Carlo: no seeds",
+        *(
+            []
+            if limit is None
+            else [
+                f"- Rotor-speed limit (not in the paper): every rotor clipped to "
+                f"{_limit_words(limit)} in tuning, Tables 3 and 4 and the Monte Carlo study; "
+                "U is what the clipped rotors produce"
+            ]
+        ),
         "- Every number below comes from the gains in the Tuning table; each table's JSON "
         "file repeats this provenance with the gains' own (seed, budget, optimizer, ITSE).",
         f"- Total wall time: {wall_time:.0f} s",
@@ -139,44 +161,58 @@ def write_report(
     if shipped:
         lines += [
             '"shipped": the package\'s full paper-budget tuned gains '
-            "(`pyquad.tuned_gains`), same scenarios, for comparison with this run's budget.",
+            "(`pyquad.tuned_gains`"
+            + ("" if limit is None else ", tuned without a rotor-speed limit")
+            + "), same scenarios"
+            + ("" if limit is None else " and the same limit")
+            + ", for comparison with this run's budget.",
             "",
         ]
     lines += [
         f"Ranking, nominal (ours): {' < '.join(c.upper() for c in nominal.ranking())}. "
         f"Robust (ours): {' < '.join(c.upper() for c in robust.ranking())}.",
         "",
-        f"The paper states no actuator limits and none are applied here; the tables give "
-        f"peak thrust over the hover thrust ({HOVER_THRUST:.1f} N) and peak rotor speed "
-        f"(hover: {HOVER_ROTOR_SPEED:.0f} rad/s), so a low ITSE that needs an implausible "
-        "actuator is visible.",
-        "",
     ]
+    if limit is None:
+        lines += [
+            f"The paper states no actuator limits and none are applied here; the tables give "
+            f"peak thrust over the hover thrust ({HOVER_THRUST:.1f} N) and peak rotor speed "
+            f"(hover: {HOVER_ROTOR_SPEED:.0f} rad/s), so a low ITSE that needs an implausible "
+            "actuator is visible.",
+            "",
+        ]
+    else:
+        lines += [
+            f"The paper states no actuator limits; here every rotor is clipped to "
+            f"{_limit_words(limit)} in tuning and in every table, and the plant receives the "
+            f"U the clipped rotors produce. The tables give peak thrust over the hover thrust "
+            f"({HOVER_THRUST:.1f} N) and peak rotor speed.",
+            "",
+        ]
     lines += _scenario_section(nominal, figures)
     lines += _scenario_section(robust, figures)
+    mc_stem, mc_fig = montecarlo_stems(montecarlo)
     lines += [
-        "## Monte Carlo robustness",
+        "## Monte Carlo robustness" + tuned_for,
         "",
         to_markdown(montecarlo_table(montecarlo)),
-        f"Files: {_files(STEMS['montecarlo'])}.",
+        f"Files: {_files(mc_stem)}.",
         "",
     ]
     if figures:
-        lines += [f"![Monte Carlo box plot]({FIGURE_STEMS['montecarlo']}.png)", ""]
+        lines += [f"![Monte Carlo box plot]({mc_fig}.png)", ""]
     if limited:
         lim = limited[0].max_rotor_speed or float("nan")
         lines += [
             "## Beyond the paper: the same gains with a rotor-speed limit",
             "",
             f"The paper's model has no actuator limits. Here the rotors are clipped at "
-            f"{lim:.0f} rad/s ({lim / HOVER_ROTOR_SPEED:.1f}x the hover speed, a "
-            f"thrust-to-weight ratio of {(lim / HOVER_ROTOR_SPEED) ** 2:.0f}) and U is what the "
-            "clipped rotors produce (so no rotor gives negative thrust either); the gains are "
-            "unchanged.",
+            f"{_limit_words(lim)} and U is what the clipped rotors produce (so no rotor gives "
+            "negative thrust either); the gains are unchanged.",
             "",
         ]
         for res in limited:
-            lines += _scenario_section(res, figures, level="###")
+            lines += _scenario_section(res, figures, level="###", per_controller=False)
     p = out / "report.md"
     p.write_text("\n".join(lines) + "\n")
     return p

@@ -13,6 +13,7 @@ from click.core import ParameterSource
 
 import pyquad
 from pyquad import experiments as ex
+from pyquad.metrics import HOVER_ROTOR_SPEED
 
 CTRL = click.Choice(list(pyquad.CONTROLLERS), case_sensitive=False)
 
@@ -98,12 +99,18 @@ def sim_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
-limit_option = click.option(
-    "--max-rotor-speed",
-    type=click.FloatRange(min=0, min_open=True),
-    default=None,
-    help="Clip the rotors at this speed, rad/s (an actuator limit the paper does not have; "
-    "output files get a _limited suffix).",
+def _limit_option(help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    return click.option(
+        "--max-rotor-speed",
+        type=click.FloatRange(min=0, min_open=True),
+        default=None,
+        help=help,
+    )
+
+
+limit_option = _limit_option(
+    "Clip the rotors at this speed, rad/s (an actuator limit the paper does not have; "
+    "output files get a _limited suffix)."
 )
 
 
@@ -229,6 +236,7 @@ def robustness(
 @click.command()
 @gains_options
 @sim_options
+@limit_option
 @click.option(
     "--seeds",
     type=click.IntRange(min=1),
@@ -246,6 +254,7 @@ def montecarlo(
     dt: float,
     out_dir: Path,
     no_figures: bool,
+    max_rotor_speed: float | None,
     seeds: int,
 ) -> None:
     """Monte Carlo robustness: the robust scenario over N disturbance seeds, per controller
@@ -253,7 +262,17 @@ def montecarlo(
     from pyquad import tables
 
     gs = _gains(gains_dir, example_gains, controllers)
-    res = ex.monte_carlo(gs, seeds, duration=duration, dt=dt, command=_command_line(ctx))
+    try:
+        res = ex.monte_carlo(
+            gs,
+            seeds,
+            duration=duration,
+            dt=dt,
+            max_rotor_speed=max_rotor_speed,
+            command=_command_line(ctx),
+        )
+    except ValueError as exc:
+        raise click.UsageError(str(exc)) from exc
     paths = ex.write_montecarlo(res, out_dir, figures=not no_figures)
     click.echo(tables.to_markdown(tables.montecarlo_table(res)))
     _print_written(paths, out_dir)
@@ -327,6 +346,12 @@ def montecarlo(
     show_default=True,
     help="Step, s.",
 )
+@_limit_option(
+    "Clip the rotors at this speed, rad/s, in tuning, both tables and the Monte Carlo "
+    "study (an actuator limit the paper does not have; hover takes about "
+    f"{HOVER_ROTOR_SPEED:.0f} rad/s). Default: none; the report then adds a check of the "
+    f"tuned gains at {ex.ROTOR_LIMIT_OVER_HOVER:g}x the hover speed."
+)
 @click.option("--resume", is_flag=True, help="Continue an interrupted tuning in --out.")
 @click.option("--no-figures", is_flag=True, help="Tables and report only.")
 @click.option("--quiet", is_flag=True, help="No progress bars.")
@@ -343,6 +368,7 @@ def reproduce(
     seeds: int,
     duration: float,
     dt: float,
+    max_rotor_speed: float | None,
     resume: bool,
     no_figures: bool,
     quiet: bool,
@@ -360,6 +386,7 @@ def reproduce(
             seeds=seeds,
             duration=duration,
             dt=dt,
+            max_rotor_speed=max_rotor_speed,
             resume=resume,
             figures=not no_figures,
             progress=not quiet,

@@ -158,6 +158,26 @@ def test_monte_carlo_statistics_match_single_runs(example_set):
     assert len(set(bsc.itse)) == 3  # the seeds really change the disturbance
 
 
+def test_monte_carlo_with_a_rotor_limit(example_set, tmp_path):
+    gs = {"bsc": example_set["bsc"]}
+    mc = ex.monte_carlo(gs, 2, duration=SHORT, max_rotor_speed=900.0)
+    g = gs["bsc"].gains[None, :]
+    ref = [
+        pyquad.evaluate("bsc", g, "robust", SHORT, seed=s, max_rotor_speed=900.0) for s in (0, 1)
+    ]
+    assert mc.row("bsc").itse == tuple(float(r.itse[0]) for r in ref)
+    free = ex.monte_carlo(gs, 2, duration=SHORT)
+    assert free.row("bsc").itse != mc.row("bsc").itse
+    assert mc.max_rotor_speed == 900.0 and mc.provenance["max_rotor_speed"] == 900.0
+    back = ex.load_result(ex.save_json(mc, tmp_path / "mc.json"))
+    assert back == mc and back.max_rotor_speed == 900.0
+    # Without a limit the file is the one it always was: no key for it at all.
+    assert "max_rotor_speed" not in free.as_dict()
+    assert "max_rotor_speed" not in free.provenance
+    paths = ex.write_montecarlo(mc, tmp_path / "out", figures=False)
+    assert tmp_path / "out" / "montecarlo_limited.json" in paths
+
+
 def test_monte_carlo_table_has_all_controllers(short_results):
     t = tables.montecarlo_table(short_results[2])
     assert [r[0] for r in t.rows] == [c.upper() for c in pyquad.CONTROLLERS]
@@ -264,6 +284,19 @@ def test_cli_rotor_speed_limit(tmp_path):
     assert got.max_rotor_speed == 900.0 and "limited to 900 rad/s" in r.output
     for row in got.rows:
         assert row.cost.rotor_speed_peak <= 900.0 * (1 + 1e-12)
+
+
+def test_cli_montecarlo_rotor_speed_limit(tmp_path):
+    args = ["montecarlo", "--example-gains", "--ctrl", "bsc", "--seeds", "2"]
+    args += ["--duration", str(SHORT), "--out", str(tmp_path), "--no-figures"]
+    r = _run([*args, "--max-rotor-speed", "900"])
+    assert r.exit_code == 0, r.output
+    got = ex.load_result(tmp_path / "montecarlo_limited.json")
+    assert got.max_rotor_speed == 900.0
+    assert "--max-rotor-speed 900.0" in got.provenance["command"]
+    ref = ex.monte_carlo(ex.load_gains_set(None, ["bsc"], example=True), 2, duration=SHORT)
+    assert got.row("bsc").itse != ref.row("bsc").itse
+    assert not (tmp_path / "montecarlo.json").exists()
 
 
 def test_cli_gains_dir_in_tune_layout(tmp_path):
@@ -423,3 +456,49 @@ def test_reproduce_smoke_tiny_budget(tmp_path):
     _assert_image(out / "figure4_nominal.png")
     _assert_image(out / "figure5_robust.pdf")
     _assert_image(out / "montecarlo_boxplot.png")
+
+
+def test_reproduce_smoke_with_a_rotor_limit(tmp_path):
+    pytest.importorskip("pyquad.tuning", reason="the tuner is not in the package yet")
+    out = tmp_path / "rep"
+    args = ["reproduce", "--population", "6", "--iterations", "1", "--duration", "1"]
+    args += ["--seeds", "2", "--workers", "1", "--quiet", "--no-figures", "--out", str(out)]
+    r = _run([*args, "--max-rotor-speed", "1277"])
+    assert r.exit_code == 0, r.output
+    # Every controller was tuned with the limit: its gains file says so and reproduces.
+    for c in pyquad.CONTROLLERS:
+        doc = json.loads((out / "tuning" / c / "gains.json").read_text())
+        assert doc["max_rotor_speed"] == 1277.0
+        assert "--max-rotor-speed 1277 " in doc["command"]
+        sim = pyquad.simulate(c, doc["gains"], duration=1.0, max_rotor_speed=1277.0)
+        assert sim.cost == pytest.approx(doc["itse"], rel=1e-12)
+    # ... and every table and the Monte Carlo study ran with it (and nothing without it).
+    for stem in ("table3_nominal_limited", "table4_robust_limited", "montecarlo_limited"):
+        got = ex.load_result(out / f"{stem}.json")
+        assert got.max_rotor_speed == 1277.0, stem
+        assert got.provenance["max_rotor_speed"] == 1277.0
+    for stem in ("table3_nominal", "table4_robust", "montecarlo"):
+        assert not (out / f"{stem}.json").exists(), stem
+    nom = ex.load_result(out / "table3_nominal_limited.json")
+    for row in nom.rows:
+        assert row.cost.rotor_speed_peak <= 1277.0 * (1 + 1e-12)
+        tuned = json.loads((out / "tuning" / row.controller / "gains.json").read_text())
+        if row.status == "ok":
+            assert row.itse == pytest.approx(tuned["itse"], rel=1e-12)
+    report = (out / "report.md").read_text()
+    assert "quadbench reproduce" in report and "--max-rotor-speed 1277.0" in report
+    assert "Rotor-speed limit (not in the paper): every rotor clipped to 1277 rad/s" in report
+    assert "Monte Carlo robustness, rotors limited to 1277 rad/s" in report
+    assert "the same gains with a rotor-speed limit" not in report  # no separate check
+    import re
+
+    for link in re.findall(r"\]\(([^)]+)\)", report):
+        assert (out / link).is_file(), link
+    # A resume with another limit is refused, naming the field.
+    r2 = CliRunner().invoke(cli, [*args, "--max-rotor-speed", "900", "--resume"])
+    assert r2.exit_code == 2 and "max_rotor_speed=1277.0" in r2.output
+    r3 = CliRunner().invoke(cli, [*args, "--max-rotor-speed", "0"])
+    assert r3.exit_code == 2 and "--max-rotor-speed" in r3.output
+    with pytest.raises(ValueError, match="max_rotor_speed: nan is not allowed"):
+        ex.reproduce("quick", tmp_path / "nan", max_rotor_speed=math.nan, progress=False)
+    assert not (tmp_path / "nan").exists()
