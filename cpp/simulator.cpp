@@ -118,7 +118,6 @@ SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig&
     out.status = st;
     out.reason = why;
     out.t_end = t;
-    return out;
   };
 
   for (long k = 0; k < n; ++k) {
@@ -148,10 +147,9 @@ SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig&
     const double uy = ctrl.law(kY, signals(kY, r.acc[1]));
     const double uz = ctrl.law(kZ, signals(kZ, r.acc[2]));
     const AttitudeCommand cmd = attitude_command(ux, uy, uz, r.psi, p, cfg.outer);
-    const double phi_d1 = d_phi.update(cmd.phi), phi_d2 = dd_phi.update(phi_d1);
-    const double theta_d1 = d_theta.update(cmd.theta), theta_d2 = dd_theta.update(theta_d1);
-    (void)phi_d1;
-    (void)theta_d1;
+    // Second derivatives of the commanded attitude: the filter applied twice.
+    const double phi_d2 = dd_phi.update(d_phi.update(cmd.phi));
+    const double theta_d2 = dd_theta.update(d_theta.update(cmd.theta));
 
     // Inner loop: attitude laws.
     e[kPhi] = cmd.phi - s[3];
