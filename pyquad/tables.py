@@ -45,6 +45,16 @@ def _pair(peak: float, rms: float) -> str:
     return f"{_eff(peak)} / {_eff(rms)}"
 
 
+def _limit_text(max_rotor_speed: float | None) -> str:
+    """Caption words for an optional rotor-speed limit (empty without one)."""
+    if max_rotor_speed is None:
+        return ""
+    return (
+        f", rotor speeds limited to {max_rotor_speed:.0f} rad/s "
+        f"({max_rotor_speed / HOVER_ROTOR_SPEED:.2f}x hover; not in the paper)"
+    )
+
+
 def scenario_table(result: ScenarioResult) -> Table:
     """Table 3 or 4: our ITSE beside the paper's, and what the tracking cost."""
     columns = (
@@ -124,11 +134,7 @@ def scenario_table(result: ScenarioResult) -> Table:
         if result.scenario == "nominal"
         else f"+20 % mass and random disturbance, seed {result.seed}"
     )
-    if result.max_rotor_speed is not None:
-        what += (
-            f", rotor speeds limited to {result.max_rotor_speed:.0f} rad/s "
-            f"({result.max_rotor_speed / HOVER_ROTOR_SPEED:.2f}x hover; not in the paper)"
-        )
+    what += _limit_text(result.max_rotor_speed)
     caption = (
         f"{result.table_name}: ITSE of the five controllers, {what} "
         f"(T = {result.duration:g} s, dt = {result.dt:g} s)"
@@ -219,7 +225,7 @@ def montecarlo_table(result: MonteCarloResult) -> Table:
     )
     caption = (
         f"Monte Carlo robustness: the {result.scenario} scenario over {n} disturbance "
-        f"{seed_text} (T = {result.duration:g} s)"
+        f"{seed_text}{_limit_text(result.max_rotor_speed)} (T = {result.duration:g} s)"
     )
     notes = ("Mean, sample standard deviation and worst ITSE are over the stable runs.",)
     csv_columns = (
