@@ -35,7 +35,14 @@ def params(controller: str, as_json: bool) -> None:
         click.echo(f"{n:<14}{lo:>10g}{hi:>10g}")
 
 
-def _load(controller: str, gains_file: Path | None) -> np.ndarray:
+def _load(controller: str, gains_file: Path | None, tuned: bool) -> np.ndarray:
+    if tuned and gains_file is not None:
+        raise click.UsageError("give --gains FILE or --tuned, not both")
+    if tuned:
+        try:
+            return pyquad.tuned_gains(controller)
+        except ValueError as exc:
+            raise click.UsageError(str(exc)) from exc
     if gains_file is None:
         return pyquad.example_gains(controller)
     try:
@@ -57,6 +64,9 @@ def _load(controller: str, gains_file: Path | None) -> np.ndarray:
     type=click.Path(path_type=Path, dir_okay=False),
     help="Gains JSON file; default: the shipped example gains.",
 )
+@click.option(
+    "--tuned", is_flag=True, help="Use the shipped gains tuned with the paper's full budget."
+)
 @click.option("--scenario", type=SCENARIO, default="nominal", show_default=True)
 @click.option("--duration", type=float, default=20.0, show_default=True, help="Seconds.")
 @click.option("--dt", type=float, default=0.001, show_default=True, help="Step, seconds.")
@@ -77,6 +87,7 @@ def _load(controller: str, gains_file: Path | None) -> np.ndarray:
 def simulate(
     controller: str,
     gains_file: Path | None,
+    tuned: bool,
     scenario: str,
     duration: float,
     dt: float,
@@ -85,13 +96,14 @@ def simulate(
     plot_file: Path | None,
 ) -> None:
     """Run one closed-loop simulation on the spiral and report its ITSE."""
-    gains = _load(controller, gains_file)
+    gains = _load(controller, gains_file, tuned)
     try:
         res = pyquad.simulate(controller, gains, scenario, duration, dt, seed)
     except ValueError as exc:
         raise click.UsageError(str(exc)) from exc
     summary = {
         "controller": controller,
+        "gains_source": "tuned" if tuned else str(gains_file) if gains_file else "example",
         "scenario": scenario,
         "seed": seed,
         "itse": res.itse,

@@ -68,6 +68,17 @@ def test_simulate_with_gains_file_robust_and_plot(run, tmp_path):
     assert f"{ref.itse:.6g}" in r.output
 
 
+def test_simulate_tuned_reproduces_the_shipped_itse(run):
+    from importlib import resources
+
+    doc = json.loads((resources.files("pyquad") / "data" / "tuned_gains" / "ismc.json").read_text())
+    out = json.loads(run("simulate", "--ctrl", "ismc", "--tuned", "--json").output)
+    assert out["gains_source"] == "tuned" and out["status"] == "ok"
+    assert out["itse"] == pytest.approx(doc["itse"], rel=1e-9)
+    r = CliRunner().invoke(cli, ["simulate", "--ctrl", "ismc", "--tuned", "--gains", "x.json"])
+    assert r.exit_code == 2 and "not both" in r.output
+
+
 def test_simulate_reports_divergence(run, tmp_path):
     spec = pyquad.param_spec("bsc")
     g = pyquad.example_gains("bsc")
