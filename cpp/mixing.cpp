@@ -19,11 +19,27 @@ Inputs inputs_from_speeds_squared(const QuadParams& p, const Eigen::Vector4d& w2
           p.km * (w2[1] + w2[3] - w2[0] - w2[2])};
 }
 
-Rotors rotors_for(const QuadParams& p, const Inputs& U, double max_speed) {
+Eigen::Vector4d allocate_speeds_squared(const QuadParams& p, const Inputs& U, double max_speed) {
   const double cap = max_speed * max_speed;
-  Eigen::Vector4d w2 = rotor_speeds_squared(p, U);
+  const double collective = 0.25 * U[0] / p.kt;
+  // The torque part sums to zero over the rotors, so lo <= 0 <= hi.
+  Eigen::Vector4d torque = rotor_speeds_squared(p, U).array() - collective;
+  double lo = torque.minCoeff(), hi = torque.maxCoeff();
+  if (hi - lo > cap) {
+    const double k = cap / (hi - lo);
+    torque *= k;
+    lo *= k;
+    hi *= k;
+  }
+  const double base = std::clamp(collective, -lo, cap - hi);
+  return (torque.array() + base).cwiseMax(0.0).cwiseMin(cap);  // the last guard is rounding
+}
+
+Rotors rotors_for(const QuadParams& p, const Inputs& U, double max_speed) {
+  Eigen::Vector4d w2 = std::isfinite(max_speed) ? allocate_speeds_squared(p, U, max_speed)
+                                                : rotor_speeds_squared(p, U).cwiseMax(0.0);
   Rotors r;
-  for (int i = 0; i < 4; ++i) r.w[i] = std::sqrt(std::clamp(w2[i], 0.0, cap));
+  r.w = w2.cwiseSqrt();
   r.wr = -r.w[0] + r.w[1] - r.w[2] + r.w[3];
   return r;
 }

@@ -23,8 +23,17 @@ struct Rotors {
   double wr;          // -w1 + w2 - w3 + w4, rad/s
 };
 
-// Rotor speeds for U: w_i^2 clipped to [0, max_speed^2], then Wr.
+// Rotor speeds for U. Without a limit (max_speed = inf): w_i^2 of U with a negative
+// one clipped to 0, then Wr; the plant still receives U as commanded (SPEC: no
+// actuator limits). With a finite limit: the rotors of allocate_speeds_squared().
 Rotors rotors_for(const QuadParams& p, const Inputs& U,
                   double max_speed = std::numeric_limits<double>::infinity());
+
+// Squared rotor speeds within [0, max_speed^2] that keep the torques of U when it
+// is infeasible ("torque priority", as flight-control mixers desaturate): the
+// collective part (U1 / 4 kt per rotor) moves as little as needed to fit the
+// torque part between the limits; only when the torque part alone spans more than
+// max_speed^2 is it scaled down, uniformly, to fit. A feasible U is unchanged.
+Eigen::Vector4d allocate_speeds_squared(const QuadParams& p, const Inputs& U, double max_speed);
 
 }  // namespace quadbench

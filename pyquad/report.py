@@ -134,9 +134,9 @@ def write_report(
             []
             if limit is None
             else [
-                f"- Rotor-speed limit (not in the paper): every rotor clipped to "
-                f"{_limit_words(limit)} in tuning, Tables 3 and 4 and the Monte Carlo study; "
-                "U is what the clipped rotors produce"
+                f"- Rotor-speed limit (not in the paper): rotor speeds limited to "
+                f"{_limit_words(limit)} (torque before thrust) in tuning, Tables 3 and 4 and "
+                "the Monte Carlo study; U is what those rotors produce"
             ]
         ),
         "- Every number below comes from the gains in the Tuning table; each table's JSON "
@@ -183,10 +183,10 @@ def write_report(
         ]
     else:
         lines += [
-            f"The paper states no actuator limits; here every rotor is clipped to "
-            f"{_limit_words(limit)} in tuning and in every table, and the plant receives the "
-            f"U the clipped rotors produce. The tables give peak thrust over the hover thrust "
-            f"({HOVER_THRUST:.1f} N) and peak rotor speed.",
+            f"The paper states no actuator limits; here the rotor speeds are limited to "
+            f"{_limit_words(limit)} (torque before thrust) in tuning and in every table, and "
+            f"the plant receives the U those rotors produce. The tables give peak thrust "
+            f"over the hover thrust ({HOVER_THRUST:.1f} N) and peak rotor speed.",
             "",
         ]
     lines += _scenario_section(nominal, figures)
@@ -206,9 +206,9 @@ def write_report(
         lines += [
             "## Beyond the paper: the same gains with a rotor-speed limit",
             "",
-            f"The paper's model has no actuator limits. Here the rotors are clipped at "
-            f"{_limit_words(lim)} and U is what the clipped rotors produce (so no rotor gives "
-            "negative thrust either); the gains are unchanged.",
+            f"The paper's model has no actuator limits. Here the rotor speeds are limited "
+            f"to {_limit_words(lim)} (torque before thrust) and U is what those rotors "
+            "produce (so no rotor gives negative thrust either); the gains are unchanged.",
             "",
         ]
         for res in limited:

@@ -86,7 +86,7 @@ from pyquad.tuning import tune as run_tune
     type=click.FloatRange(min=0, min_open=True),
     default=None,
     metavar="W",
-    help="Tune for rotors clipped at W rad/s (U is what the clipped rotors produce). "
+    help="Tune for rotors limited to W rad/s (U is what the allocated rotors produce). "
     f"Default: none, the paper's unlimited actuators. Hover takes about "
     f"{HOVER_ROTOR_SPEED:.0f} rad/s at the nominal 5.2 kg (pyquad.metrics.HOVER_ROTOR_SPEED).",
 )

@@ -152,6 +152,53 @@ TEST(Mixing, HoverSpreadsThrustEvenlyAndClipsNegativeSquares) {
   EXPECT_EIGEN_NEAR(capped.w, Eigen::Vector4d::Constant(100.0), 0.0);
 }
 
+TEST(Mixing, LimitedAllocationKeepsFeasibleInputs) {
+  const QuadParams p;
+  const Inputs U(60.0, 0.05, -0.03, 0.002);
+  const Eigen::Vector4d w2 = rotor_speeds_squared(p, U);
+  ASSERT_GT(w2.minCoeff(), 0.0);
+  const double cap = std::sqrt(w2.maxCoeff()) * 1.01;
+  const Eigen::Vector4d got = allocate_speeds_squared(p, U, cap);
+  EXPECT_EIGEN_NEAR(got, w2, 1e-9 * w2.maxCoeff());
+}
+
+TEST(Mixing, LimitedAllocationGivesUpThrustBeforeTorque) {
+  const QuadParams p;
+  const double cap = 1000.0;
+  // Too much thrust: the rotors cannot all spin faster than 1000 rad/s.
+  const Inputs high(4.5 * p.kt * cap * cap, 0.2, -0.1, 0.01);
+  const Eigen::Vector4d a = allocate_speeds_squared(p, high, cap);
+  EXPECT_LE(a.maxCoeff(), cap * cap);
+  EXPECT_GE(a.minCoeff(), 0.0);
+  const Inputs ua = inputs_from_speeds_squared(p, a);
+  EXPECT_EIGEN_NEAR(ua.tail<3>(), high.tail<3>(), 1e-12);
+  EXPECT_LT(ua[0], high[0]);
+  // Too little thrust for the torque: collective thrust rises so no rotor turns backwards.
+  const Inputs low(0.1, 0.3, 0.0, 0.0);
+  const Eigen::Vector4d b = allocate_speeds_squared(p, low, cap);
+  EXPECT_GE(b.minCoeff(), 0.0);
+  const Inputs ub = inputs_from_speeds_squared(p, b);
+  EXPECT_EIGEN_NEAR(ub.tail<3>(), low.tail<3>(), 1e-12);
+  EXPECT_GT(ub[0], low[0]);
+}
+
+TEST(Mixing, LimitedAllocationScalesTorqueBeyondReach) {
+  const QuadParams p;
+  const double cap = 500.0;
+  const Inputs U(50.0, 10.0, -4.0, 0.5);  // far more torque than 500 rad/s can give
+  const Eigen::Vector4d w2 = allocate_speeds_squared(p, U, cap);
+  EXPECT_LE(w2.maxCoeff(), cap * cap * (1 + 1e-15));
+  EXPECT_GE(w2.minCoeff(), 0.0);
+  EXPECT_NEAR(w2.maxCoeff() - w2.minCoeff(), cap * cap, 1e-9 * cap * cap);
+  // The torque keeps its direction: one common factor k < 1 on U2..U4.
+  const Inputs u = inputs_from_speeds_squared(p, w2);
+  const double k = u[1] / U[1];
+  EXPECT_GT(k, 0.0);
+  EXPECT_LT(k, 1.0);
+  EXPECT_NEAR(u[2], k * U[2], 1e-12);
+  EXPECT_NEAR(u[3], k * U[3], 1e-12);
+}
+
 TEST(Disturbance, StreamIsTheStandardMt19937_64) {
   // The C++ standard fixes the 10000th output of a default-seeded mt19937_64;
   // the disturbance's uniform draw is that output's top 53 bits.

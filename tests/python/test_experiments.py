@@ -487,7 +487,7 @@ def test_reproduce_smoke_with_a_rotor_limit(tmp_path):
             assert row.itse == pytest.approx(tuned["itse"], rel=1e-12)
     report = (out / "report.md").read_text()
     assert "quadbench reproduce" in report and "--max-rotor-speed 1277.0" in report
-    assert "Rotor-speed limit (not in the paper): every rotor clipped to 1277 rad/s" in report
+    assert "Rotor-speed limit (not in the paper): rotor speeds limited to 1277 rad/s" in report
     assert "Monte Carlo robustness, rotors limited to 1277 rad/s" in report
     assert "the same gains with a rotor-speed limit" not in report  # no separate check
     import re
