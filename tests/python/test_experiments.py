@@ -359,11 +359,6 @@ def test_cli_bad_options_give_clear_errors(tmp_path):
 # --------------------------------------------------------------------------- shipped results
 
 
-def _shipped() -> bool:
-    return all(ex.shipped_gains_available(c) for c in pyquad.CONTROLLERS)
-
-
-@pytest.mark.skipif(not _shipped(), reason="shipped tuned gains not in the package yet")
 @pytest.mark.parametrize("command,name", [("robustness", "robust"), ("nominal", "nominal")])
 def test_shipped_gains_reproduce_the_committed_numbers(tmp_path, command, name):
     r = _run([command, "--out", str(tmp_path), "--no-figures"])
@@ -383,7 +378,6 @@ def test_shipped_gains_reproduce_the_committed_numbers(tmp_path, command, name):
         assert got.provenance["gains"][ctrl]["source"] == ref.provenance["gains"][ctrl]["source"]
 
 
-@pytest.mark.skipif(not _shipped(), reason="shipped tuned gains not in the package yet")
 def test_shipped_gains_reproduce_the_committed_monte_carlo():
     ref = ex.committed_result("montecarlo")
     got = ex.monte_carlo(ex.load_gains_set(), ref.seeds, duration=ref.duration, dt=ref.dt)
@@ -404,7 +398,6 @@ def test_budgets():
 
 
 def test_reproduce_smoke_tiny_budget(tmp_path):
-    pytest.importorskip("pyquad.tuning", reason="the tuner is not in the package yet")
     out = tmp_path / "rep"
     r = _run(
         [
@@ -459,7 +452,6 @@ def test_reproduce_smoke_tiny_budget(tmp_path):
 
 
 def test_reproduce_smoke_with_a_rotor_limit(tmp_path):
-    pytest.importorskip("pyquad.tuning", reason="the tuner is not in the package yet")
     out = tmp_path / "rep"
     args = ["reproduce", "--population", "6", "--iterations", "1", "--duration", "1"]
     args += ["--seeds", "2", "--workers", "1", "--quiet", "--no-figures", "--out", str(out)]

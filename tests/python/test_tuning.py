@@ -298,7 +298,8 @@ def test_unknown_controller_is_a_clear_error(tmp_path):
 
 
 def test_dask_cluster_gives_the_process_pool_result(tmp_path):
-    distributed = pytest.importorskip("distributed")
+    import distributed
+
     pool = small(tmp_path, "pool", workers=2)
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None
