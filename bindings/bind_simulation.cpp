@@ -241,13 +241,22 @@ void bind_simulation(py::module_& m) {
   m.def(
       "rotor_speeds_squared",
       [](const Array& U) {
-        if (U.ndim() != 1 || U.size() != 4) bad("U: expected 4 values U1..U4");
-        const Eigen::Vector4d w2 =
-            rotor_speeds_squared(QuadParams(), Eigen::Map<const Inputs>(U.data()));
-        return py::array_t<double>(4, w2.data());
+        const bool one = U.ndim() == 1 && U.size() == 4;
+        if (!one && !(U.ndim() == 2 && U.shape(1) == 4))
+          bad("U: expected 4 values U1..U4 or an (n x 4) array of them");
+        const py::ssize_t n = one ? 1 : U.shape(0);
+        std::vector<double> out(4 * n);
+        const QuadParams p;
+        for (py::ssize_t k = 0; k < n; ++k) {
+          const Eigen::Vector4d w2 =
+              rotor_speeds_squared(p, Eigen::Map<const Inputs>(U.data() + 4 * k));
+          std::copy(w2.data(), w2.data() + 4, out.begin() + 4 * k);
+        }
+        return one ? py::array_t<double>(4, out.data()) : to_array(out, 4);
       },
       py::arg("U"),
-      "Squared rotor speeds (rad^2/s^2, unclipped) that produce U under the + mixing.");
+      "Squared rotor speeds (rad^2/s^2, before any clipping) that produce U under the + "
+      "mixing: (4,) -> (4,), (n x 4) -> (n x 4).");
 
   m.def(
       "stable_itse_bound",

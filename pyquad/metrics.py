@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from . import _core
 from .engine import PARAMS, SimResult
 
 #: Thrust that holds the nominal vehicle in hover, m g (N).
@@ -62,13 +63,7 @@ class TrackingCost:
 
 def rotor_speeds_squared(U: np.ndarray) -> np.ndarray:
     """(n x 4) w_i^2 that produce U by the "+" mixing of SPEC (before any clipping)."""
-    kt, km, arm = PARAMS["kt"], PARAMS["km"], PARAMS["l"]
-    a = U[:, 0] / kt
-    b = U[:, 1] / (arm * kt)
-    c = U[:, 2] / (arm * kt)
-    d = U[:, 3] / km
-    even, odd = 0.5 * (a + d), 0.5 * (a - d)  # w2^2 + w4^2, w1^2 + w3^2
-    return np.column_stack((0.5 * (odd - c), 0.5 * (even - b), 0.5 * (odd + c), 0.5 * (even + b)))
+    return _core.rotor_speeds_squared(np.asarray(U, dtype=float))
 
 
 def tracking_cost(res: SimResult) -> TrackingCost:

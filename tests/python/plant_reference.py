@@ -9,18 +9,24 @@ JXX, JYY, JZZ = 3.8e-3, 3.8e-3, 7.1e-3
 L, JR, KT, KM = 0.32, 6e-5, 3.13e-5, 7.5e-7
 
 
+MIX = np.array(
+    [
+        [KT, KT, KT, KT],
+        [0.0, -L * KT, 0.0, L * KT],
+        [-L * KT, 0.0, L * KT, 0.0],
+        [-KM, KM, -KM, KM],
+    ]
+)
+
+
+def speeds_squared(U: np.ndarray) -> np.ndarray:
+    """w_i^2 (for one U or each row of U) from the + mixing, solved as a linear system."""
+    return np.linalg.solve(MIX, np.asarray(U, dtype=float).T).T
+
+
 def rotor_wr(U: np.ndarray) -> float:
-    """Wr = -w1 + w2 - w3 + w4 from the + mixing, solved as a linear system."""
-    mix = np.array(
-        [
-            [KT, KT, KT, KT],
-            [0.0, -L * KT, 0.0, L * KT],
-            [-L * KT, 0.0, L * KT, 0.0],
-            [-KM, KM, -KM, KM],
-        ]
-    )
-    w2 = np.linalg.solve(mix, U)
-    w = np.sqrt(np.clip(w2, 0.0, None))
+    """Wr = -w1 + w2 - w3 + w4 from the + mixing, negative w_i^2 clipped to 0."""
+    w = np.sqrt(np.clip(speeds_squared(U), 0.0, None))
     return -w[0] + w[1] - w[2] + w[3]
 
 

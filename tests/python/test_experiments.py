@@ -17,7 +17,7 @@ from quadbench_cli.main import cli
 import pyquad
 from pyquad import experiments as ex
 from pyquad import tables
-from pyquad.metrics import HOVER_THRUST, tracking_cost, verdict
+from pyquad.metrics import HOVER_THRUST, rotor_speeds_squared, tracking_cost, verdict
 
 SHORT = 2.0  # s; plumbing tests need no full 20 s run
 
@@ -63,9 +63,10 @@ def test_tracking_cost_of_a_run():
     assert c.thrust_to_weight == pytest.approx(c.U_peak[0] / HOVER_THRUST)
     assert c.tilt_peak_deg == pytest.approx(np.degrees(np.max(np.abs(res.state[:, 3:5]))))
     assert ex.TrackingCost.from_dict(c.as_dict()) == c
-    from pyquad.metrics import rotor_speeds_squared
+    from plant_reference import speeds_squared
 
-    w2 = rotor_speeds_squared(res.U)  # the engine's mixing, inverted independently
+    w2 = speeds_squared(res.U)  # the + mixing, inverted independently of the engine
+    assert_allclose(rotor_speeds_squared(res.U), w2, rtol=1e-9, atol=1e-6)
     assert_allclose(np.sqrt(np.clip(w2, 0, None)), res.rotor_speeds, rtol=1e-9, atol=1e-6)
     assert c.negative_thrust_time == pytest.approx(
         np.sum(np.any(w2 < 0, axis=1)) * 0.001, abs=0.0015
