@@ -77,6 +77,13 @@ def _load(controller: str, gains_file: Path | None, tuned: bool) -> np.ndarray:
     show_default=True,
     help="Disturbance seed (robust scenario).",
 )
+@click.option(
+    "--max-rotor-speed",
+    type=click.FloatRange(min=0, min_open=True),
+    default=None,
+    metavar="W",
+    help="Limit the rotors to W rad/s (not in the paper; docs/model.md). Default: none.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @click.option(
     "--plot",
@@ -92,13 +99,16 @@ def simulate(
     duration: float,
     dt: float,
     seed: int,
+    max_rotor_speed: float | None,
     as_json: bool,
     plot_file: Path | None,
 ) -> None:
     """Run one closed-loop simulation on the spiral and report its ITSE."""
     gains = _load(controller, gains_file, tuned)
     try:
-        res = pyquad.simulate(controller, gains, scenario, duration, dt, seed)
+        res = pyquad.simulate(
+            controller, gains, scenario, duration, dt, seed, max_rotor_speed=max_rotor_speed
+        )
     except ValueError as exc:
         raise click.UsageError(str(exc)) from exc
     summary = {
@@ -106,6 +116,7 @@ def simulate(
         "gains_source": "tuned" if tuned else str(gains_file) if gains_file else "example",
         "scenario": scenario,
         "seed": seed,
+        "max_rotor_speed": max_rotor_speed,
         "itse": res.itse,
         "status": res.status,
         "reason": res.reason,

@@ -79,6 +79,17 @@ def test_simulate_tuned_reproduces_the_shipped_itse(run):
     assert r.exit_code == 2 and "not both" in r.output
 
 
+def test_simulate_with_a_rotor_limit(run):
+    out = json.loads(
+        run(
+            "simulate", "--ctrl", "bsc", "--duration", "2", "--max-rotor-speed", "900", "--json"
+        ).output
+    )
+    ref = pyquad.simulate("bsc", pyquad.example_gains("bsc"), duration=2.0, max_rotor_speed=900)
+    assert out["max_rotor_speed"] == 900.0 and out["itse"] == ref.itse
+    assert out["rotor_speed_peak"] <= 900.0 * (1 + 1e-12)
+
+
 def test_simulate_reports_divergence(run, tmp_path):
     spec = pyquad.param_spec("bsc")
     g = pyquad.example_gains("bsc")
