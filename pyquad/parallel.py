@@ -72,7 +72,7 @@ class SerialExecutor(Executor):
 
 
 class Evaluator:
-    """Evaluates (k x p) batches of one controller and scenario on an executor.
+    """Evaluates (k x p) batches of one controller (and, by default, one scenario) on an executor.
 
     ``workers`` is the number of chunks a batch is split into (contiguous rows), one per
     worker; results are concatenated in order, so they never depend on the worker count.
@@ -151,9 +151,19 @@ class Evaluator:
             self._client.close()
             self._client = None
 
-    def __call__(self, gains: np.ndarray, thresholds: np.ndarray | None = None) -> EvalResult:
-        """ITSE, cost, status, t_end and steps of every row, as ``pyquad.evaluate`` would."""
+    def __call__(
+        self,
+        gains: np.ndarray,
+        thresholds: np.ndarray | None = None,
+        scenario: str | None = None,
+    ) -> EvalResult:
+        """ITSE, cost, status, t_end and steps of every row, as ``pyquad.evaluate`` would.
+
+        ``scenario`` (a name; default the evaluator's own) lets one pool serve several
+        scenarios, as multi-scenario tuning needs.
+        """
         self.open()
+        scenario = self.scenario if scenario is None else scenario
         x = np.ascontiguousarray(gains, dtype=float)
         th = None if thresholds is None else np.asarray(thresholds, dtype=float)
         bounds = np.linspace(0, len(x), min(self.workers, max(len(x), 1)) + 1).astype(int)
@@ -162,7 +172,7 @@ class Evaluator:
                 evaluate_chunk,
                 self.controller,
                 x[a:b],
-                self.scenario,
+                scenario,
                 self.duration,
                 self.dt,
                 self.seed,

@@ -11,6 +11,11 @@
 
 Generation 0 is the initial population; generations 1..iterations cost ``population``
 evaluations each, so a full run costs (iterations + 1) x population evaluations.
+
+Several scenarios (``scenario=("nominal", "robust")``) are tuned at once by summing their
+costs, a diverged scenario counting ``k * stable_itse_bound(duration) * (2 - t_end / T)`` for
+k scenarios (docs/tuning.md, "Several scenarios at once"); an evaluation is then one trial
+flown in every scenario it still needs.
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -34,7 +39,14 @@ from typing import Any, Callable
 import numpy as np
 
 from ._core import __version__
-from .engine import CONTROLLERS, SCENARIOS, param_spec, simulate, stable_itse_bound
+from .engine import (
+    CONTROLLERS,
+    SCENARIOS,
+    EvalResult,
+    param_spec,
+    simulate,
+    stable_itse_bound,
+)
 from .gains import parse_gains, save_gains
 from .optim import OPTIMIZERS, make_optimizer
 from .parallel import Evaluator
@@ -75,10 +87,10 @@ class TuneResult:
     """What ``tune`` returns; the same figures are in ``out_dir``'s files."""
 
     controller: str
-    scenario: str
+    scenario: str  # the scenario's name, or several joined by "+" ("nominal+robust")
     optimizer: str
     best_gains: np.ndarray
-    best_itse: float
+    best_itse: float  # with several scenarios: the combined cost (their sum)
     history: list[dict]  # per generation: generation, evaluations, best, median
     out_dir: Path  # DIR/controller
     wall_time: float
@@ -101,6 +113,34 @@ def _check_choice(name: str, value: Any, allowed: tuple[str, ...]) -> str:
     if value not in allowed:
         raise TuningError(f"{name}: unknown name {value!r}; allowed: {', '.join(allowed)}")
     return value
+
+
+def check_scenarios(value: Any) -> tuple[str, ...]:
+    """Scenario names from a name or a sequence of distinct names, each in SCENARIOS."""
+    allowed = f"one name or several distinct names of {', '.join(SCENARIOS)}"
+    if isinstance(value, str):
+        names: tuple[Any, ...] = (value,)
+    else:
+        try:
+            names = tuple(value)
+        except TypeError:
+            raise TuningError(f"scenario: {value!r} is not allowed; allowed: {allowed}") from None
+    if not names:
+        raise TuningError(f"scenario: no scenario given; allowed: {allowed}")
+    for name in names:
+        if not isinstance(name, str):
+            raise TuningError(f"scenario: {name!r} is not allowed; allowed: {allowed}")
+        _check_choice("scenario", name, SCENARIOS)
+    for i, name in enumerate(names):
+        if name in names[:i]:
+            raise TuningError(f"scenario: {name!r} is given twice; allowed: {allowed}")
+    return names
+
+
+def scenario_setting(names: Sequence[str]) -> str | list[str]:
+    """The settings' form of a scenario list: a lone name stays a string (as checkpoints
+    made before multi-scenario tuning store it), several are a list."""
+    return names[0] if len(names) == 1 else list(names)
 
 
 def _check_positive(name: str, value: Any) -> float:
@@ -135,12 +175,16 @@ def _number(value: float) -> str:
     return short if float(short) == value else repr(value)
 
 
+def _scenario_names(setting: str | Sequence[str]) -> tuple[str, ...]:
+    return (setting,) if isinstance(setting, str) else tuple(setting)
+
+
 def resume_command(settings: dict[str, Any], out_dir: str | Path, workers: int) -> str:
     """The ``quadbench tune`` command line that reproduces (or resumes) a run."""
     parts = [
         "quadbench tune",
         f"--ctrl {settings['controller']}",
-        f"--scenario {settings['scenario']}",
+        *(f"--scenario {s}" for s in _scenario_names(settings["scenario"])),
         f"--optimizer {settings['optimizer']}",
         f"--population {settings['population']}",
         f"--iterations {settings['iterations']}",
@@ -313,13 +357,103 @@ def _progress(total: int, initial: int, enabled: bool, desc: str):
     )
 
 
+# --- the cost of a generation ---------------------------------------------------------------
+
+
+def _remaining_thresholds(parent: np.ndarray, acc: np.ndarray, safe: np.ndarray) -> np.ndarray:
+    """ITSE thresholds for the next scenario of trials that have cost ``acc`` so far.
+
+    A threshold r is safe when every ITSE c > r makes ``acc + c`` (in floating point) exceed
+    the parent's cost: such a trial is rejected whether or not it is abandoned. ``acc == 0``
+    (the first scenario) gives the parent's cost itself, as single-scenario tuning uses. A
+    trial whose ``acc`` equals its parent's cost could still tie, so it gets no threshold;
+    trials with ``acc`` above it are not evaluated at all.
+    """
+    r = np.where(acc == 0, parent, np.nextafter(parent, np.inf) - acc)
+    use = safe & ((acc == 0) | (acc < parent))
+    for _ in range(8):
+        short = use & (acc + np.nextafter(r, np.inf) <= parent)
+        if not short.any():
+            break
+        r = np.where(short, np.nextafter(r, np.inf), r)
+    else:
+        use &= ~short  # never seen; no threshold is always exact
+    return np.where(use, r, np.inf)
+
+
+def _evaluate_generation(
+    evaluate_batch: Callable[..., EvalResult],
+    x: np.ndarray,
+    scenarios: tuple[str, ...],
+    parent: np.ndarray | None,
+    bound: float,
+    full_steps: int,
+    counters: dict[str, int],
+) -> np.ndarray:
+    """The cost of every trial (rows of ``x``), summed over ``scenarios``; updates ``counters``.
+
+    With ``parent`` (early abandon), trials that lose to their parent in one scenario, or
+    whose accumulated cost already exceeds it, are not flown in the later ones: their cost,
+    the partial sum, exceeds the parent's either way, so greedy selection is unchanged.
+    A single scenario is exactly one ``evaluate`` call of the whole batch, as it always was.
+    """
+    k = len(scenarios)
+    n = len(x)
+    total = np.zeros(n)
+    live = np.ones(n, dtype=bool)
+    # Only a parent stable in every scenario gives a safe threshold: any abandoned trial then
+    # costs more than it whether it would end ok or diverged (a divergence costs > k * bound).
+    safe = None if parent is None else parent <= k * bound
+    for name in scenarios:
+        idx = np.flatnonzero(live)
+        skipped = n - len(idx)
+        counters["abandoned"] += skipped
+        counters["rk4_steps_full"] += skipped * full_steps
+        if len(idx) == 0:
+            continue
+        thresholds = None
+        if parent is not None:
+            thresholds = _remaining_thresholds(parent[idx], total[idx], safe[idx])
+        res = evaluate_batch(x if skipped == 0 else x[idx], thresholds, name)
+        if k == 1:
+            cost = res.cost
+        else:
+            cost = np.where(res.status == "diverged", k * res.cost, res.cost)
+        total[idx] = total[idx] + cost
+        abandoned = res.status == "abandoned"
+        counters["rk4_steps"] += int(np.sum(res.steps))
+        counters["abandoned"] += int(np.sum(abandoned))
+        counters["diverged"] += int(np.sum(res.status == "diverged"))
+        counters["rk4_steps_full"] += int(np.sum(np.where(abandoned, full_steps, res.steps)))
+        if parent is not None:
+            # Costs are >= 0 and float addition is monotone: a sum above the parent's stays so.
+            live[idx[abandoned]] = False
+            live[idx] &= ~(total[idx] > parent[idx])
+    return total if k > 1 else res.cost
+
+
+def combined_cost(costs: Sequence[float], diverged: Sequence[bool]) -> float:
+    """Sum of per-scenario costs, a diverged one counted k times (k = number of scenarios).
+
+    ``costs`` are ``evaluate``/``simulate`` costs in scenario order; one scenario gives its
+    cost unchanged.
+    """
+    k = len(costs)
+    if k == 1:
+        return float(costs[0])
+    total = 0.0
+    for c, d in zip(costs, diverged):
+        total = total + (k * float(c) if d else float(c))
+    return total
+
+
 # --- the loop ------------------------------------------------------------------------------
 
 
 def tune(
     controller: str,
     *,
-    scenario: str = "nominal",
+    scenario: str | Sequence[str] = "nominal",
     population: int = 80,
     iterations: int = 1000,
     seed: int = 0,
@@ -339,6 +473,11 @@ def tune(
 ) -> TuneResult:
     """Tune ``controller``'s gains by minimising the ITSE of ``scenario`` (Table 2 defaults).
 
+    ``scenario`` is a name or a sequence of distinct names: several are tuned at once by
+    minimising the sum of their costs, each flown with the run's seed; a diverged scenario
+    counts ``k * stable_itse_bound(duration) * (2 - t_end / T)`` (k scenarios), so any
+    divergence costs more than every candidate stable in all of them.
+
     ``early_abandon`` stops a trial once its running ITSE exceeds its parent's (it would be
     rejected anyway), which changes no result. ``max_rotor_speed`` (rad/s, None for no limit)
     clips the rotors of every evaluation and of the final check run, as in ``pyquad.evaluate``:
@@ -348,7 +487,8 @@ def tune(
     conflicts (an existing run without ``resume``, a mismatched or corrupt checkpoint).
     """
     _check_choice("controller", controller, CONTROLLERS)
-    _check_choice("scenario", scenario, SCENARIOS)
+    scenarios = check_scenarios(scenario)
+    scenario = "+".join(scenarios)
     _check_choice("optimizer", optimizer, OPTIMIZERS)
     population = _check_int("population", population, 5)
     iterations = _check_int("iterations", iterations, 0)
@@ -375,7 +515,7 @@ def tune(
         raise TuningError(f"optimizer_settings: {exc}") from exc
     settings: dict[str, Any] = {
         "controller": controller,
-        "scenario": scenario,
+        "scenario": scenario_setting(scenarios),
         "optimizer": optimizer,
         "optimizer_settings": json.loads(json.dumps(opt.settings())),
         "duration": duration,
@@ -475,7 +615,7 @@ def tune(
     try:
         with Evaluator(
             controller,
-            scenario,
+            scenarios[0],
             duration,
             dt,
             seed,
@@ -490,23 +630,13 @@ def tune(
                     batch = opt.ask()
                     if batch is None:  # the optimizer stopped by itself (scipy DE)
                         break
-                    thresholds = None
-                    if early_abandon and batch.parent_cost is not None:
-                        pc = batch.parent_cost
-                        # Only a stable parent's ITSE is a safe threshold: any abandoned trial
-                        # then costs more than it whether it would end ok or diverged.
-                        thresholds = np.where(pc <= bound, pc, np.inf)
-                    res = evaluate_batch(batch.x, thresholds)
-                    opt.tell(res.cost)
+                    parent = batch.parent_cost if early_abandon else None
+                    cost = _evaluate_generation(
+                        evaluate_batch, batch.x, scenarios, parent, bound, full_steps, counters
+                    )
+                    opt.tell(cost)
                     n = len(batch)
                     counters["evaluations"] += n
-                    counters["rk4_steps"] += int(np.sum(res.steps))
-                    abandoned = res.status == "abandoned"
-                    counters["abandoned"] += int(np.sum(abandoned))
-                    counters["diverged"] += int(np.sum(res.status == "diverged"))
-                    counters["rk4_steps_full"] += int(
-                        np.sum(np.where(abandoned, full_steps, res.steps))
-                    )
                     session_evals += n
                     pop_cost = opt.population_cost()
                     row = {
@@ -545,9 +675,30 @@ def tune(
     wall = wall_before + time.perf_counter() - t0
 
     best_x, best_cost = np.array(opt.best_x), float(opt.best_cost)
-    check = simulate(
-        controller, best_x, scenario, duration, dt, seed, max_rotor_speed=max_rotor_speed
-    )
+    checks = {
+        name: simulate(
+            controller, best_x, name, duration, dt, seed, max_rotor_speed=max_rotor_speed
+        )
+        for name in scenarios
+    }
+    check = checks[scenarios[0]]
+    check_doc: dict[str, Any] = {"itse": check.itse, "status": check.status}
+    by_scenario: dict[str, Any] = {}
+    if len(scenarios) > 1:
+        statuses = [c.status for c in checks.values()]
+        check_doc = {
+            "itse": float(sum(c.itse for c in checks.values())),
+            "cost": combined_cost(
+                [c.cost for c in checks.values()], [st == "diverged" for st in statuses]
+            ),
+            "status": "ok" if all(st == "ok" for st in statuses) else "diverged",
+            "by_scenario": {n: {"itse": c.itse, "status": c.status} for n, c in checks.items()},
+        }
+        by_scenario = {
+            "scenarios": list(scenarios),
+            "itse_by_scenario": {n: c.itse for n, c in checks.items()},
+            "status_by_scenario": {n: c.status for n, c in checks.items()},
+        }
     budget = {
         "population": population,
         "iterations": iterations,
@@ -559,6 +710,7 @@ def tune(
     metadata = {
         "controller": controller,
         "scenario": scenario,
+        **by_scenario,
         "optimizer": optimizer,
         "optimizer_settings": settings["optimizer_settings"],
         "seed": seed,
@@ -570,7 +722,7 @@ def tune(
         "workers": workers,
         "executor": "dask" if dask_address else ("serial" if workers == 1 else "process pool"),
         "best_itse": best_cost,
-        "check": {"itse": check.itse, "status": check.status},
+        "check": check_doc,
         "rk4_steps": counters["rk4_steps"],
         "abandoned_runs": counters["abandoned"],
         "diverged_runs": counters["diverged"],
@@ -587,8 +739,9 @@ def tune(
         controller,
         best_x,
         itse=best_cost,
-        status=check.status,
+        status=check_doc["status"],
         scenario=scenario,
+        **by_scenario,
         seed=seed,
         optimizer=optimizer,
         population=population,

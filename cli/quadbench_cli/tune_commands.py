@@ -10,7 +10,7 @@ import click
 import pyquad
 from pyquad.metrics import HOVER_ROTOR_SPEED
 from pyquad.optim import OPTIMIZERS
-from pyquad.tuning import TuningError, TuningInterrupted, resume_command
+from pyquad.tuning import TuningError, TuningInterrupted, resume_command, scenario_setting
 from pyquad.tuning import tune as run_tune
 
 
@@ -24,10 +24,13 @@ from pyquad.tuning import tune as run_tune
 )
 @click.option(
     "--scenario",
+    "scenarios",
     type=click.Choice(list(pyquad.SCENARIOS)),
-    default="nominal",
+    multiple=True,
+    default=("nominal",),
     show_default=True,
-    help="Scenario whose ITSE is minimised.",
+    help="Scenario whose ITSE is minimised; repeat it to minimise the sum over several "
+    "(a diverged one counts k x the stable-ITSE bound x (2 - t_end/T), k scenarios).",
 )
 @click.option(
     "--population",
@@ -106,7 +109,7 @@ from pyquad.tuning import tune as run_tune
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
 def tune(
     controller: str,
-    scenario: str,
+    scenarios: tuple[str, ...],
     population: int,
     iterations: int,
     seed: int,
@@ -128,7 +131,7 @@ def tune(
     """
     settings = {
         "controller": controller,
-        "scenario": scenario,
+        "scenario": scenario_setting(scenarios),
         "optimizer": optimizer,
         "population": population,
         "iterations": iterations,
@@ -140,7 +143,7 @@ def tune(
     try:
         res = run_tune(
             controller,
-            scenario=scenario,
+            scenario=scenarios,
             population=population,
             iterations=iterations,
             seed=seed,
@@ -163,8 +166,9 @@ def tune(
         raise click.ClickException(str(exc)) from exc
     meta = res.out_dir / "metadata.json"
     limit = "" if max_rotor_speed is None else f" (rotors <= {max_rotor_speed:g} rad/s)"
+    what = "best ITSE" if len(scenarios) == 1 else "best cost (sum over the scenarios)"
     click.echo(
-        f"{controller} {optimizer} {scenario}{limit}: best ITSE {res.best_itse:.6g} after "
+        f"{controller} {optimizer} {res.scenario}{limit}: {what} {res.best_itse:.6g} after "
         f"{res.history[-1]['evaluations'] if res.history else 0} evaluations in "
         f"{res.wall_time:.1f} s"
     )
