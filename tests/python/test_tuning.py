@@ -14,7 +14,14 @@ from click.testing import CliRunner
 import pyquad
 from pyquad.optim import OPTIMIZERS
 from pyquad.parallel import Evaluator
-from pyquad.tuning import TuningError, TuningInterrupted, tune, tuned_gains
+from pyquad.tuning import (
+    TuningError,
+    TuningInterrupted,
+    _evaluate_generation,
+    combined_cost,
+    tune,
+    tuned_gains,
+)
 
 # Tiny budgets and short flights keep the suite fast; the logic does not depend on size.
 TINY = {"population": 10, "iterations": 4, "duration": 1.0, "progress": False}
@@ -394,6 +401,154 @@ def test_cli_tune_with_a_rotor_limit_records_it(tmp_path):
     r4 = runner.invoke(cli, [*args, "--max-rotor-speed", "nan"])
     assert r4.exit_code == 1 and "max_rotor_speed: nan is not allowed" in r4.output
     assert "Traceback" not in r2.output + r3.output + r4.output
+
+
+# --- several scenarios at once ---------------------------------------------------------------
+
+BOTH = ("nominal", "robust")
+
+
+def both(tmp_path: Path, name: str, **kw):
+    return small(tmp_path, name, **dict({"scenario": BOTH, "max_rotor_speed": LIMIT}, **kw))
+
+
+def scenario_costs(gains, **kw) -> list:
+    return [
+        pyquad.simulate("bsc", gains, s, duration=1.0, max_rotor_speed=LIMIT, **kw) for s in BOTH
+    ]
+
+
+def test_two_scenarios_cost_the_sum_of_their_runs(tmp_path):
+    res = both(tmp_path, "both")
+    assert res.scenario == "nominal+robust"
+    sims = scenario_costs(res.best_gains)
+    assert [s.status for s in sims] == ["ok", "ok"]
+    assert res.best_itse == pytest.approx(sims[0].cost + sims[1].cost, rel=1e-12)
+    assert res.best_itse == combined_cost([s.cost for s in sims], [False, False])
+    meta = metadata(res)
+    assert meta["scenario"] == "nominal+robust" and meta["scenarios"] == list(BOTH)
+    assert meta["itse_by_scenario"] == {"nominal": sims[0].itse, "robust": sims[1].itse}
+    assert meta["check"]["cost"] == res.best_itse and meta["check"]["status"] == "ok"
+    doc = json.loads((res.out_dir / "gains.json").read_text())
+    assert doc["scenarios"] == list(BOTH) and doc["itse"] == res.best_itse
+    assert doc["itse_by_scenario"] == meta["itse_by_scenario"]
+    assert "--scenario nominal --scenario robust " in doc["command"]
+    ckpt = json.loads((res.out_dir / "checkpoint.json").read_text())
+    assert ckpt["settings"]["scenario"] == list(BOTH)
+    # A lone scenario given as a sequence is that scenario's run, stored as before.
+    one = small(tmp_path, "one", scenario=("robust",))
+    assert_same_run(one, small(tmp_path, "str", scenario="robust"))
+    assert one.scenario == "robust" and "scenarios" not in metadata(one)
+    ckpt = json.loads((one.out_dir / "checkpoint.json").read_text())
+    assert ckpt["settings"]["scenario"] == "robust"
+
+
+def test_a_divergence_costs_more_than_any_stable_pair():
+    spec = pyquad.param_spec("bsc")
+    u = np.random.default_rng(5).uniform(size=(12, len(spec)))
+    batch = np.vstack([tuned_gains("bsc"), spec.lower + u * (spec.upper - spec.lower)])
+    runs = [pyquad.evaluate("bsc", batch, s, duration=1.0, max_rotor_speed=LIMIT) for s in BOTH]
+    counters = dict.fromkeys(("rk4_steps", "rk4_steps_full", "abandoned", "diverged"), 0)
+    bound = pyquad.stable_itse_bound(1.0)
+    with Evaluator("bsc", duration=1.0, workers=1, max_rotor_speed=LIMIT) as ev:
+        cost = _evaluate_generation(ev, batch, BOTH, None, bound, 1000, counters)
+    expected = np.zeros(len(batch))
+    for r in runs:
+        diverged = r.status == "diverged"
+        expected += np.where(diverged, 2 * bound * (2 - r.t_end / 1.0), r.itse)
+    np.testing.assert_allclose(cost, expected, rtol=1e-12)
+    diverged = (runs[0].status == "diverged") | (runs[1].status == "diverged")
+    assert diverged.any() and (~diverged).any()
+    # This batch has trials diverging in one scenario only: they too exceed k x bound.
+    assert ((runs[0].status == "diverged") != (runs[1].status == "diverged")).any()
+    assert np.all(cost[diverged] > 2 * bound) and np.all(cost[~diverged] <= 2 * bound)
+    assert counters["diverged"] == int(sum(np.sum(r.status == "diverged") for r in runs))
+    # Surviving longer costs less, other things equal.
+    assert combined_cost([bound * 1.5, 0.1], [True, False]) < combined_cost(
+        [bound * 1.9, 0.1], [True, False]
+    )
+
+
+def test_early_abandon_with_two_scenarios_changes_nothing(tmp_path):
+    kw = {"population": 16, "iterations": 20}
+    on = both(tmp_path, "on", **kw)
+    off = both(tmp_path, "off", early_abandon=False, **kw)
+    assert_same_run(on, off)
+    m_on, m_off = metadata(on), metadata(off)
+    assert m_off["abandoned_runs"] == 0 and m_on["abandoned_runs"] > 0
+    assert m_on["rk4_steps"] < m_off["rk4_steps"]
+
+
+def test_two_scenarios_on_one_and_two_workers_are_identical(tmp_path):
+    assert_same_run(both(tmp_path, "w1", workers=1), both(tmp_path, "w2", workers=2))
+
+
+def test_two_scenario_interrupt_then_resume_is_exact(tmp_path):
+    ref = both(tmp_path, "ref", iterations=6)
+    with pytest.raises(TuningInterrupted) as info:
+        both(tmp_path, "cut", iterations=6, callback=stop_after(2))
+    assert "--scenario nominal --scenario robust " in info.value.resume_command
+    assert_same_run(ref, both(tmp_path, "cut", iterations=6, resume=True, workers=2))
+
+
+@pytest.mark.parametrize("other", ["nominal", ("robust", "nominal")])
+def test_two_scenario_checkpoint_refuses_another_list(tmp_path, other):
+    res = both(tmp_path, "run", iterations=2)
+    before = snapshot(res.out_dir)
+    with pytest.raises(TuningError, match=r"scenario=\['nominal', 'robust'\], this run asks"):
+        both(tmp_path, "run", iterations=2, resume=True, scenario=other)
+    assert snapshot(res.out_dir) == before
+    small(tmp_path, "single", iterations=2)
+    with pytest.raises(TuningError, match="scenario='nominal', this run asks"):
+        small(tmp_path, "single", iterations=2, resume=True, scenario=BOTH)
+
+
+@pytest.mark.parametrize(
+    ("scenario", "words"),
+    [
+        (("nominal", "nominal"), "scenario: 'nominal' is given twice"),
+        (("nominal", "windy"), "scenario: unknown name 'windy'"),
+        ((), "scenario: no scenario given"),
+        (3, "scenario: 3 is not allowed"),
+        ((None,), "scenario: None is not allowed"),
+    ],
+)
+def test_bad_scenario_lists_give_clear_errors(tmp_path, scenario, words):
+    with pytest.raises(TuningError, match=words):
+        small(tmp_path, "bad", scenario=scenario)
+    assert not (tmp_path / "bad").exists()
+
+
+def test_cli_tune_over_two_scenarios(tmp_path):
+    from quadbench_cli.main import cli
+
+    runner = CliRunner()
+    args = ["tune", "--ctrl", "bsc", "--population", "8", "--iterations", "2", "--duration", "1"]
+    args += ["--workers", "1", "--no-progress", "--out", str(tmp_path), "--max-rotor-speed"]
+    args += ["1277", "--scenario", "nominal", "--scenario", "robust"]
+    r = runner.invoke(cli, args)
+    assert r.exit_code == 0, r.output
+    assert "nominal+robust" in r.output
+    doc = json.loads((tmp_path / "bsc" / "gains.json").read_text())
+    assert doc["scenario"] == "nominal+robust" and doc["scenarios"] == list(BOTH)
+    assert set(doc["itse_by_scenario"]) == set(BOTH)
+    assert doc["command"] == (
+        "quadbench tune --ctrl bsc --scenario nominal --scenario robust --optimizer fpa-ga "
+        "--population 8 --iterations 2 --seed 0 --duration 1 --max-rotor-speed 1277 --workers 1"
+    )
+    sims = scenario_costs(doc["gains"])
+    assert [s.itse for s in sims] == pytest.approx(
+        [doc["itse_by_scenario"][s] for s in BOTH], rel=1e-12
+    )
+    # The experiments read such a directory like any other.
+    r2 = runner.invoke(
+        cli,
+        ["nominal", "--gains-dir", str(tmp_path), "--ctrl", "bsc", "--duration", "1"]
+        + ["--max-rotor-speed", "1277", "--no-figures", "--out", str(tmp_path / "tables")],
+    )
+    assert r2.exit_code == 0, r2.output
+    r3 = runner.invoke(cli, [*args, "--scenario", "robust", "--resume"])
+    assert r3.exit_code == 1 and "given twice" in r3.output and "Traceback" not in r3.output
 
 
 def test_cli_ctrl_c_exits_130_and_says_how_to_resume(tmp_path, monkeypatch):
