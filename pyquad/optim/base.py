@@ -110,6 +110,45 @@ class Optimizer:
         raise NotResumableError(f"optimizer {self.name!r} cannot restore a state")
 
 
+class PopulationOptimizer(Optimizer):
+    """An optimizer whose whole state is one RNG and a population with its costs
+    (FPA-GA, its halves, random search): the state round-trips through JSON and arrays."""
+
+    def __init__(self, lower: np.ndarray, upper: np.ndarray, population: int, seed: int) -> None:
+        super().__init__(lower, upper, population, seed)
+        self.rng = np.random.default_rng(self.seed)
+        self.pop: np.ndarray | None = None  # (population, dim)
+        self.cost: np.ndarray | None = None  # (population,)
+        self._pending: np.ndarray | None = None  # asked, not yet told
+
+    def population_cost(self) -> np.ndarray:
+        return np.empty(0) if self.cost is None else self.cost.copy()
+
+    def get_state(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        if self._pending is not None:
+            raise RuntimeError("get_state: a batch is being evaluated")
+        meta = {"generation": self.generation, "rng": rng_state(self.rng)}
+        arrays = {} if self.pop is None else {"population": self.pop, "cost": self.cost}
+        return meta, arrays
+
+    def set_state(self, meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
+        self.rng = restore_rng(meta["rng"])
+        self.generation = int(meta["generation"])
+        if self.generation == 0:
+            self.pop = self.cost = None
+            return
+        pop = np.asarray(arrays["population"], dtype=float)
+        cost = np.asarray(arrays["cost"], dtype=float)
+        if pop.shape != (self.population, self.dim) or cost.shape != (self.population,):
+            raise ValueError(
+                f"state: population of shape {pop.shape} and costs {cost.shape} do not match "
+                f"{self.population} x {self.dim}"
+            )
+        self.pop, self.cost = pop.copy(), cost.copy()
+        i = int(np.argmin(cost))
+        self.best_x, self.best_cost = pop[i].copy(), float(cost[i])
+
+
 def rng_state(rng: np.random.Generator) -> dict[str, Any]:
     """A Generator's bit-generator state as a JSON-safe dict (Python ints)."""
     return rng.bit_generator.state

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from .base import Batch, Optimizer, restore_rng, rng_state
+from .base import Batch, PopulationOptimizer
 from .levy import levy_steps
 
 
@@ -39,7 +39,7 @@ def _probability(name: str, value: float) -> float:
     return v
 
 
-class FpaGa(Optimizer):
+class FpaGa(PopulationOptimizer):
     """FPA-GA in ask/tell form; the first ``ask`` is the uniform initial population."""
 
     name = "fpa-ga"
@@ -78,10 +78,6 @@ class FpaGa(Optimizer):
             self.name = "ga"
         elif not self.use_ga:
             self.name = "fpa"
-        self.rng = np.random.default_rng(self.seed)
-        self.pop: np.ndarray | None = None  # (n, p)
-        self.cost: np.ndarray | None = None  # (n,)
-        self._pending: np.ndarray | None = None
 
     def settings(self) -> dict[str, Any]:
         s: dict[str, Any] = {"use_fpa": self.use_fpa, "use_ga": self.use_ga}
@@ -156,30 +152,3 @@ class FpaGa(Optimizer):
         self.generation += 1
         i = int(np.argmin(self.cost))
         self.best_x, self.best_cost = self.pop[i].copy(), float(self.cost[i])
-
-    def population_cost(self) -> np.ndarray:
-        return np.empty(0) if self.cost is None else self.cost.copy()
-
-    def get_state(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-        if self._pending is not None:
-            raise RuntimeError("get_state: a batch is being evaluated")
-        meta = {"generation": self.generation, "rng": rng_state(self.rng)}
-        arrays = {} if self.pop is None else {"population": self.pop, "cost": self.cost}
-        return meta, arrays
-
-    def set_state(self, meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
-        self.rng = restore_rng(meta["rng"])
-        self.generation = int(meta["generation"])
-        if self.generation == 0:
-            self.pop = self.cost = None
-            return
-        pop = np.asarray(arrays["population"], dtype=float)
-        cost = np.asarray(arrays["cost"], dtype=float)
-        if pop.shape != (self.population, self.dim) or cost.shape != (self.population,):
-            raise ValueError(
-                f"state: population of shape {pop.shape} and costs {cost.shape} do not match "
-                f"{self.population} x {self.dim}"
-            )
-        self.pop, self.cost = pop.copy(), cost.copy()
-        i = int(np.argmin(cost))
-        self.best_x, self.best_cost = pop[i].copy(), float(cost[i])
