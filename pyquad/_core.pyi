@@ -1,6 +1,6 @@
 """Type stub of the compiled engine module (bindings/)."""
 
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -22,8 +22,8 @@ def simulate(
     duration: float = 20.0,
     dt: float = 0.001,
     seed: int = 0,
-    itse_threshold: Optional[float] = None,
-    max_rotor_speed: Optional[float] = None,
+    itse_threshold: float | None = None,
+    max_rotor_speed: float | None = None,
 ) -> dict[str, Any]: ...
 def evaluate(
     controller: str,
@@ -32,15 +32,15 @@ def evaluate(
     duration: float = 20.0,
     dt: float = 0.001,
     seed: int = 0,
-    thresholds: Optional[npt.ArrayLike] = None,
-    max_rotor_speed: Optional[float] = None,
+    thresholds: npt.ArrayLike | None = None,
+    max_rotor_speed: float | None = None,
 ) -> dict[str, np.ndarray]: ...
 def integrate_plant(
     state0: npt.ArrayLike,
     inputs: npt.ArrayLike,
     dt: float = 0.001,
     mass: float = 5.2,
-    disturbance: Optional[npt.ArrayLike] = None,
+    disturbance: npt.ArrayLike | None = None,
 ) -> np.ndarray: ...
 def rotor_speeds_squared(U: npt.ArrayLike) -> np.ndarray: ...  # (4,) or (n, 4)
 def stable_itse_bound(duration: float = 20.0) -> float: ...

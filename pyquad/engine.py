@@ -175,8 +175,9 @@ def simulate(
     ``gains`` is a sequence in ``param_spec(controller)`` order or a name -> value map.
     The run stops early when it diverges or its ITSE exceeds ``itse_threshold``
     ("abandoned", with the partial ITSE). ``max_rotor_speed`` (rad/s) optionally
-    clips the rotors to [0, limit] and applies the U they produce - an actuator limit
-    the paper does not have; any finite limit also forbids negative rotor thrust.
+    limits the rotors to [0, limit] (torque before thrust) and applies the U they
+    produce - an actuator limit the paper does not have; any finite limit also forbids
+    negative rotor thrust.
     """
     _check_name("controller", controller, CONTROLLERS)
     _check_name("scenario", scenario, SCENARIOS)

@@ -373,7 +373,7 @@ def run_scenario(
 ) -> ScenarioResult:
     """Every controller of ``gains_set`` once in ``scenario``: the rows of Table 3 or 4.
 
-    ``max_rotor_speed`` (rad/s) clips the rotors - an actuator limit the paper does not
+    ``max_rotor_speed`` (rad/s) limits the rotors - an actuator limit the paper does not
     have, for checking what its gains do on a real vehicle. The recorded runs are kept in
     ``.runs`` for the figures.
     """
@@ -591,7 +591,7 @@ def monte_carlo(
 ) -> MonteCarloResult:
     """The robust scenario over many disturbance seeds (``seeds``: N for 0..N-1, or a list).
 
-    ``max_rotor_speed`` (rad/s) clips the rotors of every run, as in ``run_scenario``.
+    ``max_rotor_speed`` (rad/s) limits the rotors of every run, as in ``run_scenario``.
     """
     seed_list = _seed_list(seeds)
     limit = None if max_rotor_speed is None else float(max_rotor_speed)

@@ -30,7 +30,7 @@ def evaluate_chunk(
 ) -> dict[str, np.ndarray]:
     """Worker entry point: one engine call, the result as plain arrays.
 
-    ``max_rotor_speed`` (rad/s, None for no limit) clips the rotors as in ``pyquad.evaluate``.
+    ``max_rotor_speed`` (rad/s, None for no limit) limits the rotors as in ``pyquad.evaluate``.
     """
     r = evaluate(
         controller,

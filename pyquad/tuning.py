@@ -480,7 +480,7 @@ def tune(
 
     ``early_abandon`` stops a trial once its running ITSE exceeds its parent's (it would be
     rejected anyway), which changes no result. ``max_rotor_speed`` (rad/s, None for no limit)
-    clips the rotors of every evaluation and of the final check run, as in ``pyquad.evaluate``:
+    limits the rotors of every evaluation and of the final check run, as in ``pyquad.evaluate``:
     the gains are then tuned for a vehicle with bounded actuators. ``callback(row)`` is called
     after each generation's checkpoint. Ctrl-C raises ``TuningInterrupted`` (a KeyboardInterrupt)
     with the command that resumes. Raises ``TuningError`` for bad options and for checkpoint

@@ -109,7 +109,7 @@ def _limit_option(help: str) -> Callable[[Callable[..., Any]], Callable[..., Any
 
 
 limit_option = _limit_option(
-    "Clip the rotors at this speed, rad/s (an actuator limit the paper does not have; "
+    "Limit the rotors to this speed, rad/s (an actuator limit the paper does not have; "
     "output files get a _limited suffix)."
 )
 
@@ -347,7 +347,7 @@ def montecarlo(
     help="Step, s.",
 )
 @_limit_option(
-    "Clip the rotors at this speed, rad/s, in tuning, both tables and the Monte Carlo "
+    "Limit the rotors to this speed, rad/s, in tuning, both tables and the Monte Carlo "
     "study (an actuator limit the paper does not have; hover takes about "
     f"{HOVER_ROTOR_SPEED:.0f} rad/s). Default: none; the report then adds a check of the "
     f"tuned gains at {ex.ROTOR_LIMIT_OVER_HOVER:g}x the hover speed."
