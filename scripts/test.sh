@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Sets up (scripts/setup.sh), then runs every test: the C++ suite through ctest
-# and the Python suite through pytest. Extra arguments go to pytest.
+# Sets up (scripts/setup.sh), then runs every test: the C++ suite through ctest,
+# the Python style checks (ruff) and the Python suite through pytest. Extra arguments
+# go to pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -9,5 +10,8 @@ venv=${QUADBENCH_VENV:-.venv}
 cmake -S . -B build/tests -DQUADBENCH_BUILD_TESTS=ON -DQUADBENCH_BUILD_PYTHON=OFF >/dev/null
 cmake --build build/tests -j 2
 ctest --test-dir build/tests --output-on-failure
+
+"$venv/bin/ruff" check pyquad cli tests benchmarks
+"$venv/bin/ruff" format --check pyquad cli tests benchmarks
 
 MPLBACKEND=Agg "$venv/bin/pytest" "$@"
