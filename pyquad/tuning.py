@@ -233,14 +233,25 @@ def _npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
     return buf.getvalue()
 
 
+# The arrays of a checkpoint whose JSON is written but whose npz is not yet in place.
+NEXT_ARRAYS = "checkpoint.next.npz"
+
+
 def write_checkpoint(directory: Path, doc: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
-    """checkpoint.npz, then checkpoint.json naming the npz's SHA-256, each written atomically."""
+    """Replace the checkpoint so that a crash at any moment leaves a readable one.
+
+    The new arrays go to checkpoint.next.npz, then checkpoint.json (naming their SHA-256)
+    replaces the old JSON, then the arrays replace checkpoint.npz; every write is atomic.
+    A crash before the JSON's rename leaves the old pair; one after it leaves the new
+    JSON with its arrays in checkpoint.next.npz, which ``read_checkpoint`` then uses.
+    """
     data = _npz_bytes(arrays)
     doc = dict(doc, arrays_sha256=hashlib.sha256(data).hexdigest())
     text = (json.dumps(doc, indent=1) + "\n").encode()
     with _sigint_deferred():
-        _atomic_write_bytes(directory / "checkpoint.npz", data)
+        _atomic_write_bytes(directory / NEXT_ARRAYS, data)
         _atomic_write_bytes(directory / "checkpoint.json", text)
+        (directory / NEXT_ARRAYS).replace(directory / "checkpoint.npz")
 
 
 def read_checkpoint(directory: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
@@ -276,7 +287,20 @@ def read_checkpoint(directory: Path) -> tuple[dict[str, Any], dict[str, np.ndarr
     try:
         data = npath.read_bytes()
     except OSError as exc:
-        raise TuningError(f"{npath}: cannot read the checkpoint's arrays ({exc}); {hint}") from exc
+        data = None
+        failure: OSError | None = exc
+    else:
+        failure = None
+    if data is None or hashlib.sha256(data).hexdigest() != doc["arrays_sha256"]:
+        # A write interrupted between the JSON's rename and the arrays' (write_checkpoint).
+        nxt = directory / NEXT_ARRAYS
+        pending = nxt.read_bytes() if nxt.is_file() else None
+        if pending is not None and hashlib.sha256(pending).hexdigest() == doc["arrays_sha256"]:
+            data = pending
+    if data is None:
+        raise TuningError(
+            f"{npath}: cannot read the checkpoint's arrays ({failure}); {hint}"
+        ) from failure
     if hashlib.sha256(data).hexdigest() != doc["arrays_sha256"]:
         raise TuningError(
             f"{npath}: corrupt checkpoint (its arrays do not match "

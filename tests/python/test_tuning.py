@@ -177,6 +177,21 @@ def test_checkpoint_of_another_controller_is_refused(tmp_path):
     assert snapshot(other) == before
 
 
+def test_crash_between_the_checkpoint_renames_still_resumes_exactly(tmp_path):
+    # write_checkpoint renames checkpoint.json, then checkpoint.next.npz -> checkpoint.npz.
+    # Rebuild the state a crash between those two renames leaves: the newer JSON, the
+    # older checkpoint.npz, the newer arrays still in checkpoint.next.npz.
+    ref = small(tmp_path, "ref", iterations=6)
+    run = small(tmp_path, "run", iterations=2).out_dir
+    old_arrays = (run / "checkpoint.npz").read_bytes()
+    small(tmp_path, "run", iterations=4, resume=True)
+    (run / "checkpoint.npz").replace(run / "checkpoint.next.npz")
+    (run / "checkpoint.npz").write_bytes(old_arrays)
+    resumed = small(tmp_path, "run", iterations=6, resume=True)
+    assert_same_run(ref, resumed)
+    assert not (run / "checkpoint.next.npz").exists()
+
+
 @pytest.mark.parametrize("damage", ["json-garbage", "json-truncated", "npz-bytes", "npz-missing"])
 def test_corrupt_checkpoint_gives_a_clear_error(tmp_path, damage):
     res = small(tmp_path, "run", iterations=2)
