@@ -336,24 +336,9 @@ def test_cli_tune_writes_gains_that_simulate_loads(tmp_path):
 
     runner = CliRunner()
     out = tmp_path / "cli"
-    r = runner.invoke(
-        cli,
-        [
-            "tune",
-            "--ctrl",
-            "bsc",
-            "--population",
-            "8",
-            "--iterations",
-            "2",
-            "--duration",
-            "1",
-            "--workers",
-            "1",
-            "--out",
-            str(out),
-        ],
-    )
+    args = ["tune", "--ctrl", "bsc", "--population", "8", "--iterations", "2"]
+    args += ["--duration", "1", "--workers", "1", "--out", str(out)]
+    r = runner.invoke(cli, args)
     assert r.exit_code == 0, r.output
     assert "best ITSE" in r.output
     gains = out / "bsc" / "gains.json"
@@ -367,24 +352,7 @@ def test_cli_tune_writes_gains_that_simulate_loads(tmp_path):
         or json.loads(r2.output)["status"] != "ok"
     )
     # The same command again refuses to overwrite, with a hint.
-    r3 = runner.invoke(
-        cli,
-        [
-            "tune",
-            "--ctrl",
-            "bsc",
-            "--population",
-            "8",
-            "--iterations",
-            "2",
-            "--duration",
-            "1",
-            "--workers",
-            "1",
-            "--out",
-            str(out),
-        ],
-    )
+    r3 = runner.invoke(cli, args)
     assert r3.exit_code != 0 and "--resume" in r3.output
     r4 = runner.invoke(cli, ["tune", "--ctrl", "bsc", "--optimizer", "pso"])
     assert r4.exit_code != 0 and "pso" in r4.output
