@@ -1,0 +1,190 @@
+"""The scenario file's schema: every section and key with its default, unit and rule.
+
+Written once, here; ``pyquad.scenarios`` validates files against it and
+docs/scenarios.md is the reader's version of the same tables.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Callable
+
+U64_MAX = 2**64 - 1
+
+
+@dataclass(frozen=True)
+class Key:
+    """One key of a section: default (None = absent), a checker and its words for errors."""
+
+    default: Any
+    check: Callable[[Any], Any]  # returns the normalised value or raises Bad
+    allowed: str
+    unit: str = ""
+
+
+class Bad(Exception):
+    pass
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _real(lo: float = -math.inf, hi: float = math.inf, *, lo_open: bool = False) -> Callable:
+    def check(v: Any) -> float:
+        if not _is_number(v) or not math.isfinite(v):
+            raise Bad
+        if v < lo or v > hi or (lo_open and v == lo):
+            raise Bad
+        return float(v)
+
+    return check
+
+
+def _optional(inner: Callable) -> Callable:
+    def check(v: Any) -> Any:
+        return None if v == "none" else inner(v)
+
+    return check
+
+
+def _integer(lo: int, hi: int) -> Callable:
+    def check(v: Any) -> int:
+        if not isinstance(v, int) or isinstance(v, bool) or not lo <= v <= hi:
+            raise Bad
+        return int(v)
+
+    return check
+
+
+def vector(n: int, element: Callable) -> Callable:
+    """A list of n values, or one value for all n."""
+
+    def check(v: Any) -> list:
+        items = [v] * n if _is_number(v) else v
+        if not isinstance(items, list) or len(items) != n:
+            raise Bad
+        return [element(x) for x in items]
+
+    return check
+
+
+def _choice(*names: str) -> Callable:
+    def check(v: Any) -> str:
+        if v not in names:
+            raise Bad
+        return v
+
+    return check
+
+
+POSITIVE = _real(0.0, lo_open=True)
+NON_NEGATIVE = _real(0.0)
+REAL = _real()
+VEC3 = vector(3, REAL)
+
+SECTIONS: dict[str, dict[str, Key]] = {
+    "run": {
+        "duration": Key(20.0, _real(0.0, 3600.0, lo_open=True), "0 < duration <= 3600", "s"),
+        "dt": Key(0.001, _real(0.0, 0.01, lo_open=True), "0 < dt <= 0.01", "s"),
+        "seed": Key(0, _integer(0, U64_MAX), f"an integer 0 .. {U64_MAX}"),
+    },
+    "plant": {
+        "mass": Key(5.2, POSITIVE, "a number > 0", "kg"),
+        "Jxx": Key(3.8e-3, POSITIVE, "a number > 0", "kg m^2"),
+        "Jyy": Key(3.8e-3, POSITIVE, "a number > 0", "kg m^2"),
+        "Jzz": Key(7.1e-3, POSITIVE, "a number > 0", "kg m^2"),
+        "arm": Key(0.32, POSITIVE, "a number > 0", "m"),
+        "kt": Key(3.13e-5, POSITIVE, "a number > 0", "N s^2"),
+        "km": Key(7.5e-7, POSITIVE, "a number > 0", "N m s^2"),
+        "Jr": Key(6e-5, NON_NEGATIVE, "a number >= 0", "kg m^2"),
+        "max_rotor_speed": Key(
+            None, _optional(POSITIVE), 'a speed > 0, or "none" for no limit', "rad/s"
+        ),
+        "motor_time_constant": Key(0.0, _real(0.0, 1.0), "0 <= tau <= 1 (0: instant)", "s"),
+        "linear_drag": Key(
+            [0.0, 0.0, 0.0], vector(3, NON_NEGATIVE), "a number >= 0 or 3 of them", "N/(m/s)"
+        ),
+    },
+    "model": {
+        "mass": Key(5.2, POSITIVE, "a number > 0", "kg"),
+    },
+    "sensors": {
+        "position_noise": Key([0.0] * 3, vector(3, NON_NEGATIVE), "std >= 0 (1 or 3)", "m"),
+        "velocity_noise": Key([0.0] * 3, vector(3, NON_NEGATIVE), "std >= 0 (1 or 3)", "m/s"),
+        "attitude_noise": Key([0.0] * 3, vector(3, NON_NEGATIVE), "std >= 0 (1 or 3)", "rad"),
+        "rate_noise": Key([0.0] * 3, vector(3, NON_NEGATIVE), "std >= 0 (1 or 3)", "rad/s"),
+        "position_bias": Key([0.0] * 3, VEC3, "a number or 3 of them", "m"),
+        "velocity_bias": Key([0.0] * 3, VEC3, "a number or 3 of them", "m/s"),
+        "attitude_bias": Key([0.0] * 3, VEC3, "a number or 3 of them", "rad"),
+        "rate_bias": Key([0.0] * 3, VEC3, "a number or 3 of them", "rad/s"),
+        "delay": Key(0.0, NON_NEGATIVE, "a whole number of steps dt, shorter than the run", "s"),
+        "sample_rate": Key(
+            None, _optional(POSITIVE), 'a rate whose period is whole steps, or "none"', "Hz"
+        ),
+    },
+    "readings": {
+        "position_derivative": Key("filtered", _choice("filtered", "exact"), "filtered, exact"),
+        "corner_unit": Key("rad/s", _choice("rad/s", "Hz"), "rad/s, Hz"),
+        "tilt_limit": Key(45.0, _real(0.0, 90.0, lo_open=True), "0 < limit < 90", "deg"),
+        "thrust_floor": Key(0.981, POSITIVE, "a number > 0", "m/s^2"),
+    },
+    "initial": {
+        "state": Key(None, vector(12, REAL), "12 finite numbers (SI, rad)"),
+    },
+}
+
+DISTURBANCES: dict[str, dict[str, Key]] = {
+    "paper": {
+        "amplitude": Key(2.0, NON_NEGATIVE, "a number >= 0", "m/s^2"),
+        "frequency": Key(5.0, REAL, "a finite number", "rad/s"),
+        "draw": Key(
+            "per-axis-step",
+            _choice("per-axis-step", "shared-step", "once"),
+            "per-axis-step, shared-step, once",
+        ),
+    },
+    "force": {"force": Key(None, VEC3, "3 numbers", "N")},
+    "gust": {
+        "intensity": Key(None, POSITIVE, "a number > 0", "m/s"),
+        "length_scale": Key(None, POSITIVE, "a number > 0", "m"),
+        "airspeed": Key(5.0, POSITIVE, "a number > 0", "m/s"),
+        "mean_wind": Key([0.0] * 3, VEC3, "a number or 3 of them", "m/s"),
+    },
+    "impulse": {
+        "force": Key(None, VEC3, "3 numbers", "N"),
+        "start": Key(None, NON_NEGATIVE, "a time >= 0", "s"),
+        "duration": Key(None, POSITIVE, "a time > 0", "s"),
+    },
+}
+
+TRAJECTORIES: dict[str, dict[str, Key]] = {
+    "spiral": {
+        "radius": Key(5.0, POSITIVE, "a number > 0", "m"),
+        "omega": Key(0.25 * math.pi, REAL, "a finite number", "rad/s"),
+        "climb": Key(1.0, REAL, "a finite number", "m/s"),
+    },
+    "hover": {
+        "position": Key([0.0, 0.0, 1.0], VEC3, "3 numbers", "m"),
+        "yaw": Key(0.0, REAL, "a finite number", "rad"),
+    },
+    "step": {
+        "start": Key([0.0, 0.0, 0.0], VEC3, "3 numbers", "m"),
+        "steps": Key(None, lambda v: v, "a list of {t, position, yaw} tables"),
+    },
+    "circle": {
+        "radius": Key(2.0, POSITIVE, "a number > 0", "m"),
+        "omega": Key(0.5, REAL, "a finite number", "rad/s"),
+        "height": Key(1.0, REAL, "a finite number", "m"),
+    },
+    "lemniscate": {
+        "size": Key(3.0, POSITIVE, "a number > 0", "m"),
+        "omega": Key(0.4, REAL, "a finite number", "rad/s"),
+        "height": Key(1.0, REAL, "a finite number", "m"),
+    },
+    "waypoints": {
+        "points": Key(None, lambda v: v, "a list of [t, x, y, z, psi] rows"),
+        "file": Key(None, lambda v: v, "a CSV with columns t, x, y, z, psi"),
+    },
+}

@@ -1,0 +1,289 @@
+"""Scenario files: what a run flies, as data (TOML, read with ``tomllib``).
+
+A scenario file says what the plant is, what the controllers believe, which
+disturbances act, what the sensors report, which trajectory is flown and how the
+paper's open choices are read. ``pyquad.scenario_schema`` holds every section and
+key with its unit, default and allowed range; this module validates a file against
+it, naming the file, the key, the value and what is allowed before anything runs.
+
+The built-in scenarios are shipped files (``pyquad/data/scenarios/*.toml``);
+``load_scenario`` takes a built-in name or a path. A loaded scenario is a plain,
+JSON-ready mapping (``Scenario.data``) so that worker processes and checkpoints
+receive data, never objects.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Union
+
+from .scenario_schema import (
+    DISTURBANCES,
+    NON_NEGATIVE,
+    REAL,
+    SECTIONS,
+    TRAJECTORIES,
+    VEC3,
+    Bad,
+    Key,
+    vector,
+)
+
+PathLike = Union[str, Path]
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be flown: the message names file, key, value and rule."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario: its name, where it came from and its full data (defaults filled)."""
+
+    name: str
+    source: str
+    data: Mapping[str, Any]
+
+    def __repr__(self) -> str:
+        return f"Scenario({self.name!r}, from {self.source})"
+
+
+def _fail(where: str, key: str, value: Any, allowed: str) -> ScenarioError:
+    return ScenarioError(f"{where}: {key} = {value!r} is not allowed; allowed: {allowed}")
+
+
+def _table(where: str, section: str, raw: Any, schema: Mapping[str, Key]) -> dict[str, Any]:
+    """One section: unknown keys refused, each value checked, defaults filled."""
+    if not isinstance(raw, dict):
+        raise _fail(where, section, raw, "a table")
+    unknown = sorted(set(raw) - set(schema))
+    if unknown:
+        raise ScenarioError(
+            f"{where}: unknown key {section}.{unknown[0]}; allowed: {', '.join(schema)}"
+        )
+    out: dict[str, Any] = {}
+    for key, spec in schema.items():
+        if key not in raw:
+            out[key] = spec.default
+            continue
+        try:
+            out[key] = spec.check(raw[key])
+        except (Bad, TypeError):
+            unit = f" ({spec.unit})" if spec.unit else ""
+            raise _fail(where, f"{section}.{key}", raw[key], spec.allowed + unit) from None
+    return out
+
+
+def _required(where: str, section: str, values: Mapping[str, Any], schema: Mapping[str, Key]):
+    for key, spec in schema.items():
+        if spec.default is None and values[key] is None and key not in ("file", "points"):
+            raise ScenarioError(f"{where}: {section}.{key} is required ({spec.allowed})")
+
+
+def _kinded(where: str, section: str, raw: Any, kinds: Mapping[str, Mapping[str, Key]]) -> dict:
+    if not isinstance(raw, dict):
+        raise _fail(where, section, raw, "a table")
+    kind = raw.get("kind")
+    if kind not in kinds:
+        raise _fail(where, f"{section}.kind", kind, ", ".join(kinds))
+    body = {k: v for k, v in raw.items() if k != "kind"}
+    values = _table(where, section, body, kinds[kind])
+    _required(where, section, values, kinds[kind])
+    return {"kind": kind, **values}
+
+
+def _whole_steps(value: float, dt: float) -> bool:
+    n = value / dt
+    return abs(n - round(n)) <= 1e-9 * max(1.0, n)
+
+
+def _check_run(where: str, data: dict[str, Any]) -> None:
+    run, sensors = data["run"], data["sensors"]
+    duration, dt = run["duration"], run["dt"]
+    if not _whole_steps(duration, dt):
+        raise _fail(where, "run.dt", dt, f"a step that divides run.duration ({duration} s)")
+    if not _whole_steps(sensors["delay"], dt) or sensors["delay"] >= duration:
+        raise _fail(
+            where,
+            "sensors.delay",
+            sensors["delay"],
+            f"a whole number of steps dt ({dt} s), shorter than run.duration ({duration} s)",
+        )
+    rate = sensors["sample_rate"]
+    if rate is not None and (1.0 / rate < dt or not _whole_steps(1.0 / rate, dt)):
+        raise _fail(where, "sensors.sample_rate", rate, f"1/rate a whole number of steps ({dt} s)")
+    for i, d in enumerate(data["disturbance"]):
+        if d["kind"] == "gust" and not any(data["plant"]["linear_drag"]):
+            raise ScenarioError(
+                f"{where}: disturbance[{i}] (gust) acts through drag, but plant.linear_drag "
+                "is 0: a gust would have no effect; set plant.linear_drag > 0"
+            )
+
+
+def _step_list(where: str, steps: Any) -> list[dict[str, Any]]:
+    if not isinstance(steps, list) or not steps:
+        raise _fail(where, "trajectory.steps", steps, "a non-empty list of {t, position, yaw}")
+    schema = {
+        "t": Key(None, NON_NEGATIVE, "a time >= 0", "s"),
+        "position": Key(None, VEC3, "3 numbers", "m"),
+        "yaw": Key(0.0, REAL, "a finite number", "rad"),
+    }
+    out = []
+    for i, raw in enumerate(steps):
+        values = _table(where, f"trajectory.steps[{i}]", raw, schema)
+        _required(where, f"trajectory.steps[{i}]", values, schema)
+        if out and values["t"] <= out[-1]["t"]:
+            raise _fail(where, f"trajectory.steps[{i}].t", values["t"], "times that increase")
+        out.append(values)
+    return out
+
+
+def _waypoint_rows(where: str, traj: dict[str, Any], base: Path | None) -> list[list[float]]:
+    if (traj["points"] is None) == (traj["file"] is None):
+        raise ScenarioError(f"{where}: trajectory (waypoints) needs exactly one of points, file")
+    if traj["file"] is not None:
+        rows = _read_waypoint_csv(where, traj["file"], base)
+    else:
+        rows = traj["points"]
+        if not isinstance(rows, list):
+            raise _fail(where, "trajectory.points", rows, "a list of [t, x, y, z, psi] rows")
+    checked = []
+    for i, row in enumerate(rows):
+        try:
+            values = vector(5, REAL)(row)
+        except (Bad, TypeError):
+            raise _fail(
+                where, f"trajectory.points[{i}]", row, "5 finite numbers t, x, y, z, psi"
+            ) from None
+        if checked and values[0] <= checked[-1][0]:
+            raise _fail(where, f"trajectory.points[{i}].t", values[0], "times that increase")
+        checked.append(values)
+    if len(checked) < 2:
+        raise ScenarioError(f"{where}: trajectory (waypoints) needs at least 2 points")
+    return checked
+
+
+def _read_waypoint_csv(where: str, name: Any, base: Path | None) -> list[list[float]]:
+    if not isinstance(name, str):
+        raise _fail(where, "trajectory.file", name, "a path to a CSV file")
+    path = Path(name) if base is None or Path(name).is_absolute() else base / name
+    try:
+        with open(path, newline="") as fh:
+            reader = csv.DictReader(fh)
+            columns = ["t", "x", "y", "z", "psi"]
+            missing = [c for c in columns if c not in (reader.fieldnames or [])]
+            if missing:
+                raise ScenarioError(
+                    f"{where}: trajectory.file {path}: missing column(s) {', '.join(missing)}; "
+                    "needed: t, x, y, z, psi"
+                )
+            rows = []
+            for line, rec in enumerate(reader, start=2):
+                try:
+                    values = [float(rec[c]) for c in columns]
+                except (TypeError, ValueError):
+                    raise ScenarioError(
+                        f"{where}: trajectory.file {path}:{line}: not a number"
+                    ) from None
+                if not all(math.isfinite(v) for v in values):
+                    raise ScenarioError(
+                        f"{where}: trajectory.file {path}:{line}: {values} is not finite"
+                    )
+                rows.append(values)
+            return rows
+    except OSError as exc:
+        raise ScenarioError(
+            f"{where}: trajectory.file {path}: cannot read: {exc.strerror}"
+        ) from None
+
+
+def validate_scenario(raw: Any, where: str = "scenario", base: Path | None = None) -> dict:
+    """The full, checked data of a scenario document (a parsed TOML mapping)."""
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{where}: expected a TOML table at the top level")
+    top = {"name", "description", "disturbance", "trajectory", *SECTIONS}
+    unknown = sorted(set(raw) - top)
+    if unknown:
+        raise ScenarioError(
+            f"{where}: unknown section or key {unknown[0]!r}; allowed: {', '.join(sorted(top))}"
+        )
+    data: dict[str, Any] = {}
+    for key in ("name", "description"):
+        value = raw.get(key, "")
+        if not isinstance(value, str):
+            raise _fail(where, key, value, "a string")
+        data[key] = value
+    for section, schema in SECTIONS.items():
+        data[section] = _table(where, section, raw.get(section, {}), schema)
+    dist = raw.get("disturbance", [])
+    if not isinstance(dist, list):
+        raise _fail(where, "disturbance", dist, "an array of tables ([[disturbance]])")
+    data["disturbance"] = [
+        _kinded(where, f"disturbance[{i}]", d, DISTURBANCES) for i, d in enumerate(dist)
+    ]
+    traj = _kinded(where, "trajectory", raw.get("trajectory", {"kind": "spiral"}), TRAJECTORIES)
+    if traj["kind"] == "step":
+        traj["steps"] = _step_list(where, traj["steps"])
+    elif traj["kind"] == "waypoints":
+        traj["points"] = _waypoint_rows(where, traj, base)
+        traj["file"] = None
+    data["trajectory"] = traj
+    _check_run(where, data)
+    return data
+
+
+def builtin_dir() -> Path:
+    return Path(str(resources.files("pyquad") / "data" / "scenarios"))
+
+
+def builtin_scenarios() -> dict[str, str]:
+    """Built-in name -> its one-line description, in name order."""
+    out = {}
+    for path in sorted(builtin_dir().glob("*.toml")):
+        with open(path, "rb") as fh:
+            out[path.stem] = tomllib.load(fh).get("description", "")
+    return out
+
+
+def scenario_path(name_or_path: PathLike) -> Path:
+    """The file of a built-in name or a path; ScenarioError naming both kinds if neither."""
+    text = str(name_or_path)
+    builtin = builtin_dir() / f"{text}.toml"
+    if "/" not in text and not text.endswith(".toml") and builtin.is_file():
+        return builtin
+    path = Path(text)
+    if path.is_file():
+        return path
+    raise ScenarioError(
+        f"scenario: {text!r} is neither a built-in ({', '.join(builtin_scenarios())}) "
+        "nor a readable file"
+    )
+
+
+def load_scenario(name_or_path: PathLike) -> Scenario:
+    """A built-in scenario or a TOML file, validated; ScenarioError says what is wrong."""
+    if isinstance(name_or_path, Scenario):
+        return name_or_path
+    path = scenario_path(name_or_path)
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise ScenarioError(f"{path}: not a UTF-8 text file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: malformed TOML: {exc}") from None
+    data = validate_scenario(raw, str(path), path.parent)
+    name = data["name"] or path.stem
+    return Scenario(name=name, source=str(path), data=data)
+
+
+def scenario_text(name_or_path: PathLike) -> str:
+    """The file behind a built-in name or path, as written."""
+    return scenario_path(name_or_path).read_text(encoding="utf-8")
