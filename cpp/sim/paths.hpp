@@ -1,0 +1,74 @@
+// Reference trajectories beyond the paper's spiral: circle, figure eight, set-point
+// steps and interpolated waypoints, each with analytic first and second derivatives.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <vector>
+
+#include "trajectory.hpp"
+
+namespace quadbench {
+
+// x = r cos(w t), y = r sin(w t), z = height, psi = 0.
+class CircleReference final : public Reference {
+ public:
+  CircleReference(double radius, double omega, double height)
+      : r_(radius), w_(omega), h_(height) {}
+  ReferenceSample at(double t) const override;
+
+ private:
+  double r_, w_, h_;
+};
+
+// The lemniscate of Gerono, a figure eight through the origin:
+// x = a sin(w t), y = (a / 2) sin(2 w t), z = height, psi = 0.
+class LemniscateReference final : public Reference {
+ public:
+  LemniscateReference(double size, double omega, double height)
+      : a_(size), w_(omega), h_(height) {}
+  ReferenceSample at(double t) const override;
+
+ private:
+  double a_, w_, h_;
+};
+
+// Set-point changes: start until the first step's time, then each step's position
+// and yaw from its time on. Derivatives are zero (a step is what the laws see).
+struct SetPoint {
+  double t = 0.0;  // s, when this set-point starts
+  Eigen::Vector3d pos = Eigen::Vector3d::Zero();
+  double psi = 0.0;
+};
+
+class StepReference final : public Reference {
+ public:
+  // steps: times strictly increasing (validated by the caller).
+  StepReference(SetPoint start, std::vector<SetPoint> steps)
+      : start_(start), steps_(std::move(steps)) {}
+  ReferenceSample at(double t) const override;
+
+ private:
+  SetPoint start_;
+  std::vector<SetPoint> steps_;
+};
+
+// A cubic spline through waypoints (t_i; x, y, z, psi), one per coordinate, with
+// zero velocity at the first and last waypoint (the vehicle starts and ends at
+// rest): C2, so the laws' second derivatives are continuous, and every waypoint
+// is passed exactly at its time. Before the first and after the last time the
+// reference holds that waypoint.
+class WaypointReference final : public Reference {
+ public:
+  // rows: n >= 2 waypoints [t, x, y, z, psi], t strictly increasing (validated by the caller).
+  explicit WaypointReference(const std::vector<std::array<double, 5>>& rows);
+  ReferenceSample at(double t) const override;
+
+ private:
+  std::vector<double> t_;
+  // Per coordinate c (x, y, z, psi): values y_[c][i] and second derivatives m_[c][i]
+  // at the knots; between knots the cubic follows from them.
+  std::array<std::vector<double>, 4> y_, m_;
+};
+
+}  // namespace quadbench

@@ -1,0 +1,182 @@
+// The scenario features' building blocks against independent truths: trajectory
+// derivatives against finite differences, waypoints passed exactly, the Dryden
+// gusts' variance and autocorrelation, the sensors' noise, bias, delay and hold.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include "dryden.hpp"
+#include "paths.hpp"
+#include "random.hpp"
+#include "sensors.hpp"
+
+namespace quadbench {
+namespace {
+
+// Central differences of pos/vel/psi against the analytic vel/acc/dpsi/ddpsi.
+void expect_consistent_derivatives(const Reference& ref, double t0, double t1) {
+  const double h = 1e-5;
+  for (double t = t0; t <= t1; t += (t1 - t0) / 37.0) {
+    const ReferenceSample a = ref.at(t), lo = ref.at(t - h), hi = ref.at(t + h);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(a.vel[i], (hi.pos[i] - lo.pos[i]) / (2 * h), 1e-6) << "t " << t << " axis " << i;
+      EXPECT_NEAR(a.acc[i], (hi.vel[i] - lo.vel[i]) / (2 * h), 1e-6) << "t " << t << " axis " << i;
+    }
+    EXPECT_NEAR(a.dpsi, (hi.psi - lo.psi) / (2 * h), 1e-6) << "t " << t;
+    EXPECT_NEAR(a.ddpsi, (hi.dpsi - lo.dpsi) / (2 * h), 1e-6) << "t " << t;
+  }
+}
+
+TEST(Paths, CircleAndFigureEightDerivativesMatchFiniteDifferences) {
+  expect_consistent_derivatives(CircleReference(2.0, 0.5, 1.0), 0.0, 20.0);
+  expect_consistent_derivatives(LemniscateReference(3.0, 0.4, 1.5), 0.0, 20.0);
+  const ReferenceSample c = CircleReference(2.0, 0.5, 1.0).at(0.0);
+  EXPECT_DOUBLE_EQ(c.pos[0], 2.0);
+  EXPECT_DOUBLE_EQ(c.pos[2], 1.0);
+  // The figure eight crosses itself at the origin every half period.
+  const ReferenceSample l = LemniscateReference(3.0, 0.4, 1.5).at(M_PI / 0.4);
+  EXPECT_NEAR(l.pos[0], 0.0, 1e-12);
+  EXPECT_NEAR(l.pos[1], 0.0, 1e-12);
+}
+
+TEST(Paths, StepsHoldEachSetPointFromItsTime) {
+  StepReference ref({0.0, {0, 0, 1}, 0.0}, {{2.0, {1, 0, 1}, 0.0}, {5.0, {1, 2, 3}, 0.5}});
+  EXPECT_EQ(ref.at(1.999).pos, Eigen::Vector3d(0, 0, 1));
+  EXPECT_EQ(ref.at(2.0).pos, Eigen::Vector3d(1, 0, 1));
+  EXPECT_EQ(ref.at(7.0).pos, Eigen::Vector3d(1, 2, 3));
+  EXPECT_EQ(ref.at(7.0).psi, 0.5);
+  EXPECT_TRUE(ref.at(3.0).vel.isZero(0.0) && ref.at(3.0).acc.isZero(0.0));
+}
+
+TEST(Paths, WaypointSplinePassesEveryWaypointWithContinuousDerivatives) {
+  const std::vector<std::array<double, 5>> rows = {
+      {0.0, 0, 0, 1, 0}, {2.0, 2, 1, 1.5, 0.3}, {3.5, 3, -1, 2, 0.1}, {6.0, 0, 0, 1, -0.2}};
+  WaypointReference ref(rows);
+  for (const auto& r : rows) {
+    const ReferenceSample s = ref.at(r[0]);
+    EXPECT_NEAR(s.pos[0], r[1], 1e-12);
+    EXPECT_NEAR(s.pos[1], r[2], 1e-12);
+    EXPECT_NEAR(s.pos[2], r[3], 1e-12);
+    EXPECT_NEAR(s.psi, r[4], 1e-12);
+  }
+  expect_consistent_derivatives(ref, 0.01, 5.99);
+  // Clamped: at rest at both ends; C2: the acceleration is continuous at an inner knot.
+  EXPECT_NEAR(ref.at(0.0).vel.norm(), 0.0, 1e-12);
+  EXPECT_NEAR(ref.at(6.0 - 1e-12).vel.norm(), 0.0, 1e-9);
+  EXPECT_NEAR((ref.at(2.0 - 1e-9).acc - ref.at(2.0 + 1e-9).acc).norm(), 0.0, 1e-6);
+  // A straight line through equally spaced collinear points stays straight.
+  WaypointReference line({{0, 0, 0, 0, 0}, {1, 1, 0, 0, 0}, {2, 2, 0, 0, 0}});
+  EXPECT_NEAR(line.at(1.0).pos[0], 1.0, 1e-12);
+}
+
+TEST(Random, StreamsAreSeededAndIndependentOfEachOther) {
+  Stream a(7), b(7), c(stream_seed(7, 1));
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(a.normal(), b.normal());
+  EXPECT_NE(Stream(stream_seed(7, 1)).uniform(), Stream(stream_seed(7, 2)).uniform());
+  EXPECT_NE(Stream(stream_seed(7, 1)).uniform(), Stream(stream_seed(8, 1)).uniform());
+  // Box-Muller normals: mean 0, variance 1 within 5 standard errors over 200k draws.
+  const int n = 200000;
+  double s = 0, s2 = 0;
+  for (int i = 0; i < n; ++i) {
+    const double x = c.normal();
+    s += x;
+    s2 += x * x;
+  }
+  EXPECT_NEAR(s / n, 0.0, 5.0 / std::sqrt(n));
+  EXPECT_NEAR(s2 / n, 1.0, 5.0 * std::sqrt(2.0 / n));
+}
+
+// Sample autocorrelation of component c of a long gust record at a lag (steps).
+double autocorrelation(const std::vector<Eigen::Vector3d>& g, int c, long lag) {
+  double s = 0;
+  for (std::size_t i = 0; i + lag < g.size(); ++i) s += g[i][c] * g[i + lag][c];
+  return s / static_cast<double>(g.size() - lag);
+}
+
+TEST(Dryden, VarianceAndAutocorrelationMatchTheDrydenForm) {
+  const double sigma = 1.5, L = 10.0, V = 10.0, dt = 0.01;  // tau = 1 s
+  DrydenGust gust(sigma, L, V, dt, 42);
+  const double tau = gust.tau();
+  std::vector<Eigen::Vector3d> g(2000000);  // 20,000 s: about 20,000 correlation times
+  for (auto& v : g) v = gust.sample();
+  // Standard error of a correlated variance estimate ~ sigma^2 sqrt(2 tau / T): ~1 %.
+  const double tol = 5.0 * sigma * sigma * std::sqrt(2.0 * tau / (g.size() * dt));
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(autocorrelation(g, c, 0), sigma * sigma, tol) << c;
+  for (double lag_t : {0.25, 1.0, 2.0}) {
+    const long lag = std::lround(lag_t / dt);
+    const double ru = sigma * sigma * std::exp(-lag_t / tau);
+    const double rv = sigma * sigma * std::exp(-lag_t / tau) * (1.0 - lag_t / (2.0 * tau));
+    EXPECT_NEAR(autocorrelation(g, 0, lag), ru, tol) << "u, lag " << lag_t;
+    EXPECT_NEAR(autocorrelation(g, 1, lag), rv, tol) << "v, lag " << lag_t;
+    EXPECT_NEAR(autocorrelation(g, 2, lag), rv, tol) << "w, lag " << lag_t;
+  }
+}
+
+TEST(Dryden, SmallStepsKeepTheVariance) {
+  // At dt = 1 ms and tau = 20 s the exact discretisation's tiny noise covariance is
+  // taken from series, not the cancelling closed form: the variance must still hold.
+  DrydenGust gust(1.0, 100.0, 5.0, 0.001, 3);
+  double s2 = 0;
+  const long n = 4000000;  // 4,000 s = 200 tau
+  for (long i = 0; i < n; ++i) s2 += gust.sample().squaredNorm();
+  EXPECT_NEAR(s2 / n / 3.0, 1.0, 5.0 * std::sqrt(2.0 * 20.0 / 4000.0 / 3.0));
+}
+
+TEST(Sensors, IdealSensorsReturnTheTruth) {
+  SensorModel s(SensorConfig{}, 1);
+  SensorConfig::Vec12 x = SensorConfig::Vec12::LinSpaced(1.0, 12.0);
+  EXPECT_EQ(s.measure(0, x), x);
+  EXPECT_TRUE(SensorConfig{}.ideal());
+}
+
+TEST(Sensors, DelayShiftsByExactlyItsSteps) {
+  SensorConfig cfg;
+  cfg.delay_steps = 3;
+  SensorModel s(cfg, 1);
+  for (long k = 0; k < 20; ++k) {
+    const auto truth = SensorConfig::Vec12::Constant(static_cast<double>(k));
+    const double seen = s.measure(k, truth)[0];
+    EXPECT_EQ(seen, static_cast<double>(std::max(0L, k - 3))) << "step " << k;
+  }
+}
+
+TEST(Sensors, SampleAndHoldAtTheSampleRate) {
+  SensorConfig cfg;
+  cfg.sample_steps = 4;
+  cfg.delay_steps = 1;
+  SensorModel s(cfg, 1);
+  for (long k = 0; k < 20; ++k) {
+    const double seen = s.measure(k, SensorConfig::Vec12::Constant(double(k)))[0];
+    const long j = k < 1 ? 0 : ((k - 1) / 4) * 4;
+    EXPECT_EQ(seen, static_cast<double>(j)) << "step " << k;
+  }
+}
+
+TEST(Sensors, NoiseHasItsStdAndBiasItsMeanAndSeedsRepeat) {
+  SensorConfig cfg;
+  cfg.noise_std[0] = 0.02;
+  cfg.noise_std[9] = 0.5;
+  cfg.bias[9] = 0.1;
+  SensorModel a(cfg, 5), b(cfg, 5), c(cfg, 6);
+  const long n = 100000;
+  double s0 = 0, q0 = 0, s9 = 0, q9 = 0;
+  bool differs = false;
+  const SensorConfig::Vec12 zero = SensorConfig::Vec12::Zero();
+  for (long k = 0; k < n; ++k) {
+    const auto m = a.measure(k, zero);
+    EXPECT_EQ(m, b.measure(k, zero));
+    differs |= (m != c.measure(k, zero));
+    EXPECT_EQ(m[1], 0.0);  // a quiet component stays exact
+    s0 += m[0], q0 += m[0] * m[0], s9 += m[9], q9 += (m[9] - 0.1) * (m[9] - 0.1);
+  }
+  EXPECT_TRUE(differs);
+  EXPECT_NEAR(s0 / n, 0.0, 5 * 0.02 / std::sqrt(n));
+  EXPECT_NEAR(std::sqrt(q0 / n), 0.02, 5 * 0.02 / std::sqrt(2.0 * n));
+  EXPECT_NEAR(s9 / n, 0.1, 5 * 0.5 / std::sqrt(n));
+  EXPECT_NEAR(std::sqrt(q9 / n), 0.5, 5 * 0.5 / std::sqrt(2.0 * n));
+}
+
+}  // namespace
+}  // namespace quadbench
