@@ -7,6 +7,7 @@
 #include <memory>
 #include <vector>
 
+#include "disturbances.hpp"
 #include "dryden.hpp"
 #include "paths.hpp"
 #include "random.hpp"
@@ -176,6 +177,89 @@ TEST(Sensors, NoiseHasItsStdAndBiasItsMeanAndSeedsRepeat) {
   EXPECT_NEAR(std::sqrt(q0 / n), 0.02, 5 * 0.02 / std::sqrt(2.0 * n));
   EXPECT_NEAR(s9 / n, 0.1, 5 * 0.5 / std::sqrt(n));
   EXPECT_NEAR(std::sqrt(q9 / n), 0.5, 5 * 0.5 / std::sqrt(2.0 * n));
+}
+
+}  // namespace
+}  // namespace quadbench
+
+namespace quadbench {
+namespace {
+
+DisturbanceSpec paper(DrawMode draw) {
+  DisturbanceSpec s;
+  s.kind = DisturbanceSpec::Kind::kPaper;
+  s.amplitude = 2.0;
+  s.frequency = 5.0;
+  s.draw = draw;
+  return s;
+}
+
+TEST(Disturbances, PaperPerAxisStepIsTheRobustScenariosStream) {
+  // The paper's robust disturbance, written out from SPEC.md: r per axis and step
+  // from mt19937_64(seed) as (x >> 11) 2^-53, x then y then z.
+  DisturbanceSet set({paper(DrawMode::kPerAxisStep)}, 6.24, 0.001, 11);
+  std::mt19937_64 rng(11);
+  for (int k = 0; k < 1000; ++k) {
+    const double t = k * 0.001;
+    Eigen::Vector3d r;
+    for (int i = 0; i < 3; ++i) r[i] = static_cast<double>(rng() >> 11) * 0x1.0p-53;
+    const DisturbanceSample d = set.sample(t);
+    ASSERT_EQ(d.accel, Eigen::Vector3d(2.0 * std::sin(5.0 * t) * r)) << "step " << k;
+    ASSERT_TRUE(d.wind.isZero(0.0));
+  }
+}
+
+TEST(Disturbances, SharedAndOnceDraws) {
+  DisturbanceSet shared({paper(DrawMode::kSharedStep)}, 5.2, 0.001, 3);
+  DisturbanceSet once({paper(DrawMode::kOnce)}, 5.2, 0.001, 3);
+  std::mt19937_64 rng(3);
+  Eigen::Vector3d r0;
+  for (int i = 0; i < 3; ++i) r0[i] = static_cast<double>(rng() >> 11) * 0x1.0p-53;
+  for (int k = 1; k < 500; ++k) {
+    const double t = k * 0.001;
+    const Eigen::Vector3d s = shared.sample(t).accel;
+    EXPECT_EQ(s[0], s[1]);
+    EXPECT_EQ(s[1], s[2]);
+    EXPECT_EQ(once.sample(t).accel, Eigen::Vector3d(2.0 * std::sin(5.0 * t) * r0));
+  }
+}
+
+TEST(Disturbances, ForcesActOnThePlantsMassAndImpulsesOnlyInTheirWindow) {
+  DisturbanceSpec f;
+  f.kind = DisturbanceSpec::Kind::kForce;
+  f.force << 1.2, 0.0, -2.4;
+  DisturbanceSpec imp;
+  imp.kind = DisturbanceSpec::Kind::kImpulse;
+  imp.force << 0.0, 6.0, 0.0;
+  imp.start = 1.0;
+  imp.duration = 0.5;
+  DisturbanceSet set({f, imp}, 6.0, 0.001, 0);
+  const Eigen::Vector3d steady = f.force / 6.0, pushed = steady + imp.force / 6.0;
+  EXPECT_EQ(set.sample(0.999).accel, steady);
+  EXPECT_EQ(set.sample(1.0).accel, pushed);
+  EXPECT_EQ(set.sample(1.499).accel, pushed);
+  EXPECT_EQ(set.sample(1.5).accel, steady);
+  EXPECT_NEAR(steady[0], 0.2, 1e-15);
+  EXPECT_NEAR(pushed[1], 1.0, 1e-15);
+}
+
+TEST(Disturbances, GustsComeOutAsWindAroundTheMean) {
+  DisturbanceSpec g;
+  g.kind = DisturbanceSpec::Kind::kGust;
+  g.intensity = 1.0;
+  g.length_scale = 5.0;
+  g.airspeed = 5.0;
+  g.mean_wind << 3.0, 0.0, 0.0;
+  DisturbanceSet set({g}, 5.2, 0.01, 9);
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  const int n = 200000;
+  for (int k = 0; k < n; ++k) {
+    const DisturbanceSample d = set.sample(k * 0.01);
+    EXPECT_TRUE(d.accel.isZero(0.0));
+    mean += d.wind / n;
+  }
+  EXPECT_NEAR(mean[0], 3.0, 0.05);
+  EXPECT_NEAR(mean[1], 0.0, 0.05);
 }
 
 }  // namespace

@@ -1,0 +1,68 @@
+#include "disturbances.hpp"
+
+#include <cmath>
+
+namespace quadbench {
+
+DisturbanceSet::DisturbanceSet(const std::vector<DisturbanceSpec>& specs, double plant_mass,
+                               double dt, std::uint64_t seed)
+    : mass_(plant_mass) {
+  bool first_paper = true;
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    Entry e;
+    e.spec = specs[i];
+    const std::uint64_t own = stream_seed(seed, 100 + i);
+    switch (e.spec.kind) {
+      case DisturbanceSpec::Kind::kPaper:
+        e.stream = std::make_unique<Stream>(first_paper ? seed : own);
+        first_paper = false;
+        if (e.spec.draw == DrawMode::kOnce)
+          e.r_once = {e.stream->uniform(), e.stream->uniform(), e.stream->uniform()};
+        break;
+      case DisturbanceSpec::Kind::kGust:
+        e.gust = std::make_unique<DrydenGust>(e.spec.intensity, e.spec.length_scale,
+                                              e.spec.airspeed, dt, own);
+        break;
+      default:
+        break;
+    }
+    entries_.push_back(std::move(e));
+  }
+}
+
+DisturbanceSample DisturbanceSet::sample(double t) {
+  DisturbanceSample out;
+  for (Entry& e : entries_) {
+    const DisturbanceSpec& s = e.spec;
+    switch (s.kind) {
+      case DisturbanceSpec::Kind::kPaper: {
+        if (s.amplitude == 0.0) break;  // as the paper's nominal: no draws at all
+        const double a = s.amplitude * std::sin(s.frequency * t);
+        Eigen::Vector3d r;
+        if (s.draw == DrawMode::kPerAxisStep) {
+          const double rx = e.stream->uniform(), ry = e.stream->uniform(),
+                       rz = e.stream->uniform();
+          r = {rx, ry, rz};
+        } else if (s.draw == DrawMode::kSharedStep) {
+          r.setConstant(e.stream->uniform());
+        } else {
+          r = e.r_once;
+        }
+        out.accel += a * r;
+        break;
+      }
+      case DisturbanceSpec::Kind::kForce:
+        out.accel += s.force / mass_;
+        break;
+      case DisturbanceSpec::Kind::kImpulse:
+        if (t >= s.start && t < s.start + s.duration) out.accel += s.force / mass_;
+        break;
+      case DisturbanceSpec::Kind::kGust:
+        out.wind += s.mean_wind + e.gust->sample();
+        break;
+    }
+  }
+  return out;
+}
+
+}  // namespace quadbench
