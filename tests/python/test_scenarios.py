@@ -134,3 +134,20 @@ def test_waypoint_csv_relative_to_the_scenario_file(tmp_path):
 def test_validate_takes_parsed_documents():
     data = validate_scenario(tomllib.loads("[plant]\nmax_rotor_speed = 1277.0"), "inline")
     assert data["plant"]["max_rotor_speed"] == 1277.0
+
+
+def test_every_schema_key_is_documented():
+    from pathlib import Path
+
+    from pyquad.scenario_schema import DISTURBANCES, SECTIONS, TRAJECTORIES
+
+    doc = (Path(__file__).parents[2] / "docs" / "scenarios.md").read_text()
+    for section, keys in SECTIONS.items():
+        assert f"### [{section}]" in doc
+        for key in keys:
+            assert f"| `{key}` |" in doc, f"[{section}] {key} is not in docs/scenarios.md"
+    for kinds in (DISTURBANCES, TRAJECTORIES):
+        for kind, keys in kinds.items():
+            assert f'`kind = "{kind}"`' in doc
+            for key in keys:
+                assert f"| `{key}` |" in doc, f"{kind}.{key} is not in docs/scenarios.md"
