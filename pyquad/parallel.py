@@ -4,13 +4,26 @@ Workers receive plain data (controller name, a numpy array of gains, scenario na
 dt, seed, thresholds, rotor-speed limit) and call ``pyquad.evaluate`` themselves; nothing
 bound from C++ is pickled. The same ``Evaluator`` runs on a local process pool or on a Dask cluster
 (``distributed.Client(address).get_executor()``).
+
+Workers are supervised: a chunk whose worker died (killed, crashed, out of memory) or hung
+past the batch's timeout is run again on a fresh worker, at most ``retries`` times, and then
+the batch fails with ``WorkerError`` - a clear message, never a raw pool traceback. Local
+workers die with their parent (a Linux parent-death signal, and a watchdog thread elsewhere).
 """
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import multiprocessing
+import os
 import signal
-from concurrent.futures import Executor, Future, ProcessPoolExecutor
+import sys
+import threading
+import time
+from concurrent.futures import CancelledError, Executor, Future, ProcessPoolExecutor
+from concurrent.futures import TimeoutError as FutureTimeout
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Callable
 
 import numpy as np
@@ -51,10 +64,34 @@ def evaluate_chunk(
     }
 
 
-def _ignore_sigint() -> None:
+class WorkerError(RuntimeError):
+    """Workers kept dying or hanging on a batch: the batch could not be evaluated."""
+
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _worker_init(parent: int) -> None:
+    """Pool worker start-up: ignore Ctrl-C, and die with the parent process."""
     # Ctrl-C goes to the whole process group; only the parent handles it, between
     # generations, so workers must not die of it mid-batch.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+        except (OSError, AttributeError):  # pragma: no cover - the watchdog still runs
+            pass
+    # The death signal is tied to the thread that started us; the watchdog is not.
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
+
+
+def _watch_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(0.5)
+    os._exit(1)
 
 
 class SerialExecutor(Executor):
@@ -78,7 +115,18 @@ class Evaluator:
     worker; results are concatenated in order, so they never depend on the worker count.
     ``max_rotor_speed`` (rad/s, None for no limit) is the rotor-speed limit of every run.
     Use as a context manager: the pool (or Dask client) is created once and closed at exit.
+
+    Supervision: a chunk whose worker dies or does not answer within the batch timeout is
+    retried on a fresh pool up to ``retries`` times (then ``WorkerError``). The timeout is
+    ``timeout`` seconds if given, else ``max(min_timeout, 20 x`` the chunk's rows ``x`` the
+    slowest time per row measured so far``)``, a first guess from the run length until a batch
+    has been timed. Errors raised by the engine itself (bad input, a Python law that fails)
+    are not worker faults: they propagate at once.
     """
+
+    #: seconds per control step assumed before any batch is timed (the C++ laws take
+    #: about 0.3 us; the margin covers slow machines and laws written in Python)
+    FIRST_GUESS_PER_STEP = 2e-5
 
     def __init__(
         self,
@@ -91,9 +139,22 @@ class Evaluator:
         workers: int = 2,
         dask_address: str | None = None,
         max_rotor_speed: float | None = None,
+        retries: int = 2,
+        timeout: float | None = None,
+        min_timeout: float = 120.0,
     ) -> None:
         if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
             raise ValueError(f"workers: {workers!r} is not allowed; allowed: an integer >= 1")
+        if isinstance(retries, bool) or not isinstance(retries, (int, np.integer)) or retries < 0:
+            raise ValueError(f"retries: {retries!r} is not allowed; allowed: an integer >= 0")
+        for name, value in (("timeout", timeout), ("min_timeout", min_timeout)):
+            if value is not None and not (
+                isinstance(value, (int, float)) and not isinstance(value, bool) and 0 < value < 1e7
+            ):
+                raise ValueError(f"{name}: {value!r} is not allowed; allowed: seconds > 0")
+        self.retries, self.timeout, self.min_timeout = int(retries), timeout, float(min_timeout)
+        self.restarts = 0  # fresh pools started after a worker fault, over this evaluator's life
+        self._seconds_per_row: float | None = None
         self.controller, self.scenario = controller, scenario
         self.duration, self.dt, self.seed = float(duration), float(dt), int(seed)
         self.workers = int(workers)
@@ -137,8 +198,28 @@ class Evaluator:
             # spawn: a clean interpreter per worker, safe even if this process runs threads.
             ctx = multiprocessing.get_context("spawn")
             self._executor = ProcessPoolExecutor(
-                self.workers, mp_context=ctx, initializer=_ignore_sigint
+                self.workers, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),)
             )
+
+    def worker_pids(self) -> list[int]:
+        """The local pool's worker processes (empty for serial and Dask), for supervision tests."""
+        procs = getattr(self._executor, "_processes", None) or {}
+        return [p.pid for p in list(procs.values()) if p.pid is not None]
+
+    def _kill_pool(self) -> None:
+        """Ends a broken or hung pool at once: its workers are killed, not waited for."""
+        procs = getattr(self._executor, "_processes", None) or {}
+        for p in list(procs.values()):
+            try:
+                p.kill()
+            except (OSError, ValueError, AttributeError):
+                pass
+        if self._executor is not None:
+            try:
+                self._executor.shutdown(wait=False, cancel_futures=True)
+            except Exception:  # a broken pool may fail to shut down cleanly; it is gone anyway
+                pass
+            self._executor = None
 
     def close(self, cancel: bool = False) -> None:
         if self._executor is not None:
@@ -167,9 +248,9 @@ class Evaluator:
         x = np.ascontiguousarray(gains, dtype=float)
         th = None if thresholds is None else np.asarray(thresholds, dtype=float)
         bounds = np.linspace(0, len(x), min(self.workers, max(len(x), 1)) + 1).astype(int)
-        futures = [
-            self._executor.submit(
-                evaluate_chunk,
+        chunks = list(zip(bounds[:-1], bounds[1:]))
+        args = [
+            (
                 self.controller,
                 x[a:b],
                 scenario,
@@ -179,9 +260,9 @@ class Evaluator:
                 None if th is None else th[a:b],
                 self.max_rotor_speed,
             )
-            for a, b in zip(bounds[:-1], bounds[1:])
+            for a, b in chunks
         ]
-        parts = [f.result() for f in futures]
+        parts = self._run_supervised(args, rows=max((b - a for a, b in chunks), default=0))
         return EvalResult(
             itse=np.concatenate([p["itse"] for p in parts]),
             cost=np.concatenate([p["cost"] for p in parts]),
@@ -189,3 +270,60 @@ class Evaluator:
             t_end=np.concatenate([p["t_end"] for p in parts]),
             steps=np.concatenate([p["steps"] for p in parts]),
         )
+
+    def batch_timeout(self, rows: int) -> float:
+        """Seconds a chunk of ``rows`` runs may take before its worker counts as hung."""
+        if self.timeout is not None:
+            return float(self.timeout)
+        per_row = self._seconds_per_row
+        if per_row is None:
+            per_row = self.FIRST_GUESS_PER_STEP * self.duration / self.dt
+        return max(self.min_timeout, 20.0 * rows * per_row)
+
+    def _run_supervised(self, args: list[tuple], rows: int) -> list[dict[str, np.ndarray]]:
+        results: dict[int, dict[str, np.ndarray]] = {}
+        pending = list(range(len(args)))
+        faults: list[str] = []
+        rounds = 0
+        started = time.monotonic()
+        while pending:
+            self.open()
+            futures = {i: self._executor.submit(evaluate_chunk, *args[i]) for i in pending}
+            deadline = time.monotonic() + self.batch_timeout(rows)
+            failed: list[int] = []
+            for i, f in futures.items():
+                try:
+                    results[i] = f.result(timeout=max(0.0, deadline - time.monotonic()))
+                except FutureTimeout:
+                    failed.append(i)
+                    faults.append(f"a worker did not answer within {self.batch_timeout(rows):g} s")
+                except Exception as exc:
+                    if not _is_worker_fault(exc):
+                        raise
+                    failed.append(i)
+                    faults.append(f"a worker died ({type(exc).__name__})")
+            if not failed:
+                break
+            rounds += 1  # one fault event, however many chunks it took down
+            if rounds > self.retries:
+                self._kill_pool()
+                raise WorkerError(
+                    f"evaluation failed: {faults[-1]}, {rounds} time(s) in a row "
+                    f"(retries allowed: {self.retries})"
+                )
+            if self.dask_address is None:
+                self._kill_pool()  # a local pool is broken once one worker died
+                self.restarts += 1
+            pending = failed
+        if rows and not faults:
+            per_row = (time.monotonic() - started) / rows
+            self._seconds_per_row = max(per_row, self._seconds_per_row or 0.0)
+        return [results[i] for i in range(len(args))]
+
+
+def _is_worker_fault(exc: BaseException) -> bool:
+    """A dead or lost worker, as opposed to an error of the evaluation itself."""
+    if isinstance(exc, (BrokenProcessPool, CancelledError)):
+        return True
+    name = type(exc).__name__
+    return name in {"KilledWorker", "CommClosedError", "FutureCancelledError"}
