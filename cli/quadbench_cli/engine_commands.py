@@ -10,10 +10,10 @@ import click
 import numpy as np
 
 import pyquad
-from pyquad.metrics import tracking_cost
+from pyquad.gains_sets import GainsError, load_one
+from pyquad.studies.single_run import single_run
 
-CTRL = click.Choice(list(pyquad.CONTROLLERS), case_sensitive=False)
-SCENARIO = click.Choice(list(pyquad.SCENARIOS), case_sensitive=False)
+from .options import CTRL, SCENARIO
 
 
 @click.command()
@@ -36,24 +36,12 @@ def params(controller: str, as_json: bool) -> None:
 
 
 def _load(controller: str, gains_file: Path | None, tuned: bool) -> np.ndarray:
-    if tuned and gains_file is not None:
-        raise click.UsageError("give --gains FILE or --tuned, not both")
-    if tuned:
-        try:
-            return pyquad.tuned_gains(controller)
-        except ValueError as exc:
-            raise click.UsageError(str(exc)) from exc
-    if gains_file is None:
-        return pyquad.example_gains(controller)
     try:
-        file_ctrl, gains = pyquad.load_gains(gains_file)
-    except ValueError as exc:
+        return load_one(controller, gains_file, tuned=tuned)
+    except GainsError as exc:
         raise click.BadParameter(str(exc), param_hint="--gains") from exc
-    if file_ctrl != controller:
-        raise click.BadParameter(
-            f"{gains_file} holds gains for {file_ctrl}, not {controller}", param_hint="--gains"
-        )
-    return gains
+    except ValueError as exc:
+        raise click.UsageError(str(exc)) from exc
 
 
 @click.command()
@@ -67,8 +55,10 @@ def _load(controller: str, gains_file: Path | None, tuned: bool) -> np.ndarray:
 @click.option(
     "--tuned", is_flag=True, help="Use the shipped gains tuned with the paper's full budget."
 )
-@click.option("--scenario", type=SCENARIO, default="nominal", show_default=True)
-@click.option("--duration", type=float, default=20.0, show_default=True, help="Seconds.")
+@click.option(
+    "--scenario", type=SCENARIO, default="nominal", show_default=True, help="Scenario to fly."
+)
+@click.option("--duration", type=float, default=20.0, show_default=True, help="Simulated time, s.")
 @click.option("--dt", type=float, default=0.001, show_default=True, help="Step, seconds.")
 @click.option(
     "--seed",
@@ -89,7 +79,7 @@ def _load(controller: str, gains_file: Path | None, tuned: bool) -> np.ndarray:
     "--plot",
     "plot_file",
     type=click.Path(path_type=Path, dir_okay=False),
-    help="Save a figure of the run (PNG, PDF, ...).",
+    help="Save a figure of the run (PNG, PDF, ...). Default: no figure.",
 )
 def simulate(
     controller: str,
@@ -105,26 +95,22 @@ def simulate(
 ) -> None:
     """Run one closed-loop simulation on the spiral and report its ITSE."""
     gains = _load(controller, gains_file, tuned)
+    source = "tuned" if tuned else str(gains_file) if gains_file else "example"
     try:
-        res = pyquad.simulate(
-            controller, gains, scenario, duration, dt, seed, max_rotor_speed=max_rotor_speed
+        res, summary = single_run(
+            controller,
+            gains,
+            scenario,
+            duration,
+            dt,
+            seed,
+            max_rotor_speed=max_rotor_speed,
+            gains_source=source,
         )
     except ValueError as exc:
         raise click.UsageError(str(exc)) from exc
-    summary = {
-        "controller": controller,
-        "gains_source": "tuned" if tuned else str(gains_file) if gains_file else "example",
-        "scenario": scenario,
-        "seed": seed,
-        "max_rotor_speed": max_rotor_speed,
-        "itse": res.itse,
-        "status": res.status,
-        "reason": res.reason,
-        "t_end": res.t_end,
-        **tracking_cost(res).as_dict(),
-    }
     if plot_file is not None:
-        from pyquad.plots import plot_run
+        from pyquad.render.plots import plot_run
 
         plot_run(res, plot_file)
         summary["plot"] = str(plot_file)
@@ -164,7 +150,7 @@ def simulate(
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 def bench(repeat: int, batch: int, as_json: bool) -> None:
     """Engine speed on one core: 20 s simulations per second, ns per RK4 step."""
-    from pyquad.bench import run_bench
+    from pyquad.studies.bench import run_bench
 
     rows = run_bench(repeat=repeat, batch=batch)
     if as_json:

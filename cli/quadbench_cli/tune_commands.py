@@ -10,15 +10,17 @@ import click
 import pyquad
 from pyquad.metrics import HOVER_ROTOR_SPEED
 from pyquad.optim import OPTIMIZERS
-from pyquad.tuning import TuningError, TuningInterrupted, resume_command, scenario_setting
+from pyquad.tuning import TuningError, TuningInterrupted
 from pyquad.tuning import tune as run_tune
+
+from .options import ControllerType
 
 
 @click.command()
 @click.option(
     "--ctrl",
     "controller",
-    type=click.Choice(list(pyquad.CONTROLLERS)),
+    type=ControllerType(),
     required=True,
     help="Controller to tune.",
 )
@@ -81,9 +83,9 @@ from pyquad.tuning import tune as run_tune
     type=float,
     default=20.0,
     show_default=True,
-    help="Simulated seconds per evaluation.",
+    help="Simulated time per evaluation, s.",
 )
-@click.option("--dt", type=float, default=0.001, show_default=True, help="Step, seconds.")
+@click.option("--dt", type=float, default=0.001, show_default=True, help="Step, s.")
 @click.option(
     "--max-rotor-speed",
     type=click.FloatRange(min=0, min_open=True),
@@ -98,7 +100,8 @@ from pyquad.tuning import tune as run_tune
     "dask_address",
     metavar="ADDRESS",
     default=None,
-    help="Evaluate on a Dask cluster (scheduler address) instead of local processes.",
+    help="Evaluate on a Dask cluster (scheduler address) instead of local processes. "
+    "Default: none (local processes, see --workers).",
 )
 @click.option(
     "--no-early-abandon",
@@ -129,17 +132,6 @@ def tune(
     Writes DIR/CTRL/gains.json (for 'quadbench simulate --gains'), history.csv,
     convergence.png, metadata.json and a checkpoint after every generation.
     """
-    settings = {
-        "controller": controller,
-        "scenario": scenario_setting(scenarios),
-        "optimizer": optimizer,
-        "population": population,
-        "iterations": iterations,
-        "seed": seed,
-        "duration": duration,
-        "dt": dt,
-        "max_rotor_speed": max_rotor_speed,
-    }
     try:
         res = run_tune(
             controller,
@@ -157,7 +149,6 @@ def tune(
             dask_address=dask_address,
             early_abandon=not no_early_abandon,
             progress=not no_progress,
-            command=resume_command(settings, None, workers),
         )
     except TuningInterrupted as exc:
         click.echo(f"\n{exc.message}", err=True)

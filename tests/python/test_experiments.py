@@ -1,4 +1,5 @@
-"""Experiments (Sec. 5): tables, figures, Monte Carlo, reproduce, and their CLI commands."""
+"""Studies (Sec. 5) and their rendering: tables, figures, Monte Carlo, reproduce, and their CLI
+commands."""
 
 from __future__ import annotations
 
@@ -15,9 +16,12 @@ from numpy.testing import assert_allclose
 from quadbench_cli.main import cli
 
 import pyquad
-from pyquad import experiments as ex
-from pyquad import tables
-from pyquad.metrics import HOVER_THRUST, rotor_speeds_squared, tracking_cost, verdict
+from pyquad.gains_sets import GainsEntry, load_gains_set
+from pyquad.metrics import HOVER_THRUST, TrackingCost, rotor_speeds_squared, tracking_cost, verdict
+from pyquad.render import tables
+from pyquad.render.files import STEMS, committed_result, load_result, save_json, write_montecarlo
+from pyquad.results import BUDGETS, PAPER_ITSE, get_budget, paper_verdict
+from pyquad.studies import monte_carlo, nominal_table, reproduce, robustness_table
 
 SHORT = 2.0  # s; plumbing tests need no full 20 s run
 
@@ -30,20 +34,20 @@ def _unstable_pid() -> np.ndarray:
 
 def _with(gains_set: dict, controller: str, gains: np.ndarray) -> dict:
     out = dict(gains_set)
-    out[controller] = ex.GainsEntry(controller, gains, "test gains")
+    out[controller] = GainsEntry(controller, gains, "test gains")
     return out
 
 
 @pytest.fixture(scope="module")
 def example_set() -> dict:
-    return ex.load_gains_set(example=True)
+    return load_gains_set(example=True)
 
 
 @pytest.fixture(scope="module")
 def short_results(example_set):
-    nom = ex.nominal_table(example_set, duration=SHORT)
-    rob = ex.robustness_table(_with(example_set, "pid", _unstable_pid()), duration=SHORT)
-    mc = ex.monte_carlo(example_set, 3, duration=SHORT)
+    nom = nominal_table(example_set, duration=SHORT)
+    rob = robustness_table(_with(example_set, "pid", _unstable_pid()), duration=SHORT)
+    mc = monte_carlo(example_set, 3, duration=SHORT)
     return nom, rob, mc
 
 
@@ -62,7 +66,7 @@ def test_tracking_cost_of_a_run():
     assert c.rotor_speed_peak == pytest.approx(float(np.max(res.rotor_speeds)))
     assert c.thrust_to_weight == pytest.approx(c.U_peak[0] / HOVER_THRUST)
     assert c.tilt_peak_deg == pytest.approx(np.degrees(np.max(np.abs(res.state[:, 3:5]))))
-    assert ex.TrackingCost.from_dict(c.as_dict()) == c
+    assert TrackingCost.from_dict(c.as_dict()) == c
     from plant_reference import speeds_squared
 
     w2 = speeds_squared(res.U)  # the + mixing, inverted independently of the engine
@@ -105,11 +109,11 @@ def test_scenario_tables_have_all_controllers_and_both_columns(short_results, wh
     rows = list(csv.DictReader(io.StringIO(text_csv)))
     assert [r["controller"] for r in rows] == list(pyquad.CONTROLLERS)
     for r in rows:
-        assert r["paper_itse"] == ex.paper_verdict(res.scenario, r["controller"])
+        assert r["paper_itse"] == paper_verdict(res.scenario, r["controller"])
         assert float(r["itse"]) == pytest.approx(res.row(r["controller"]).itse, rel=1e-15)
         for k in ("U1_peak", "U4_rms", "rotor_speed_peak", "tilt_peak_deg"):
             assert math.isfinite(float(r[k]))
-    paper = ex.PAPER_ITSE[res.scenario]
+    paper = PAPER_ITSE[res.scenario]
     for c in pyquad.CONTROLLERS:
         assert ("unstable" if paper[c] is None else f"{paper[c]:.4f}") in dict(
             (r[0], r[2]) for r in t.rows
@@ -131,8 +135,8 @@ def test_a_diverged_run_reads_unstable_with_time_and_reason(short_results):
 
 def test_results_round_trip_through_json(short_results, tmp_path):
     for res in short_results:
-        p = ex.save_json(res, tmp_path / "r.json")
-        back = ex.load_result(p)
+        p = save_json(res, tmp_path / "r.json")
+        back = load_result(p)
         assert back.rows == res.rows
         assert back.provenance["version"] == pyquad.__version__
 
@@ -142,7 +146,7 @@ def test_results_round_trip_through_json(short_results, tmp_path):
 
 def test_monte_carlo_statistics_match_single_runs(example_set):
     gs = _with({c: example_set[c] for c in ("bsc", "pid")}, "pid", _unstable_pid())
-    mc = ex.monte_carlo(gs, [0, 3, 5], duration=SHORT)
+    mc = monte_carlo(gs, [0, 3, 5], duration=SHORT)
     bsc = mc.row("bsc")
     g = gs["bsc"].gains
     itse = [pyquad.simulate("bsc", g, "robust", SHORT, seed=s).itse for s in (0, 3, 5)]
@@ -161,21 +165,21 @@ def test_monte_carlo_statistics_match_single_runs(example_set):
 
 def test_monte_carlo_with_a_rotor_limit(example_set, tmp_path):
     gs = {"bsc": example_set["bsc"]}
-    mc = ex.monte_carlo(gs, 2, duration=SHORT, max_rotor_speed=900.0)
+    mc = monte_carlo(gs, 2, duration=SHORT, max_rotor_speed=900.0)
     g = gs["bsc"].gains[None, :]
     ref = [
         pyquad.evaluate("bsc", g, "robust", SHORT, seed=s, max_rotor_speed=900.0) for s in (0, 1)
     ]
     assert mc.row("bsc").itse == tuple(float(r.itse[0]) for r in ref)
-    free = ex.monte_carlo(gs, 2, duration=SHORT)
+    free = monte_carlo(gs, 2, duration=SHORT)
     assert free.row("bsc").itse != mc.row("bsc").itse
     assert mc.max_rotor_speed == 900.0 and mc.provenance["max_rotor_speed"] == 900.0
-    back = ex.load_result(ex.save_json(mc, tmp_path / "mc.json"))
+    back = load_result(save_json(mc, tmp_path / "mc.json"))
     assert back == mc and back.max_rotor_speed == 900.0
     # Without a limit the file is the one it always was: no key for it at all.
     assert "max_rotor_speed" not in free.as_dict()
     assert "max_rotor_speed" not in free.provenance
-    paths = ex.write_montecarlo(mc, tmp_path / "out", figures=False)
+    paths = write_montecarlo(mc, tmp_path / "out", figures=False)
     assert tmp_path / "out" / "montecarlo_limited.json" in paths
 
 
@@ -203,7 +207,7 @@ def _assert_image(path: Path) -> None:
 
 
 def test_figures_are_valid_images(short_results, tmp_path):
-    from pyquad import figures
+    from pyquad.render import figures
 
     nom, rob, mc = short_results
     paths = figures.overlay_figure(nom.runs, tmp_path / "fig4", "Figure 4")
@@ -281,7 +285,7 @@ def test_cli_rotor_speed_limit(tmp_path):
         ]
     )
     assert r.exit_code == 0, r.output
-    got = ex.load_result(tmp_path / "table4_robust_limited.json")
+    got = load_result(tmp_path / "table4_robust_limited.json")
     assert got.max_rotor_speed == 900.0 and "limited to 900 rad/s" in r.output
     for row in got.rows:
         assert row.cost.rotor_speed_peak <= 900.0 * (1 + 1e-12)
@@ -292,10 +296,10 @@ def test_cli_montecarlo_rotor_speed_limit(tmp_path):
     args += ["--duration", str(SHORT), "--out", str(tmp_path), "--no-figures"]
     r = _run([*args, "--max-rotor-speed", "900"])
     assert r.exit_code == 0, r.output
-    got = ex.load_result(tmp_path / "montecarlo_limited.json")
+    got = load_result(tmp_path / "montecarlo_limited.json")
     assert got.max_rotor_speed == 900.0
     assert "--max-rotor-speed 900.0" in got.provenance["command"]
-    ref = ex.monte_carlo(ex.load_gains_set(None, ["bsc"], example=True), 2, duration=SHORT)
+    ref = monte_carlo(load_gains_set(None, ["bsc"], example=True), 2, duration=SHORT)
     assert got.row("bsc").itse != ref.row("bsc").itse
     assert not (tmp_path / "montecarlo.json").exists()
 
@@ -317,7 +321,7 @@ def test_cli_gains_dir_in_tune_layout(tmp_path):
     )
     assert r.exit_code == 0, r.output
     got = json.loads((tmp_path / "o" / "table3_nominal.json").read_text())
-    ref = ex.nominal_table(ex.load_gains_set(example=True), duration=SHORT)
+    ref = nominal_table(load_gains_set(example=True), duration=SHORT)
     assert [row["itse"] for row in got["rows"]] == [row.itse for row in ref.rows]
     assert got["provenance"]["gains"]["bsc"]["seed"] == 7
 
@@ -364,8 +368,8 @@ def test_cli_bad_options_give_clear_errors(tmp_path):
 def test_shipped_gains_reproduce_the_committed_numbers(tmp_path, command, name):
     r = _run([command, "--out", str(tmp_path), "--no-figures"])
     assert r.exit_code == 0, r.output
-    got = ex.load_result(tmp_path / f"{ex.STEMS[name]}.json")
-    ref = ex.committed_result(name)
+    got = load_result(tmp_path / f"{STEMS[name]}.json")
+    ref = committed_result(name)
     assert [row.controller for row in got.rows] == list(pyquad.CONTROLLERS)
     for g, c in zip(got.rows, ref.rows):
         assert (g.controller, g.status, g.reason) == (c.controller, c.status, c.reason)
@@ -380,8 +384,8 @@ def test_shipped_gains_reproduce_the_committed_numbers(tmp_path, command, name):
 
 
 def test_shipped_gains_reproduce_the_committed_monte_carlo():
-    ref = ex.committed_result("montecarlo")
-    got = ex.monte_carlo(ex.load_gains_set(), ref.seeds, duration=ref.duration, dt=ref.dt)
+    ref = committed_result("montecarlo")
+    got = monte_carlo(load_gains_set(), ref.seeds, duration=ref.duration, dt=ref.dt)
     for g, c in zip(got.rows, ref.rows):
         assert g.status == c.status
         assert_allclose(g.itse, c.itse, rtol=1e-9, err_msg=g.controller)
@@ -391,11 +395,11 @@ def test_shipped_gains_reproduce_the_committed_monte_carlo():
 
 
 def test_budgets():
-    assert ex.BUDGETS["paper"].population == 80 and ex.BUDGETS["paper"].iterations == 1000
-    b = ex.get_budget("quick", population=4, iterations=2)
+    assert BUDGETS["paper"].population == 80 and BUDGETS["paper"].iterations == 1000
+    b = get_budget("quick", population=4, iterations=2)
     assert (b.population, b.iterations) == (4, 2)
     with pytest.raises(ValueError, match="budget"):
-        ex.get_budget("enormous")
+        get_budget("enormous")
 
 
 def test_reproduce_smoke_tiny_budget(tmp_path):
@@ -467,12 +471,12 @@ def test_reproduce_smoke_with_a_rotor_limit(tmp_path):
         assert sim.cost == pytest.approx(doc["itse"], rel=1e-12)
     # ... and every table and the Monte Carlo study ran with it (and nothing without it).
     for stem in ("table3_nominal_limited", "table4_robust_limited", "montecarlo_limited"):
-        got = ex.load_result(out / f"{stem}.json")
+        got = load_result(out / f"{stem}.json")
         assert got.max_rotor_speed == 1277.0, stem
         assert got.provenance["max_rotor_speed"] == 1277.0
     for stem in ("table3_nominal", "table4_robust", "montecarlo"):
         assert not (out / f"{stem}.json").exists(), stem
-    nom = ex.load_result(out / "table3_nominal_limited.json")
+    nom = load_result(out / "table3_nominal_limited.json")
     for row in nom.rows:
         assert row.cost.rotor_speed_peak <= 1277.0 * (1 + 1e-12)
         tuned = json.loads((out / "tuning" / row.controller / "gains.json").read_text())
@@ -493,5 +497,5 @@ def test_reproduce_smoke_with_a_rotor_limit(tmp_path):
     r3 = CliRunner().invoke(cli, [*args, "--max-rotor-speed", "0"])
     assert r3.exit_code == 2 and "--max-rotor-speed" in r3.output
     with pytest.raises(ValueError, match="max_rotor_speed: nan is not allowed"):
-        ex.reproduce("quick", tmp_path / "nan", max_rotor_speed=math.nan, progress=False)
+        reproduce("quick", tmp_path / "nan", max_rotor_speed=math.nan, progress=False)
     assert not (tmp_path / "nan").exists()

@@ -7,16 +7,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Union
 
-from . import __version__
-from .experiments import (
-    Budget,
-    MonteCarloResult,
-    ScenarioResult,
-    TuneRecord,
-    montecarlo_stems,
-    result_stems,
-)
-from .metrics import HOVER_ROTOR_SPEED, HOVER_THRUST
+from .._core import __version__
+from ..metrics import HOVER_ROTOR_SPEED, HOVER_THRUST
+from ..names import controller_label
+from ..results import Budget, MonteCarloResult, ScenarioResult, TuneRecord
+from .files import montecarlo_stems, result_stems
 from .tables import montecarlo_table, scenario_table, to_markdown
 
 PathLike = Union[str, Path]
@@ -63,7 +58,8 @@ def _scenario_section(
             out[-1] += (
                 " Tracking errors and U1..U4 per controller: "
                 + ", ".join(
-                    f"[{r.controller.upper()}](runs/{rstem}_{r.controller}.png)" for r in res.rows
+                    f"[{r.controller.upper()}](runs/{rstem}_{controller_label(r.controller)}.png)"
+                    for r in res.rows
                 )
                 + "."
             )
@@ -87,38 +83,24 @@ def _comparison(
     return out
 
 
-def write_report(
-    out_dir: PathLike,
-    *,
+def _provenance(
     budget: Budget,
-    tuning: Sequence[TuneRecord],
     nominal: ScenarioResult,
     robust: ScenarioResult,
     montecarlo: MonteCarloResult,
-    limited: Sequence[ScenarioResult] = (),
-    shipped: tuple[ScenarioResult, ScenarioResult] | None = None,
-    command: str | None = None,
-    wall_time: float = float("nan"),
-    workers: int = 2,
-    figures: bool = True,
-) -> Path:
-    """Write ``out_dir/report.md`` (links are relative to it) and return its path."""
-    out = Path(out_dir)
+    command: str | None,
+    wall_time: float,
+    workers: int,
+) -> list[str]:
     seeds = montecarlo.seeds
     # A rotor-speed limit of the whole study (tuning and every table), not the actuator check.
     limit = nominal.max_rotor_speed
     tuned_for = "" if limit is None else f", rotors limited to {limit:.0f} rad/s"
-    lines = [
-        "# quadbench reproduction report",
-        "",
-        'Kareem, Oleiwi, Mohamed, "Optimal Trajectory Tracking: A Comparative Study of '
-        'Autonomous Quadcopter Controllers", Sec. 5: Tables 3 and 4, Figures 4 and 5, and a '
-        "Monte Carlo robustness study beyond the paper.",
-        "",
+    return [
         "## Provenance",
         "",
         f"- Package: quadbench {__version__} (Python {platform.python_version()})",
-        f"- Command: `{command or 'pyquad.experiments.reproduce()'}`",
+        f"- Command: `{command or 'pyquad.studies.reproduce()'}`",
         f"- Tuning budget: {budget.name.split(' ')[0]}, population {budget.population} x "
         f"{budget.iterations} iterations per controller, minimising the nominal ITSE "
         f"(Eq. 68){tuned_for}; {workers} workers",
@@ -143,6 +125,11 @@ def write_report(
         "file repeats this provenance with the gains' own (seed, budget, optimizer, ITSE).",
         f"- Total wall time: {wall_time:.0f} s",
         "",
+    ]
+
+
+def _tuning(tuning: Sequence[TuneRecord]) -> list[str]:
+    lines = [
         "## Tuning",
         "",
         "| Controller | Population x iterations | Seed | Optimizer | Best nominal ITSE | "
@@ -155,7 +142,16 @@ def write_report(
             f"{t.seed} | {t.optimizer} | {t.best_itse:.6g} | {t.wall_time:.1f} | "
             f"[{t.gains_file}]({t.gains_file}) |"
         )
-    lines += ["", "## Summary", ""]
+    return lines
+
+
+def _summary(
+    nominal: ScenarioResult,
+    robust: ScenarioResult,
+    shipped: tuple[ScenarioResult, ScenarioResult] | None,
+) -> list[str]:
+    limit = nominal.max_rotor_speed
+    lines = ["", "## Summary", ""]
     lines += _comparison(nominal, robust, shipped)
     lines += [""]
     if shipped:
@@ -189,10 +185,12 @@ def write_report(
             f"over the hover thrust ({HOVER_THRUST:.1f} N) and peak rotor speed.",
             "",
         ]
-    lines += _scenario_section(nominal, figures)
-    lines += _scenario_section(robust, figures)
+    return lines
+
+
+def _montecarlo(montecarlo: MonteCarloResult, tuned_for: str, figures: bool) -> list[str]:
     mc_stem, mc_fig = montecarlo_stems(montecarlo)
-    lines += [
+    lines = [
         "## Monte Carlo robustness" + tuned_for,
         "",
         to_markdown(montecarlo_table(montecarlo)),
@@ -201,18 +199,59 @@ def write_report(
     ]
     if figures:
         lines += [f"![Monte Carlo box plot]({mc_fig}.png)", ""]
-    if limited:
-        lim = limited[0].max_rotor_speed or float("nan")
-        lines += [
-            "## Beyond the paper: the same gains with a rotor-speed limit",
-            "",
-            f"The paper's model has no actuator limits. Here the rotor speeds are limited "
-            f"to {_limit_words(lim)} (torque before thrust) and U is what those rotors "
-            "produce (so no rotor gives negative thrust either); the gains are unchanged.",
-            "",
-        ]
-        for res in limited:
-            lines += _scenario_section(res, figures, level="###", per_controller=False)
-    p = out / "report.md"
+    return lines
+
+
+def _limited(limited: Sequence[ScenarioResult], figures: bool) -> list[str]:
+    if not limited:
+        return []
+    lim = limited[0].max_rotor_speed or float("nan")
+    lines = [
+        "## Beyond the paper: the same gains with a rotor-speed limit",
+        "",
+        f"The paper's model has no actuator limits. Here the rotor speeds are limited "
+        f"to {_limit_words(lim)} (torque before thrust) and U is what those rotors "
+        "produce (so no rotor gives negative thrust either); the gains are unchanged.",
+        "",
+    ]
+    for res in limited:
+        lines += _scenario_section(res, figures, level="###", per_controller=False)
+    return lines
+
+
+def write_report(
+    out_dir: PathLike,
+    *,
+    budget: Budget,
+    tuning: Sequence[TuneRecord],
+    nominal: ScenarioResult,
+    robust: ScenarioResult,
+    montecarlo: MonteCarloResult,
+    limited: Sequence[ScenarioResult] = (),
+    shipped: tuple[ScenarioResult, ScenarioResult] | None = None,
+    command: str | None = None,
+    wall_time: float = float("nan"),
+    workers: int = 2,
+    figures: bool = True,
+) -> Path:
+    """Write ``out_dir/report.md`` (links are relative to it) and return its path."""
+    limit = nominal.max_rotor_speed
+    lines = [
+        "# quadbench reproduction report",
+        "",
+        'Kareem, Oleiwi, Mohamed, "Optimal Trajectory Tracking: A Comparative Study of '
+        'Autonomous Quadcopter Controllers", Sec. 5: Tables 3 and 4, Figures 4 and 5, and a '
+        "Monte Carlo robustness study beyond the paper.",
+        "",
+    ]
+    lines += _provenance(budget, nominal, robust, montecarlo, command, wall_time, workers)
+    lines += _tuning(tuning)
+    lines += _summary(nominal, robust, shipped)
+    lines += _scenario_section(nominal, figures)
+    lines += _scenario_section(robust, figures)
+    tuned_for = "" if limit is None else f", rotors limited to {limit:.0f} rad/s"
+    lines += _montecarlo(montecarlo, tuned_for, figures)
+    lines += _limited(limited, figures)
+    p = Path(out_dir) / "report.md"
     p.write_text("\n".join(lines) + "\n")
     return p

@@ -6,8 +6,8 @@ import time
 
 import numpy as np
 
-from .engine import CONTROLLERS, evaluate
-from .gains import example_gains
+from ..engine import CONTROLLERS, evaluate
+from ..gains import example_gains
 
 
 def _timed(fn, repeat: int = 3) -> float:

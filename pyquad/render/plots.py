@@ -9,7 +9,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .engine import SimResult  # noqa: E402
+from ..engine import SimResult  # noqa: E402
 
 
 def plot_run(res: SimResult, path: str | Path) -> Path:

@@ -15,9 +15,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .engine import CONTROLLERS, SimResult  # noqa: E402
-from .experiments import PAPER_ITSE, MonteCarloResult  # noqa: E402
-from .metrics import verdict  # noqa: E402
+from ..engine import CONTROLLERS, SimResult  # noqa: E402
+from ..metrics import verdict  # noqa: E402
+from ..results import PAPER_ITSE, MonteCarloResult  # noqa: E402
 
 PathLike = Union[str, Path]
 FORMATS = ("png", "pdf")

@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Union
 
-from .experiments import MonteCarloResult, ScenarioResult, paper_verdict
-from .metrics import HOVER_ROTOR_SPEED, HOVER_THRUST
+from ..metrics import HOVER_ROTOR_SPEED, HOVER_THRUST
+from ..results import PAPER_ITSE, MonteCarloResult, RunRow, ScenarioResult, paper_verdict
 
 PathLike = Union[str, Path]
 
@@ -55,92 +55,97 @@ def _limit_text(max_rotor_speed: float | None) -> str:
     )
 
 
-def scenario_table(result: ScenarioResult) -> Table:
-    """Table 3 or 4: our ITSE beside the paper's, and what the tracking cost."""
-    columns = (
-        "Controller",
-        "ITSE (ours)",
-        "ITSE (paper)",
-        "U1 peak / RMS (N)",
-        "U2 peak / RMS (N m)",
-        "U3 peak / RMS (N m)",
-        "U4 peak / RMS (N m)",
-        "Peak rotor speed (rad/s)",
-        "Peak T/W",
-        "Peak tilt (deg)",
-        "Negative rotor thrust (s)",
+SCENARIO_COLUMNS = (
+    "Controller",
+    "ITSE (ours)",
+    "ITSE (paper)",
+    "U1 peak / RMS (N)",
+    "U2 peak / RMS (N m)",
+    "U3 peak / RMS (N m)",
+    "U4 peak / RMS (N m)",
+    "Peak rotor speed (rad/s)",
+    "Peak T/W",
+    "Peak tilt (deg)",
+    "Negative rotor thrust (s)",
+)
+SCENARIO_CSV_COLUMNS = (
+    "controller",
+    "scenario",
+    "seed",
+    "itse",
+    "status",
+    "t_end",
+    "reason",
+    "paper_itse",
+    "U1_peak",
+    "U2_peak",
+    "U3_peak",
+    "U4_peak",
+    "U1_rms",
+    "U2_rms",
+    "U3_rms",
+    "U4_rms",
+    "rotor_speed_peak",
+    "rotor_speed_over_hover",
+    "thrust_to_weight",
+    "tilt_peak_deg",
+    "negative_thrust_s",
+    "gains_source",
+)
+
+
+def _scenario_cells(r: RunRow) -> tuple[str, ...]:
+    c = r.cost
+    return (
+        r.controller.upper(),
+        r.verdict,
+        r.paper_verdict,
+        *(_pair(p, q) for p, q in zip(c.U_peak, c.U_rms)),
+        f"{_eff(c.rotor_speed_peak)} ({c.rotor_speed_ratio:.2f}x hover)",
+        f"{c.thrust_to_weight:.2f}",
+        f"{c.tilt_peak_deg:.1f}",
+        f"{c.negative_thrust_time:.3g}",
     )
-    rows, raw = [], []
-    for r in result.rows:
-        c = r.cost
-        rows.append(
-            (
-                r.controller.upper(),
-                r.verdict,
-                r.paper_verdict,
-                *(_pair(p, q) for p, q in zip(c.U_peak, c.U_rms)),
-                f"{_eff(c.rotor_speed_peak)} ({c.rotor_speed_ratio:.2f}x hover)",
-                f"{c.thrust_to_weight:.2f}",
-                f"{c.tilt_peak_deg:.1f}",
-                f"{c.negative_thrust_time:.3g}",
-            )
-        )
-        raw.append(
-            (
-                r.controller,
-                r.scenario,
-                r.seed,
-                r.itse,
-                r.status,
-                r.t_end,
-                r.reason,
-                r.paper_verdict,
-                *c.U_peak,
-                *c.U_rms,
-                c.rotor_speed_peak,
-                c.rotor_speed_ratio,
-                c.thrust_to_weight,
-                c.tilt_peak_deg,
-                c.negative_thrust_time,
-                r.source,
-            )
-        )
-    csv_columns = (
-        "controller",
-        "scenario",
-        "seed",
-        "itse",
-        "status",
-        "t_end",
-        "reason",
-        "paper_itse",
-        "U1_peak",
-        "U2_peak",
-        "U3_peak",
-        "U4_peak",
-        "U1_rms",
-        "U2_rms",
-        "U3_rms",
-        "U4_rms",
-        "rotor_speed_peak",
-        "rotor_speed_over_hover",
-        "thrust_to_weight",
-        "tilt_peak_deg",
-        "negative_thrust_s",
-        "gains_source",
+
+
+def _scenario_raw(r: RunRow) -> tuple[Any, ...]:
+    c = r.cost
+    return (
+        r.controller,
+        r.scenario,
+        r.seed,
+        r.itse,
+        r.status,
+        r.t_end,
+        r.reason,
+        r.paper_verdict,
+        *c.U_peak,
+        *c.U_rms,
+        c.rotor_speed_peak,
+        c.rotor_speed_ratio,
+        c.thrust_to_weight,
+        c.tilt_peak_deg,
+        c.negative_thrust_time,
+        r.source,
     )
+
+
+def _scenario_caption(result: ScenarioResult) -> str:
     what = (
         "nominal plant"
         if result.scenario == "nominal"
         else f"+20 % mass and random disturbance, seed {result.seed}"
     )
     what += _limit_text(result.max_rotor_speed)
-    caption = (
+    return (
         f"{result.table_name}: ITSE of the five controllers, {what} "
         f"(T = {result.duration:g} s, dt = {result.dt:g} s)"
     )
+
+
+def _scenario_notes(result: ScenarioResult) -> tuple[str, ...]:
     ranking = " < ".join(c.upper() for c in result.ranking())
-    notes = (
+    return (
         f"Ranking (ours, best first): {ranking}. Paper: {_paper_ranking(result.scenario)}.",
         f"Peak/RMS over the run (to divergence for an unstable run). T/W: peak U1 over the "
         f"hover thrust m g = {HOVER_THRUST:.1f} N; hover rotor speed "
@@ -154,20 +159,22 @@ def scenario_table(result: ScenarioResult) -> Table:
         "Negative rotor thrust: time during which U1..U4 need some rotor's w^2 < 0, which "
         "a fixed-pitch rotor cannot give; the paper's plant applies U regardless.",
     )
+
+
+def scenario_table(result: ScenarioResult) -> Table:
+    """Table 3 or 4: our ITSE beside the paper's, and what the tracking cost."""
     return Table(
-        caption,
-        columns,
-        tuple(rows),
-        csv_columns,
-        tuple(raw),
-        notes,
+        _scenario_caption(result),
+        SCENARIO_COLUMNS,
+        tuple(_scenario_cells(r) for r in result.rows),
+        SCENARIO_CSV_COLUMNS,
+        tuple(_scenario_raw(r) for r in result.rows),
+        _scenario_notes(result),
         label=f"tab:{result.scenario}" + ("" if result.max_rotor_speed is None else "-limited"),
     )
 
 
 def _paper_ranking(scenario: str) -> str:
-    from .experiments import PAPER_ITSE
-
     vals = PAPER_ITSE.get(scenario, {})
     stable = sorted((v, c) for c, v in vals.items() if v is not None)
     out = " < ".join(c.upper() for _, c in stable)

@@ -1,0 +1,128 @@
+"""What several commands share: the controller type, common options, the command line."""
+
+from __future__ import annotations
+
+import functools
+import shlex
+from pathlib import Path
+from typing import Any, Callable
+
+import click
+from click.core import ParameterSource
+
+import pyquad
+from pyquad.names import check_controller
+
+SCENARIO = click.Choice(list(pyquad.SCENARIOS), case_sensitive=False)
+
+
+class ControllerType(click.ParamType):
+    """A controller as ``pyquad.names.check_controller`` accepts it (with ``case_sensitive``
+    off, "BSC" is also tried as "bsc")."""
+
+    name = "controller"
+
+    def __init__(self, case_sensitive: bool = True) -> None:
+        self.case_sensitive = case_sensitive
+
+    def get_metavar(self, param: click.Parameter, ctx: click.Context | None = None) -> str:
+        return "[" + "|".join(pyquad.CONTROLLERS) + "]"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        try:
+            return check_controller(value)
+        except ValueError as exc:
+            if not self.case_sensitive and isinstance(value, str):
+                try:
+                    return check_controller(value.lower())
+                except ValueError:
+                    pass
+            self.fail(str(exc), param, ctx)
+
+
+CTRL = ControllerType(case_sensitive=False)
+
+
+def command_line(ctx: click.Context) -> str:
+    """The command as a user would retype it: its name and every option not left at default."""
+    parts = ["quadbench", ctx.info_name or ctx.command.name or ""]
+    for p in ctx.command.params:
+        if not isinstance(p, click.Option) or p.name is None:
+            continue
+        if ctx.get_parameter_source(p.name) in (ParameterSource.DEFAULT, None):
+            continue
+        value = ctx.params.get(p.name)
+        flag = max(p.opts, key=len)
+        if p.is_flag:
+            if value:
+                parts.append(flag)
+            continue
+        values = value if p.multiple else (value,)
+        for v in values:
+            parts += [flag, shlex.quote(str(v))]
+    return " ".join(parts)
+
+
+def gains_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """--gains-dir, --example-gains and --ctrl, shared by the table commands."""
+
+    @click.option(
+        "--gains-dir",
+        type=click.Path(path_type=Path),
+        default=None,
+        help="Directory of tuned gains: the --out of `quadbench tune` "
+        "(DIR/<ctrl>/gains.json) or DIR/<ctrl>.json. Default: the shipped "
+        "tuned gains.",
+    )
+    @click.option(
+        "--example-gains",
+        is_flag=True,
+        help="Use the hand-chosen example gains instead of tuned ones.",
+    )
+    @click.option(
+        "--ctrl",
+        "controllers",
+        type=CTRL,
+        multiple=True,
+        help="Controller (repeatable). Default: all five.",
+    )
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kw: Any) -> Any:
+        return fn(*args, **kw)
+
+    return wrapper
+
+
+def duration_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """--duration and --dt (s)."""
+
+    @click.option(
+        "--duration",
+        type=click.FloatRange(min=0, min_open=True),
+        default=20.0,
+        show_default=True,
+        help="Simulated time, s.",
+    )
+    @click.option(
+        "--dt",
+        type=click.FloatRange(min=0, min_open=True),
+        default=0.001,
+        show_default=True,
+        help="Step, s.",
+    )
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kw: Any) -> Any:
+        return fn(*args, **kw)
+
+    return wrapper
+
+
+def limit_option(help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """--max-rotor-speed (rad/s, default none) with the command's own help text."""
+    return click.option(
+        "--max-rotor-speed",
+        type=click.FloatRange(min=0, min_open=True),
+        default=None,
+        metavar="W",
+        help=help + " Default: none (the paper's unlimited rotors).",
+    )

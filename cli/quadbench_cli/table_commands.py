@@ -1,0 +1,134 @@
+"""``quadbench nominal``, ``robustness`` and ``montecarlo``: the paper's tables (Sec. 5) and
+the Monte Carlo study, written as tables (md, csv, tex, json) and figures (png, pdf)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, Callable
+
+import click
+
+from pyquad.gains_sets import GainsEntry, GainsError, load_gains_set
+from pyquad.render import tables
+from pyquad.render.files import write_montecarlo, write_scenario
+from pyquad.studies.montecarlo import DEFAULT_MC_SEEDS, monte_carlo
+from pyquad.studies.paper_tables import run_scenario
+
+from .options import command_line, duration_options, gains_options, limit_option
+
+
+def output_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    fn = click.option("--no-figures", is_flag=True, help="Write the tables only.")(fn)
+    return click.option(
+        "--out",
+        "out_dir",
+        type=click.Path(path_type=Path, file_okay=False),
+        default=Path("results"),
+        show_default=True,
+        help="Directory for tables (md, csv, tex, json) and figures (png, pdf).",
+    )(fn)
+
+
+table_limit = limit_option(
+    "Limit the rotors to this speed, rad/s (an actuator limit the paper does not have; "
+    "output files get a _limited suffix)."
+)
+
+
+def _gains(
+    gains_dir: Path | None, example: bool, controllers: Sequence[str]
+) -> dict[str, GainsEntry]:
+    if example and gains_dir is not None:
+        raise click.UsageError("give either --gains-dir or --example-gains, not both")
+    try:
+        if controllers:
+            return load_gains_set(gains_dir, controllers, example=example)
+        return load_gains_set(gains_dir, example=example)
+    except GainsError as exc:
+        hint = "--gains-dir" if gains_dir is not None else "shipped gains"
+        raise click.BadParameter(str(exc), param_hint=hint) from exc
+    except ValueError as exc:
+        raise click.UsageError(str(exc)) from exc
+
+
+def _print_written(paths: Sequence[Path], out_dir: Path) -> None:
+    kinds = sorted({p.suffix.lstrip(".") for p in paths})
+    click.echo(f"wrote {len(paths)} files ({', '.join(kinds)}) under {out_dir}", err=True)
+
+
+def _scenario_command(ctx: click.Context, scenario: str, seed: int, **kw: Any) -> None:
+    gs = _gains(kw["gains_dir"], kw["example_gains"], kw["controllers"])
+    try:
+        res = run_scenario(
+            gs,
+            scenario,
+            seed=seed,
+            duration=kw["duration"],
+            dt=kw["dt"],
+            max_rotor_speed=kw["max_rotor_speed"],
+            command=command_line(ctx),
+        )
+    except ValueError as exc:
+        raise click.UsageError(str(exc)) from exc
+    paths = write_scenario(res, kw["out_dir"], figures=not kw["no_figures"])
+    click.echo(tables.to_markdown(tables.scenario_table(res)))
+    _print_written(paths, kw["out_dir"])
+
+
+@click.command()
+@gains_options
+@duration_options
+@output_options
+@table_limit
+@click.pass_context
+def nominal(ctx: click.Context, **kw: Any) -> None:
+    """Table 3 and Figure 4: the nominal plant, our ITSE beside the paper's."""
+    _scenario_command(ctx, "nominal", 0, **kw)
+
+
+@click.command()
+@gains_options
+@duration_options
+@output_options
+@table_limit
+@click.option(
+    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Disturbance seed."
+)
+@click.pass_context
+def robustness(ctx: click.Context, seed: int, **kw: Any) -> None:
+    """Table 4 and Figure 5: +20 % mass and random disturbance, same gains."""
+    _scenario_command(ctx, "robust", seed, **kw)
+
+
+@click.command()
+@gains_options
+@duration_options
+@output_options
+@table_limit
+@click.option(
+    "--seeds",
+    type=click.IntRange(min=1),
+    default=DEFAULT_MC_SEEDS,
+    show_default=True,
+    help="Number of disturbance seeds (0..N-1).",
+)
+@click.pass_context
+def montecarlo(ctx: click.Context, seeds: int, **kw: Any) -> None:
+    """Monte Carlo robustness: the robust scenario over N disturbance seeds, per controller
+    mean, std and worst ITSE and the share of unstable runs, with a box plot."""
+    gs = _gains(kw["gains_dir"], kw["example_gains"], kw["controllers"])
+    try:
+        res = monte_carlo(
+            gs,
+            seeds,
+            duration=kw["duration"],
+            dt=kw["dt"],
+            max_rotor_speed=kw["max_rotor_speed"],
+            command=command_line(ctx),
+        )
+    except ValueError as exc:
+        raise click.UsageError(str(exc)) from exc
+    paths = write_montecarlo(res, kw["out_dir"], figures=not kw["no_figures"])
+    click.echo(tables.to_markdown(tables.montecarlo_table(res)))
+    _print_written(paths, kw["out_dir"])

@@ -1,0 +1,171 @@
+"""Gains of several controllers at once, and where they came from.
+
+A gains set maps a controller to a ``GainsEntry``: the shipped tuned gains, those of a
+tuning directory (the ``--out`` of ``quadbench tune``) or the hand-chosen example gains.
+Its provenance goes into every result a study makes from it.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Union
+
+import numpy as np
+
+from ._core import __version__
+from .engine import CONTROLLERS
+from .gains import example_gains, load_gains, parse_gains
+from .names import check_controller, check_controllers, controller_label
+from .shipped import shipped_document, shipped_file, shipped_relpath, tuned_gains
+
+PathLike = Union[str, Path]
+
+
+class GainsError(ValueError):
+    """A gains directory or file that cannot be used; the message names the file."""
+
+
+@dataclass(frozen=True, repr=False)
+class GainsEntry:
+    """One controller's gains and where they came from."""
+
+    controller: str
+    gains: np.ndarray
+    source: str  # file (as given, or package-relative for shipped files) or "example gains"
+    provenance: dict = field(default_factory=dict)  # the gains file's extra keys
+
+    def __repr__(self) -> str:
+        return f"GainsEntry({self.controller}, {len(self.gains)} gains from {self.source})"
+
+
+GainsSet = Mapping[str, GainsEntry]
+
+_PROVENANCE_SKIP = ("controller", "gains")
+
+
+def _entry_from_file(path: Path, controller: str, source: str) -> GainsEntry:
+    try:
+        file_ctrl, gains = load_gains(path)
+    except ValueError as exc:
+        raise GainsError(str(exc)) from exc
+    if file_ctrl != controller:
+        raise GainsError(f"{source}: holds gains for {file_ctrl!r}, expected {controller!r}")
+    doc = json.loads(path.read_text())
+    prov = {k: v for k, v in doc.items() if k not in _PROVENANCE_SKIP}
+    return GainsEntry(controller, gains, source, prov)
+
+
+def _shipped_entry(controller: str) -> GainsEntry:
+    rel = shipped_relpath(controller)
+    if not shipped_file(controller).is_file():
+        raise GainsError(
+            f"{rel}: the shipped tuned gains for {controller} are not in this package; "
+            "pass --gains-dir DIR (the --out of `quadbench tune`) or use the example gains"
+        )
+    try:
+        data = shipped_document(controller)
+        file_ctrl, gains = parse_gains(data, rel)
+    except (ValueError, json.JSONDecodeError) as exc:
+        raise GainsError(f"{rel}: {exc}") from exc
+    if file_ctrl != controller:
+        raise GainsError(f"{rel}: holds gains for {file_ctrl!r}, expected {controller!r}")
+    prov = {k: v for k, v in data.items() if k not in _PROVENANCE_SKIP}
+    return GainsEntry(controller, gains, f"shipped tuned gains ({rel})", prov)
+
+
+def gains_file_in(gains_dir: PathLike, controller: str) -> Path:
+    """The gains file of ``controller`` in a directory: ``DIR/<ctrl>/gains.json`` (the layout
+    ``quadbench tune --out DIR`` writes) or ``DIR/<ctrl>.json`` (the shipped layout)."""
+    d = Path(gains_dir)
+    if not d.exists():
+        raise GainsError(f"{d}: gains directory does not exist")
+    if not d.is_dir():
+        raise GainsError(f"{d}: is not a directory (expected the --out of quadbench tune)")
+    label = controller_label(controller)
+    candidates = (d / label / "gains.json", d / f"{label}.json")
+    for p in candidates:
+        if p.is_file():
+            return p
+    raise GainsError(
+        f"{d}: no gains for {controller} (looked for {candidates[0]} and {candidates[1]})"
+    )
+
+
+def _example_entry(controller: str) -> GainsEntry:
+    return GainsEntry(
+        controller,
+        example_gains(controller),
+        "example gains (pyquad/data/example_gains)",
+        {"note": "hand-chosen, not tuned"},
+    )
+
+
+def load_gains_set(
+    gains_dir: PathLike | None = None,
+    controllers: Iterable[str] = CONTROLLERS,
+    *,
+    example: bool = False,
+) -> dict[str, GainsEntry]:
+    """Gains of several controllers: the shipped tuned gains by default, those of a tuning
+    directory (``gains_dir``), or the hand-chosen example gains (``example=True``).
+
+    Raises GainsError naming the file for a missing directory or file, a malformed file
+    or one that holds another controller's gains.
+    """
+    ctrls = check_controllers(controllers)
+    if example and gains_dir is not None:
+        raise ValueError("gains: give either a gains directory or example=True, not both")
+    out: dict[str, GainsEntry] = {}
+    for c in ctrls:
+        if example:
+            out[c] = _example_entry(c)
+        elif gains_dir is not None:
+            p = gains_file_in(gains_dir, c)
+            out[c] = _entry_from_file(p, c, str(p))
+        else:
+            out[c] = _shipped_entry(c)
+    return out
+
+
+def load_one(
+    controller: str, gains_file: PathLike | None = None, *, tuned: bool = False
+) -> np.ndarray:
+    """One controller's gains: a gains file, the shipped tuned gains (``tuned``) or, with
+    neither, the example gains. GainsError for a file that cannot be used; ValueError for
+    both sources at once or tuned gains not shipped."""
+    check_controller(controller)
+    if tuned and gains_file is not None:
+        raise ValueError("give --gains FILE or --tuned, not both")
+    if tuned:
+        return tuned_gains(controller)
+    if gains_file is None:
+        return example_gains(controller)
+    try:
+        file_ctrl, gains = load_gains(gains_file)
+    except ValueError as exc:
+        raise GainsError(str(exc)) from exc
+    if file_ctrl != controller:
+        raise GainsError(f"{gains_file} holds gains for {file_ctrl}, not {controller}")
+    return gains
+
+
+def gains_provenance(gains_set: GainsSet) -> dict[str, dict]:
+    """Per controller: the gains' source and the provenance keys their file carries
+    (seed, budget, optimizer, wall time, ITSE reached, command; a history is left out)."""
+    return {
+        c: {"source": e.source, **{k: v for k, v in e.provenance.items() if k != "history"}}
+        for c, e in gains_set.items()
+    }
+
+
+def provenance(gains_set: GainsSet, command: str | None = None, **extra: Any) -> dict:
+    """The provenance block of a result: package, version, command, ``extra``, the gains."""
+    d: dict[str, Any] = {"package": "quadbench", "version": __version__}
+    if command:
+        d["command"] = command
+    d.update(extra)
+    d["gains"] = gains_provenance(gains_set)
+    return d

@@ -1,0 +1,119 @@
+"""Result files: the stems of every output, the writers of a study's tables and figures
+under ``--out``, and JSON save/load (including the results committed in the package)."""
+
+from __future__ import annotations
+
+import json
+from importlib import resources
+from pathlib import Path
+from typing import Union
+
+from ..names import controller_label
+from ..results import MonteCarloResult, ScenarioResult
+from . import tables
+
+PathLike = Union[str, Path]
+
+
+def save_json(result: ScenarioResult | MonteCarloResult, path: PathLike) -> Path:
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(json.dumps(result.as_dict(), indent=2, allow_nan=True) + "\n")
+    return p
+
+
+def load_result(path: PathLike) -> ScenarioResult | MonteCarloResult:
+    d = json.loads(Path(path).read_text())
+    if d.get("kind") == "montecarlo":
+        return MonteCarloResult.from_dict(d)
+    return ScenarioResult.from_dict(d)
+
+
+def committed_result(name: str) -> ScenarioResult | MonteCarloResult:
+    """A reference result committed in the package (``pyquad/data/results``), made by
+    ``quadbench nominal``, ``robustness`` or ``montecarlo`` on the shipped tuned gains:
+    ``name`` is "nominal", "robust" or "montecarlo"."""
+    if name not in STEMS:
+        raise ValueError(f"name: unknown result {name!r}; allowed: {', '.join(STEMS)}")
+    ref = resources.files("pyquad") / "data" / "results" / f"{STEMS[name]}.json"
+    if not ref.is_file():
+        raise ValueError(f"no committed result {name!r} (pyquad/data/results/{STEMS[name]}.json)")
+    d = json.loads(ref.read_text())
+    if d.get("kind") == "montecarlo":
+        return MonteCarloResult.from_dict(d)
+    return ScenarioResult.from_dict(d)
+
+
+#: Output file stems under --out, per experiment.
+STEMS = {"nominal": "table3_nominal", "robust": "table4_robust", "montecarlo": "montecarlo"}
+FIGURE_STEMS = {
+    "nominal": "figure4_nominal",
+    "robust": "figure5_robust",
+    "montecarlo": "montecarlo_boxplot",
+}
+
+
+def write_scenario(
+    result: ScenarioResult, out_dir: PathLike, *, figures: bool = True, per_controller: bool = True
+) -> list[Path]:
+    """Table (md, csv, tex, json) and, with ``figures``, the overlay and per-controller
+    figures (png, pdf) of a scenario result into ``out_dir``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    stem, fstem, rstem = result_stems(result)
+    paths = tables.write_table(tables.scenario_table(result), out / stem)
+    paths.append(save_json(result, out / f"{stem}.json"))
+    if figures and result.runs:
+        from . import figures as figs  # matplotlib only when figures are drawn
+
+        paths += figs.overlay_figure(result.runs, out / fstem, title=_figure_title(result))
+        for c, res in result.runs.items() if per_controller else ():
+            paths += figs.controller_figure(res, out / "runs" / f"{rstem}_{controller_label(c)}")
+    return paths
+
+
+def _limit_suffix(max_rotor_speed: float | None) -> str:
+    return "" if max_rotor_speed is None else "_limited"
+
+
+def result_stems(result: ScenarioResult) -> tuple[str, str, str]:
+    """File stems of a scenario result: table, overlay figure, per-controller figures."""
+    suffix = _limit_suffix(result.max_rotor_speed)
+    return (
+        STEMS[result.scenario] + suffix,
+        FIGURE_STEMS[result.scenario] + suffix,
+        result.scenario + suffix,
+    )
+
+
+def _figure_title(result: ScenarioResult) -> str:
+    what = (
+        "nominal plant"
+        if result.scenario == "nominal"
+        else f"+20 % mass and random disturbance (seed {result.seed})"
+    )
+    fig = "Figure 4" if result.scenario == "nominal" else "Figure 5"
+    if result.max_rotor_speed is not None:
+        what += f", rotors limited to {result.max_rotor_speed:.0f} rad/s"
+    return f"{fig} - responses with {what}"
+
+
+def montecarlo_stems(result: MonteCarloResult) -> tuple[str, str]:
+    """File stems of a Monte Carlo result: table, box plot."""
+    suffix = _limit_suffix(result.max_rotor_speed)
+    return STEMS["montecarlo"] + suffix, FIGURE_STEMS["montecarlo"] + suffix
+
+
+def write_montecarlo(
+    result: MonteCarloResult, out_dir: PathLike, *, figures: bool = True
+) -> list[Path]:
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    stem, fstem = montecarlo_stems(result)
+    paths = tables.write_table(tables.montecarlo_table(result), out / stem)
+    paths.append(save_json(result, out / f"{stem}.json"))
+    if figures:
+        from . import figures as figs  # matplotlib only when figures are drawn
+
+        paths += figs.boxplot_figure(result, out / fstem)
+    return paths

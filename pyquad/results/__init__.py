@@ -1,0 +1,25 @@
+"""Result types of the studies and the paper's values, shared by studies and renderers.
+
+A study builds these; a renderer reads them. Neither imports the other through here, so
+this package imports nothing above the engine face.
+"""
+
+from .montecarlo import MonteCarloResult, MonteCarloRow
+from .paper import PAPER_ITSE, PAPER_TABLE, paper_verdict
+from .reproduce import BUDGETS, Budget, ReproduceResult, TuneRecord, get_budget
+from .scenario import RunRow, ScenarioResult
+
+__all__ = [
+    "BUDGETS",
+    "PAPER_ITSE",
+    "PAPER_TABLE",
+    "Budget",
+    "MonteCarloResult",
+    "MonteCarloRow",
+    "ReproduceResult",
+    "RunRow",
+    "ScenarioResult",
+    "TuneRecord",
+    "get_budget",
+    "paper_verdict",
+]

@@ -1,0 +1,39 @@
+"""One closed-loop run and what it cost, as ``quadbench simulate`` reports it."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..engine import SimResult, simulate
+from ..metrics import tracking_cost
+
+
+def single_run(
+    controller: str,
+    gains: np.ndarray,
+    scenario: str = "nominal",
+    duration: float = 20.0,
+    dt: float = 0.001,
+    seed: int = 0,
+    *,
+    max_rotor_speed: float | None = None,
+    gains_source: str = "",
+) -> tuple[SimResult, dict[str, Any]]:
+    """The run, and a flat summary of it: ITSE, how it ended and its tracking cost
+    (peak and RMS of U1..U4, thrust-to-weight, peak rotor speed, peak tilt)."""
+    res = simulate(controller, gains, scenario, duration, dt, seed, max_rotor_speed=max_rotor_speed)
+    summary = {
+        "controller": controller,
+        "gains_source": gains_source,
+        "scenario": scenario,
+        "seed": seed,
+        "max_rotor_speed": max_rotor_speed,
+        "itse": res.itse,
+        "status": res.status,
+        "reason": res.reason,
+        "t_end": res.t_end,
+        **tracking_cost(res).as_dict(),
+    }
+    return res, summary
