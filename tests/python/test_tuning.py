@@ -17,8 +17,8 @@ from pyquad.parallel import Evaluator
 from pyquad.tuning import (
     TuningError,
     TuningInterrupted,
-    _evaluate_generation,
     combined_cost,
+    evaluate_generation,
     tune,
     tuned_gains,
 )
@@ -434,7 +434,7 @@ def test_a_divergence_costs_more_than_any_stable_pair():
     counters = dict.fromkeys(("rk4_steps", "rk4_steps_full", "abandoned", "diverged"), 0)
     bound = pyquad.stable_itse_bound(1.0)
     with Evaluator("bsc", duration=1.0, workers=1, max_rotor_speed=LIMIT) as ev:
-        cost = _evaluate_generation(ev, batch, BOTH, None, bound, 1000, counters)
+        cost = evaluate_generation(ev, batch, BOTH, None, bound, 1000, counters)
     expected = np.zeros(len(batch))
     for r in runs:
         diverged = r.status == "diverged"

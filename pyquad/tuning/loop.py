@@ -1,0 +1,270 @@
+"""The tuning loop: an optimizer's generations evaluated in parallel, checkpointed, resumable.
+
+``tune`` writes into ``out_dir/controller``:
+
+- ``gains.json``: the best gains, loadable by ``quadbench simulate --gains``, with provenance;
+- ``history.csv``: generation, evaluations, best and median cost of the population;
+- ``convergence.png``: best and median cost against evaluations (log scale);
+- ``metadata.json``: seed, budget, optimizer settings, version, wall time, speed figures;
+- ``checkpoint.json`` + ``checkpoint.npz``: the state after the last full generation
+  (JSON with the RNG state, arrays in npz; never pickle), written atomically.
+
+Generation 0 is the initial population; generations 1..iterations cost ``population``
+evaluations each, so a full run costs (iterations + 1) x population evaluations.
+
+Several scenarios (``scenario=("nominal", "robust")``) are tuned at once by summing their
+costs, a diverged scenario counting ``k * stable_itse_bound(duration) * (2 - t_end / T)`` for
+k scenarios (docs/tuning.md, "Several scenarios at once"); an evaluation is then one trial
+flown in every scenario it still needs.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from ..engine import stable_itse_bound
+from ..optim import Optimizer
+from ..parallel import Evaluator
+from .cost import evaluate_generation
+from .errors import TuningInterrupted
+from .options import TuneOptions
+from .outputs import write_outputs
+from .store import CheckpointStore, RunState
+
+
+@dataclass
+class TuneResult:
+    """What ``tune`` returns; the same figures are in ``out_dir``'s files."""
+
+    controller: str
+    scenario: str  # the scenario's name, or several joined by "+" ("nominal+robust")
+    optimizer: str
+    best_gains: np.ndarray
+    best_itse: float  # with several scenarios: the combined cost (their sum)
+    history: list[dict]  # per generation: generation, evaluations, best, median
+    out_dir: Path  # DIR/controller
+    wall_time: float
+
+    def __repr__(self) -> str:
+        return (
+            f"TuneResult({self.controller}, {self.scenario}, {self.optimizer}, "
+            f"best_itse={self.best_itse:.6g}, generations={len(self.history)}, "
+            f"wall_time={self.wall_time:.1f}s, out_dir={str(self.out_dir)!r})"
+        )
+
+
+def _progress(total: int, initial: int, enabled: bool, desc: str):
+    from tqdm import tqdm
+
+    disable = not (enabled and sys.stderr.isatty())
+    return tqdm(
+        total=total,
+        initial=initial,
+        desc=desc,
+        unit="gen",
+        disable=disable,
+        dynamic_ncols=True,
+        leave=True,
+    )
+
+
+class GenerationLoop:
+    """Runs ``opt``'s generations up to ``opts.iterations``, checkpointing ``state`` into
+    ``store`` after every one; ``callback(row)`` follows each checkpoint."""
+
+    def __init__(
+        self,
+        opts: TuneOptions,
+        opt: Optimizer,
+        store: CheckpointStore,
+        state: RunState,
+        callback: Callable[[dict], None] | None = None,
+    ) -> None:
+        self.opts, self.opt, self.store, self.state = opts, opt, store, state
+        self.callback = callback
+        self.settings = opts.settings(opt)
+        self.bound = stable_itse_bound(opts.duration)
+        self.full_steps = int(round(opts.duration / opts.dt))
+        self.t0 = time.perf_counter()
+        self.session_evals = 0
+        self.bar: Any = None
+
+    def wall_time(self) -> float:
+        """Seconds of the whole run, earlier sessions of a resumed run included."""
+        return self.state.wall_before + time.perf_counter() - self.t0
+
+    def checkpoint(self) -> None:
+        self.store.save(self.settings, self.opt, self.state, self.wall_time())
+
+    def _evaluator(self) -> Evaluator:
+        o = self.opts
+        return Evaluator(
+            o.controller,
+            o.scenarios[0],
+            o.duration,
+            o.dt,
+            o.seed,
+            workers=o.workers,
+            dask_address=o.dask_address,
+            max_rotor_speed=o.max_rotor_speed,
+        )
+
+    def step(self, evaluate_batch: Callable[..., Any]) -> bool:
+        """One generation: ask, evaluate, tell, record, checkpoint. False if the optimizer
+        stopped by itself (scipy's DE) and no generation was run."""
+        opt, state = self.opt, self.state
+        batch = opt.ask()
+        if batch is None:
+            return False
+        parent = batch.parent_cost if self.opts.early_abandon else None
+        cost = evaluate_generation(
+            evaluate_batch,
+            batch.x,
+            self.opts.scenarios,
+            parent,
+            self.bound,
+            self.full_steps,
+            state.counters,
+        )
+        opt.tell(cost)
+        n = len(batch)
+        state.counters["evaluations"] += n
+        self.session_evals += n
+        row = {
+            "generation": opt.generation - 1,
+            "evaluations": state.counters["evaluations"],
+            "best": float(opt.best_cost),
+            "median": float(np.median(opt.population_cost())),
+        }
+        state.history.append(row)
+        self.checkpoint()
+        elapsed = time.perf_counter() - self.t0
+        self.bar.set_postfix_str(
+            f"best {opt.best_cost:.5g}, {self.session_evals / max(elapsed, 1e-9):.0f} evals/s"
+        )
+        self.bar.update(1)
+        if self.callback is not None:
+            self.callback(dict(row))
+        return True
+
+    def run(self) -> float:
+        """All remaining generations; the run's wall time (s). Ctrl-C raises
+        TuningInterrupted with the command that resumes."""
+        o, opt = self.opts, self.opt
+        self.bar = _progress(
+            o.iterations + 1, opt.generation, o.progress, f"{o.controller} {o.optimizer}"
+        )
+        try:
+            with self._evaluator() as evaluate_batch:
+                try:
+                    if not self.state.history:
+                        self.checkpoint()
+                    while opt.generation < o.iterations + 1 and self.step(evaluate_batch):
+                        pass
+                finally:
+                    close = getattr(opt, "close", None)
+                    if close is not None:
+                        close()
+        except KeyboardInterrupt as exc:
+            self.bar.close()
+            raise self._interrupted() from exc
+        self.bar.close()
+        return self.wall_time()
+
+    def _interrupted(self) -> TuningInterrupted:
+        o = self.opts
+        cmd = o.command_line(o.out_dir) + " --resume"
+        done = len(self.state.history)
+        if self.opt.resumable:
+            msg = (
+                f"interrupted after {max(done - 1, 0)} of {o.iterations} iterations; the "
+                f"checkpoint in {o.run_dir} is valid. Resume with:\n  {cmd}"
+            )
+        else:
+            msg = (
+                f"interrupted; optimizer {o.optimizer!r} cannot resume, rerun it into another --out"
+            )
+        return TuningInterrupted(msg, cmd, done)
+
+
+def tune(
+    controller: str,
+    *,
+    scenario: str | Sequence[str] = "nominal",
+    population: int = 80,
+    iterations: int = 1000,
+    seed: int = 0,
+    workers: int = 2,
+    optimizer: str = "fpa-ga",
+    out_dir: str | Path = "runs",
+    resume: bool = False,
+    duration: float = 20.0,
+    dt: float = 0.001,
+    max_rotor_speed: float | None = None,
+    dask_address: str | None = None,
+    early_abandon: bool = True,
+    progress: bool = True,
+    optimizer_settings: dict[str, Any] | None = None,
+    callback: Callable[[dict], None] | None = None,
+    command: str | None = None,
+) -> TuneResult:
+    """Tune ``controller``'s gains by minimising the ITSE of ``scenario`` (Table 2 defaults).
+
+    ``scenario`` is a name or a sequence of distinct names: several are tuned at once by
+    minimising the sum of their costs, each flown with the run's seed; a diverged scenario
+    counts ``k * stable_itse_bound(duration) * (2 - t_end / T)`` (k scenarios), so any
+    divergence costs more than every candidate stable in all of them.
+
+    ``early_abandon`` stops a trial once its running ITSE exceeds its parent's (it would be
+    rejected anyway), which changes no result. ``max_rotor_speed`` (rad/s, None for no limit)
+    limits the rotors of every evaluation and of the final check run, as in ``pyquad.evaluate``:
+    the gains are then tuned for a vehicle with bounded actuators. ``callback(row)`` is called
+    after each generation's checkpoint. Ctrl-C raises ``TuningInterrupted`` (a KeyboardInterrupt)
+    with the command that resumes. Raises ``TuningError`` for bad options and for checkpoint
+    conflicts (an existing run without ``resume``, a mismatched or corrupt checkpoint).
+    """
+    opts = TuneOptions.build(
+        controller,
+        scenario=scenario,
+        population=population,
+        iterations=iterations,
+        seed=seed,
+        workers=workers,
+        optimizer=optimizer,
+        out_dir=out_dir,
+        resume=resume,
+        duration=duration,
+        dt=dt,
+        max_rotor_speed=max_rotor_speed,
+        dask_address=dask_address,
+        early_abandon=early_abandon,
+        progress=progress,
+        optimizer_settings=optimizer_settings,
+        command=command,
+    )
+    # Everything is checked (options, optimizer settings, any checkpoint) before a write.
+    opt = opts.make_optimizer()
+    store = CheckpointStore(opts.run_dir)
+    state = store.start(opts.settings(opt), opt, resume=opts.resume)
+    opts.run_dir.mkdir(parents=True, exist_ok=True)
+    loop = GenerationLoop(opts, opt, store, state, callback)
+    wall = loop.run()
+    best_x, best_cost = np.array(opt.best_x), float(opt.best_cost)
+    write_outputs(opts, loop.settings, state, (best_x, best_cost), wall)
+    return TuneResult(
+        controller=opts.controller,
+        scenario=opts.scenario,
+        optimizer=opts.optimizer,
+        best_gains=best_x,
+        best_itse=best_cost,
+        history=state.history,
+        out_dir=opts.run_dir,
+        wall_time=wall,
+    )

@@ -1,0 +1,270 @@
+"""The options of a tuning run, checked in one place before anything is written.
+
+``TuneOptions.build`` validates every option and returns a frozen ``TuneOptions``; every
+problem is a ``TuningError`` naming the option, its value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..engine import SCENARIOS, param_spec
+from ..names import check_controller, controller_label
+from ..optim import OPTIMIZERS, Optimizer, make_optimizer
+from .errors import TuningError
+
+
+def check_int(name: str, value: Any, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise TuningError(f"{name}: {value!r} is not allowed; allowed: an integer >= {minimum}")
+    return int(value)
+
+
+def check_choice(name: str, value: Any, allowed: tuple[str, ...]) -> str:
+    if value not in allowed:
+        raise TuningError(f"{name}: unknown name {value!r}; allowed: {', '.join(allowed)}")
+    return value
+
+
+def check_scenarios(value: Any) -> tuple[str, ...]:
+    """Scenario names from a name or a sequence of distinct names, each in SCENARIOS."""
+    allowed = f"one name or several distinct names of {', '.join(SCENARIOS)}"
+    if isinstance(value, str):
+        names: tuple[Any, ...] = (value,)
+    else:
+        try:
+            names = tuple(value)
+        except TypeError:
+            raise TuningError(f"scenario: {value!r} is not allowed; allowed: {allowed}") from None
+    if not names:
+        raise TuningError(f"scenario: no scenario given; allowed: {allowed}")
+    for name in names:
+        if not isinstance(name, str):
+            raise TuningError(f"scenario: {name!r} is not allowed; allowed: {allowed}")
+        check_choice("scenario", name, SCENARIOS)
+    for i, name in enumerate(names):
+        if name in names[:i]:
+            raise TuningError(f"scenario: {name!r} is given twice; allowed: {allowed}")
+    return names
+
+
+def scenario_setting(names: Sequence[str]) -> str | list[str]:
+    """The settings' form of a scenario list: a lone name stays a string (as checkpoints
+    made before multi-scenario tuning store it), several are a list."""
+    return names[0] if len(names) == 1 else list(names)
+
+
+def check_positive(name: str, value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = math.nan
+    if not (math.isfinite(v) and v > 0):
+        raise TuningError(f"{name}: {value!r} is not allowed; allowed: a number > 0")
+    return v
+
+
+def check_max_rotor_speed(value: Any) -> float | None:
+    """None (no limit) or a finite speed > 0, rad/s, as a float."""
+    if value is None:
+        return None
+    try:
+        v = math.nan if isinstance(value, bool) else float(value)
+    except (TypeError, ValueError):
+        v = math.nan
+    if not (math.isfinite(v) and v > 0):
+        raise TuningError(
+            f"max_rotor_speed: {value!r} is not allowed; allowed: None (no limit) or a "
+            f"finite number > 0, rad/s"
+        )
+    return v
+
+
+def _number(value: float) -> str:
+    """``value`` as short as it reads back exactly (1277 rather than 1277.0)."""
+    short = f"{value:g}"
+    return short if float(short) == value else repr(value)
+
+
+def _scenario_names(setting: str | Sequence[str]) -> tuple[str, ...]:
+    return (setting,) if isinstance(setting, str) else tuple(setting)
+
+
+def resume_command(settings: dict[str, Any], out_dir: str | Path, workers: int) -> str:
+    """The ``quadbench tune`` command line that reproduces (or resumes) a run."""
+    parts = [
+        "quadbench tune",
+        f"--ctrl {settings['controller']}",
+        *(f"--scenario {s}" for s in _scenario_names(settings["scenario"])),
+        f"--optimizer {settings['optimizer']}",
+        f"--population {settings['population']}",
+        f"--iterations {settings['iterations']}",
+        f"--seed {settings['seed']}",
+    ]
+    if settings["duration"] != 20.0:
+        parts.append(f"--duration {settings['duration']:g}")
+    if settings["dt"] != 0.001:
+        parts.append(f"--dt {settings['dt']:g}")
+    if settings.get("max_rotor_speed") is not None:
+        parts.append(f"--max-rotor-speed {_number(settings['max_rotor_speed'])}")
+    parts.append(f"--workers {workers}")
+    if out_dir is not None:
+        parts.append(f"--out {out_dir}")
+    return " ".join(parts)
+
+
+def _check_controller(value: Any) -> str:
+    try:
+        return check_controller(value)
+    except ValueError as exc:
+        raise TuningError(str(exc)) from None
+
+
+@dataclass(frozen=True)
+class TuneOptions:
+    """A tuning run's options, all checked (build one with ``TuneOptions.build``)."""
+
+    controller: str
+    scenarios: tuple[str, ...] = ("nominal",)
+    population: int = 80
+    iterations: int = 1000
+    seed: int = 0
+    workers: int = 2
+    optimizer: str = "fpa-ga"
+    out_dir: str = "runs"  # as given; the run goes to out_dir/<controller label>
+    resume: bool = False
+    duration: float = 20.0  # s
+    dt: float = 0.001  # s
+    max_rotor_speed: float | None = None  # rad/s; None: no limit
+    dask_address: str | None = None
+    early_abandon: bool = True
+    progress: bool = True
+    optimizer_settings: Mapping[str, Any] = field(default_factory=dict)
+    command: str | None = None  # recorded in gains.json; None: the equivalent quadbench tune
+
+    @classmethod
+    def build(
+        cls,
+        controller: str,
+        *,
+        scenario: str | Sequence[str] = "nominal",
+        population: int = 80,
+        iterations: int = 1000,
+        seed: int = 0,
+        workers: int = 2,
+        optimizer: str = "fpa-ga",
+        out_dir: str | Path = "runs",
+        resume: bool = False,
+        duration: float = 20.0,
+        dt: float = 0.001,
+        max_rotor_speed: float | None = None,
+        dask_address: str | None = None,
+        early_abandon: bool = True,
+        progress: bool = True,
+        optimizer_settings: Mapping[str, Any] | None = None,
+        command: str | None = None,
+    ) -> TuneOptions:
+        """Every option checked, in the order of ``tune``'s signature; TuningError for the
+        first bad one."""
+        controller = _check_controller(controller)
+        scenarios = check_scenarios(scenario)
+        check_choice("optimizer", optimizer, OPTIMIZERS)
+        population = check_int("population", population, 5)
+        iterations = check_int("iterations", iterations, 0)
+        seed = check_int("seed", seed, 0)
+        workers = check_int("workers", workers, 1)
+        duration = check_positive("duration", duration)
+        dt = check_positive("dt", dt)
+        if dt > duration:
+            raise TuningError(
+                f"dt: {dt!r} is not allowed; allowed: 0 < dt <= duration ({duration})"
+            )
+        opts = cls(
+            controller=controller,
+            scenarios=scenarios,
+            population=population,
+            iterations=iterations,
+            seed=seed,
+            workers=workers,
+            optimizer=optimizer,
+            out_dir=str(out_dir),
+            resume=bool(resume),
+            duration=duration,
+            dt=dt,
+            max_rotor_speed=check_max_rotor_speed(max_rotor_speed),
+            dask_address=dask_address,
+            early_abandon=bool(early_abandon),
+            progress=bool(progress),
+            optimizer_settings=dict(optimizer_settings or {}),
+            command=command,
+        )
+        return opts if command is not None else replace(opts, command=opts.command_line())
+
+    @property
+    def scenario(self) -> str:
+        """The run's name for its scenarios: one name, or several joined by "+"."""
+        return "+".join(self.scenarios)
+
+    @property
+    def run_dir(self) -> Path:
+        return Path(self.out_dir) / controller_label(self.controller)
+
+    @property
+    def executor(self) -> str:
+        if self.dask_address:
+            return "dask"
+        return "serial" if self.workers == 1 else "process pool"
+
+    def make_optimizer(self) -> Optimizer:
+        """The optimizer of the run; TuningError for settings it does not take."""
+        spec = param_spec(self.controller)
+        try:
+            return make_optimizer(
+                self.optimizer,
+                spec.lower,
+                spec.upper,
+                self.population,
+                self.seed,
+                self.iterations,
+                **self.optimizer_settings,
+            )
+        except TypeError as exc:
+            raise TuningError(f"optimizer_settings: {exc}") from exc
+
+    def command_line(self, out_dir: str | None = None) -> str:
+        """The ``quadbench tune`` command that reproduces the run (into ``out_dir``)."""
+        settings = {
+            "controller": self.controller,
+            "scenario": scenario_setting(self.scenarios),
+            "optimizer": self.optimizer,
+            "population": self.population,
+            "iterations": self.iterations,
+            "seed": self.seed,
+            "duration": self.duration,
+            "dt": self.dt,
+            "max_rotor_speed": self.max_rotor_speed,
+        }
+        return resume_command(settings, out_dir, self.workers)
+
+    def settings(self, opt: Optimizer) -> dict[str, Any]:
+        """The settings a checkpoint stores and a resume must match, with the optimizer's
+        full settings (its defaults included)."""
+        return {
+            "controller": self.controller,
+            "scenario": scenario_setting(self.scenarios),
+            "optimizer": self.optimizer,
+            "optimizer_settings": json.loads(json.dumps(opt.settings())),
+            "duration": self.duration,
+            "dt": self.dt,
+            "seed": self.seed,
+            "population": self.population,
+            "iterations": self.iterations,
+            "max_rotor_speed": self.max_rotor_speed,
+        }

@@ -1,0 +1,180 @@
+"""The files a finished tuning run leaves in its directory: ``gains.json`` (with provenance),
+``history.csv``, ``convergence.png`` and ``metadata.json``, each written atomically."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._core import __version__
+from ..engine import simulate
+from ..gains import save_gains
+from .cost import combined_cost
+from .options import TuneOptions
+from .store import RunState, atomic_write_bytes
+
+
+def write_history(path: Path, history: list[dict]) -> None:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["generation", "evaluations", "best", "median"])
+    for h in history:
+        w.writerow([h["generation"], h["evaluations"], repr(h["best"]), repr(h["median"])])
+    atomic_write_bytes(path, buf.getvalue().encode())
+
+
+def plot_convergence(history: list[dict], path: Path, title: str = "") -> Path:
+    """Best and median population cost (log scale) against evaluations, as PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+
+    ev = [h["evaluations"] for h in history]
+    fig = Figure(figsize=(6.4, 4.0), dpi=120)
+    ax = fig.add_subplot()
+    ax.semilogy(ev, [h["best"] for h in history], label="best")
+    ax.semilogy(ev, [h["median"] for h in history], label="median", alpha=0.7)
+    ax.set_xlabel("evaluations")
+    ax.set_ylabel("ITSE (penalty if diverged)")
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    tmp = path.with_name(path.name + ".tmp.png")
+    fig.savefig(tmp)
+    tmp.replace(path)
+    return path
+
+
+def check_runs(opts: TuneOptions, best_x: np.ndarray) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The best gains flown again in every scenario: the ``check`` of ``metadata.json`` and,
+    for several scenarios, the per-scenario keys of ``gains.json`` and ``metadata.json``."""
+    checks = {
+        name: simulate(
+            opts.controller,
+            best_x,
+            name,
+            opts.duration,
+            opts.dt,
+            opts.seed,
+            max_rotor_speed=opts.max_rotor_speed,
+        )
+        for name in opts.scenarios
+    }
+    check = checks[opts.scenarios[0]]
+    check_doc: dict[str, Any] = {"itse": check.itse, "status": check.status}
+    by_scenario: dict[str, Any] = {}
+    if len(opts.scenarios) > 1:
+        statuses = [c.status for c in checks.values()]
+        check_doc = {
+            "itse": float(sum(c.itse for c in checks.values())),
+            "cost": combined_cost(
+                [c.cost for c in checks.values()], [st == "diverged" for st in statuses]
+            ),
+            "status": "ok" if all(st == "ok" for st in statuses) else "diverged",
+            "by_scenario": {n: {"itse": c.itse, "status": c.status} for n, c in checks.items()},
+        }
+        by_scenario = {
+            "scenarios": list(opts.scenarios),
+            "itse_by_scenario": {n: c.itse for n, c in checks.items()},
+            "status_by_scenario": {n: c.status for n, c in checks.items()},
+        }
+    return check_doc, by_scenario
+
+
+def metadata(
+    opts: TuneOptions,
+    settings: dict[str, Any],
+    state: RunState,
+    best_cost: float,
+    checked: tuple[dict[str, Any], dict[str, Any]],
+    wall: float,
+) -> dict[str, Any]:
+    """The document of ``metadata.json``: settings, budget, executor, speed, versions."""
+    check_doc, by_scenario = checked
+    counters = state.counters
+    steps_saved = 1.0 - counters["rk4_steps"] / max(counters["rk4_steps_full"], 1)
+    return {
+        "controller": opts.controller,
+        "scenario": opts.scenario,
+        **by_scenario,
+        "optimizer": opts.optimizer,
+        "optimizer_settings": settings["optimizer_settings"],
+        "seed": opts.seed,
+        "duration": opts.duration,
+        "dt": opts.dt,
+        "max_rotor_speed": opts.max_rotor_speed,
+        "population": opts.population,
+        "iterations": opts.iterations,
+        "generations": len(state.history),
+        "evaluations": counters["evaluations"],
+        "evaluations_rule": "initial population + iterations x population",
+        "early_abandon": opts.early_abandon,
+        "workers": opts.workers,
+        "executor": opts.executor,
+        "best_itse": best_cost,
+        "check": check_doc,
+        "rk4_steps": counters["rk4_steps"],
+        "abandoned_runs": counters["abandoned"],
+        "diverged_runs": counters["diverged"],
+        "rk4_steps_saved_at_most": steps_saved,
+        "wall_time": wall,
+        "evaluations_per_second": counters["evaluations"] / max(wall, 1e-9),
+        "version": __version__,
+        "command": opts.command,
+        "python": sys.version.split()[0],
+        "numpy": np.__version__,
+    }
+
+
+def write_outputs(
+    opts: TuneOptions,
+    settings: dict[str, Any],
+    state: RunState,
+    best: tuple[np.ndarray, float],
+    wall: float,
+) -> None:
+    """gains.json, history.csv, convergence.png and metadata.json of the finished run."""
+    best_x, best_cost = best
+    checked = check_runs(opts, best_x)
+    check_doc, by_scenario = checked
+    meta = metadata(opts, settings, state, best_cost, checked, wall)
+    run_dir = opts.run_dir
+    save_gains(
+        run_dir / "gains.json",
+        opts.controller,
+        best_x,
+        itse=best_cost,
+        status=check_doc["status"],
+        scenario=opts.scenario,
+        **by_scenario,
+        seed=opts.seed,
+        optimizer=opts.optimizer,
+        population=opts.population,
+        iterations=opts.iterations,
+        evaluations=state.counters["evaluations"],
+        wall_time=wall,
+        duration=opts.duration,
+        dt=opts.dt,
+        max_rotor_speed=opts.max_rotor_speed,
+        version=__version__,
+        command=opts.command,
+    )
+    write_history(run_dir / "history.csv", state.history)
+    limit = opts.max_rotor_speed
+    plot_convergence(
+        state.history,
+        run_dir / "convergence.png",
+        f"{opts.controller}, {opts.optimizer}, {opts.scenario}"
+        + ("" if limit is None else f", rotors <= {limit:.0f} rad/s")
+        + f": best {best_cost:.4g}",
+    )
+    text = json.dumps(meta, indent=2) + "\n"
+    atomic_write_bytes(run_dir / "metadata.json", text.encode())
