@@ -9,6 +9,7 @@ import numpy as np
 
 from ..engine import evaluate
 from ..gains_sets import GainsSet, provenance
+from ..names import check_controller
 from ..results import MonteCarloResult, MonteCarloRow
 
 #: Disturbance seeds of the Monte Carlo study: 0..N-1.
@@ -40,6 +41,8 @@ def monte_carlo(
 
     ``max_rotor_speed`` (rad/s) limits the rotors of every run, as in ``run_scenario``.
     """
+    for c in gains_set:
+        check_controller(c)
     seed_list = _seed_list(seeds)
     limit = None if max_rotor_speed is None else float(max_rotor_speed)
     rows = []

@@ -7,6 +7,7 @@ from typing import Any
 from ..engine import SCENARIOS, SimResult, simulate
 from ..gains_sets import GainsSet, provenance
 from ..metrics import tracking_cost
+from ..names import check_controller
 from ..results import RunRow, ScenarioResult
 
 
@@ -28,6 +29,8 @@ def run_scenario(
     """
     if scenario not in SCENARIOS:
         raise ValueError(f"scenario: unknown name {scenario!r}; allowed: {', '.join(SCENARIOS)}")
+    for c in gains_set:
+        check_controller(c)
     rows, runs = [], {}
     for c, entry in gains_set.items():
         res = simulate(

@@ -1,0 +1,30 @@
+"""The one check of a controller's name, and the one name its files carry."""
+
+from __future__ import annotations
+
+import pytest
+
+import pyquad
+from pyquad.names import check_controller, check_controllers, controller_label
+
+
+@pytest.mark.parametrize("ctrl", pyquad.CONTROLLERS)
+def test_built_in_controllers_pass_and_label_as_themselves(ctrl):
+    assert check_controller(ctrl) == ctrl
+    assert controller_label(ctrl) == ctrl
+
+
+@pytest.mark.parametrize("bad", ["lqr", "BSC", "", None, 3])
+def test_unknown_controllers_are_named_with_the_allowed_ones(bad):
+    with pytest.raises(ValueError, match=f"controller: unknown name {bad!r}; allowed: pid, bsc"):
+        check_controller(bad)
+    with pytest.raises(ValueError, match="controller: unknown name"):
+        controller_label(bad)
+
+
+def test_several_controllers():
+    assert check_controllers(["smc", "pid"]) == ("smc", "pid")
+    with pytest.raises(ValueError, match=r"unknown name\(s\) 'a', 'b'; allowed: pid"):
+        check_controllers(["a", "bsc", "b"])
+    with pytest.raises(ValueError, match="at least one"):
+        check_controllers([])
