@@ -14,6 +14,14 @@ from . import tables
 
 PathLike = Union[str, Path]
 
+#: Output file stems under --out, per experiment.
+STEMS = {"nominal": "table3_nominal", "robust": "table4_robust", "montecarlo": "montecarlo"}
+FIGURE_STEMS = {
+    "nominal": "figure4_nominal",
+    "robust": "figure5_robust",
+    "montecarlo": "montecarlo_boxplot",
+}
+
 
 def save_json(result: ScenarioResult | MonteCarloResult, path: PathLike) -> Path:
     p = Path(path)
@@ -42,15 +50,6 @@ def committed_result(name: str) -> ScenarioResult | MonteCarloResult:
     if d.get("kind") == "montecarlo":
         return MonteCarloResult.from_dict(d)
     return ScenarioResult.from_dict(d)
-
-
-#: Output file stems under --out, per experiment.
-STEMS = {"nominal": "table3_nominal", "robust": "table4_robust", "montecarlo": "montecarlo"}
-FIGURE_STEMS = {
-    "nominal": "figure4_nominal",
-    "robust": "figure5_robust",
-    "montecarlo": "montecarlo_boxplot",
-}
 
 
 def write_scenario(

@@ -171,8 +171,9 @@ class TuneOptions:
         optimizer_settings: Mapping[str, Any] | None = None,
         command: str | None = None,
     ) -> TuneOptions:
-        """Every option checked, in the order of ``tune``'s signature; TuningError for the
-        first bad one."""
+        """The options of ``tune``, every one checked (controller, scenarios, optimizer, budget,
+        seed, workers, duration, dt, rotor limit, in that order): TuningError naming the first
+        bad one. The optimizer's own settings are checked by ``make_optimizer``."""
         controller = _check_controller(controller)
         scenarios = check_scenarios(scenario)
         check_choice("optimizer", optimizer, OPTIMIZERS)
