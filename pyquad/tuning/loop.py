@@ -94,7 +94,7 @@ class GenerationLoop:
         self.full_steps = int(round(opts.duration / opts.dt))
         self.t0 = time.perf_counter()
         self.session_evals = 0
-        self.bar: Any = None
+        self.bar: Any = None  # the progress bar while ``run`` runs
 
     def wall_time(self) -> float:
         """Seconds of the whole run, earlier sessions of a resumed run included."""
@@ -145,11 +145,12 @@ class GenerationLoop:
         }
         state.history.append(row)
         self.checkpoint()
-        elapsed = time.perf_counter() - self.t0
-        self.bar.set_postfix_str(
-            f"best {opt.best_cost:.5g}, {self.session_evals / max(elapsed, 1e-9):.0f} evals/s"
-        )
-        self.bar.update(1)
+        if self.bar is not None:
+            elapsed = time.perf_counter() - self.t0
+            self.bar.set_postfix_str(
+                f"best {opt.best_cost:.5g}, {self.session_evals / max(elapsed, 1e-9):.0f} evals/s"
+            )
+            self.bar.update(1)
         if self.callback is not None:
             self.callback(dict(row))
         return True

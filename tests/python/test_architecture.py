@@ -230,3 +230,14 @@ def test_every_option_has_help_that_states_its_default():
 def test_flags_and_required_options_have_help_too():
     missing = [f"{name} {p.opts[0]}" for name, p in _options() if not p.help]
     assert not missing, f"options without help: {missing}"
+
+
+def test_every_command_renders_its_help():
+    from click.testing import CliRunner
+    from quadbench_cli.main import cli
+
+    for name in sorted(cli.commands):
+        r = CliRunner().invoke(cli, [name, "--help"])
+        assert r.exit_code == 0, (name, r.output)
+        if any(p.name in ("controller", "controllers") for p in cli.commands[name].params):
+            assert "[" + "|".join(pyquad.CONTROLLERS) + "]" in r.output, name

@@ -222,7 +222,6 @@ def test_one_generation_step(tmp_path):
     store = CheckpointStore(o.run_dir)
     o.run_dir.mkdir(parents=True)
     loop = GenerationLoop(o, opt, store, RunState())
-    loop.bar = type("Bar", (), {"set_postfix_str": lambda *a: None, "update": lambda *a: None})()
     with Evaluator("bsc", duration=0.5, workers=1) as ev:
         assert loop.step(ev)
     assert opt.generation == 1 and len(loop.state.history) == 1
