@@ -28,3 +28,17 @@ def test_several_controllers():
         check_controllers(["a", "bsc", "b"])
     with pytest.raises(ValueError, match="at least one"):
         check_controllers([])
+
+
+def test_the_cli_controller_type_goes_through_the_same_check(monkeypatch):
+    import click
+    from quadbench_cli import options
+
+    assert options.CTRL.convert("BSC", None, None) == "bsc"  # case folded where allowed
+    strict = options.ControllerType()
+    assert strict.convert("ismc", None, None) == "ismc"
+    with pytest.raises(click.BadParameter, match="controller: unknown name 'BSC'"):
+        strict.convert("BSC", None, None)
+    # Whatever check_controller accepts, the CLI accepts: the one place to extend.
+    monkeypatch.setattr(options, "check_controller", lambda c: f"checked {c}")
+    assert strict.convert("my_law.py:Law", None, None) == "checked my_law.py:Law"
