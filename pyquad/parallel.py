@@ -222,15 +222,21 @@ class Evaluator:
             self._executor = None
 
     def close(self, cancel: bool = False) -> None:
+        """Ends the pool: waits for its workers, or, with ``cancel`` (an error or Ctrl-C is
+        on its way), kills them, since one of them may be the reason and never finish."""
         if self._executor is not None:
             if isinstance(self._executor, ProcessPoolExecutor):
-                self._executor.shutdown(wait=True, cancel_futures=cancel)
+                if cancel:
+                    self._kill_pool()
+                    return self.close()
+                self._executor.shutdown(wait=True)
             else:
                 self._executor.shutdown(wait=not cancel)
             self._executor = None
         if self._client is not None:
             self._client.close()
             self._client = None
+        return None
 
     def __call__(
         self,

@@ -28,6 +28,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "pyquad.shipped",
             "pyquad.controllers",
             "pyquad.scenarios",
+            "pyquad.scenario_schema",
         ),
     ),
     ("search", ("pyquad.optim", "pyquad.parallel", "pyquad.tuning")),

@@ -48,14 +48,16 @@ def same(a: pyquad.EvalResult, b: pyquad.EvalResult) -> None:
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_a_worker_killed_at_a_random_moment_is_replaced(seed):
-    g = batch(400, seed)
+    g = batch(1500, seed)  # about 1 s of work for two workers
     with Evaluator("bsc", duration=5.0, workers=2) as ev:
         ev(g[:4])  # starts the pool
         victim = random.Random(seed).choice(ev.worker_pids())
-        delay = random.Random(seed).uniform(0.0, 0.3)
-        threading.Timer(delay, os.kill, (victim, signal.SIGKILL)).start()
+        delay = random.Random(seed).uniform(0.05, 0.3)
+        killer = threading.Timer(delay, os.kill, (victim, signal.SIGKILL))
+        killer.start()
         got = ev(g)
-        assert ev.restarts >= 1 or not alive(victim)
+        killer.join()
+        assert ev.restarts == 1
     same(got, truth(g))
     assert not alive(victim)
 
@@ -64,18 +66,33 @@ def test_a_stopped_worker_times_out_and_its_chunk_is_rerun():
     g = batch(200)
     with Evaluator("bsc", duration=5.0, workers=2, timeout=3.0) as ev:
         ev(g[:4])
-        victim = ev.worker_pids()[0]
-        os.kill(victim, signal.SIGSTOP)
+        victims = ev.worker_pids()
+        for pid in victims:  # every worker, so that none can take the stopped one's chunk
+            os.kill(pid, signal.SIGSTOP)
         started = time.monotonic()
         got = ev(g)
         assert ev.restarts == 1
         assert time.monotonic() - started >= 3.0
     same(got, truth(g))
-    assert not alive(victim)
+    assert not any(alive(p) for p in victims)
+
+
+def test_closing_after_an_error_does_not_wait_for_a_stopped_worker():
+    ev = Evaluator("bsc", duration=5.0, workers=2)
+    ev(batch(4))
+    victims = ev.worker_pids()
+    os.kill(victims[0], signal.SIGSTOP)
+    started = time.monotonic()
+    ev.close(cancel=True)
+    assert time.monotonic() - started < 5.0
+    deadline = time.monotonic() + 5.0
+    while any(alive(p) for p in victims) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(alive(p) for p in victims)
 
 
 def test_out_of_retries_is_a_clear_error():
-    g = batch(400)
+    g = batch(1500)
     with Evaluator("bsc", duration=5.0, workers=2, retries=0) as ev:
         ev(g[:4])
         threading.Timer(0.05, os.kill, (ev.worker_pids()[0], signal.SIGKILL)).start()
