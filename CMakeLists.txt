@@ -18,19 +18,24 @@ endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
+# Three layers, each using only the ones above it: model (physics), control (laws),
+# sim (scenarios, references, the loop, cost).
 add_library(quadbench STATIC
-  cpp/mixing.cpp
-  cpp/trajectory.cpp
-  cpp/outer_loop.cpp
-  cpp/controller.cpp
-  cpp/pid.cpp
-  cpp/bsc.cpp
-  cpp/ibsc.cpp
-  cpp/smc.cpp
-  cpp/ismc.cpp
-  cpp/scenario.cpp
-  cpp/cost.cpp
-  cpp/simulator.cpp)
+  cpp/model/mixing.cpp
+  cpp/control/param_spec.cpp
+  cpp/control/outer_loop.cpp
+  cpp/control/axis_controller.cpp
+  cpp/control/pid.cpp
+  cpp/control/bsc.cpp
+  cpp/control/ibsc.cpp
+  cpp/control/smc.cpp
+  cpp/control/ismc.cpp
+  cpp/control/geo.cpp
+  cpp/control/registry.cpp
+  cpp/sim/trajectory.cpp
+  cpp/sim/scenario.cpp
+  cpp/sim/cost.cpp
+  cpp/sim/simulator.cpp)
 add_library(quadbench::quadbench ALIAS quadbench)
 target_include_directories(quadbench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp)
 target_link_libraries(quadbench PUBLIC Eigen3::Eigen)
@@ -44,7 +49,9 @@ if(QUADBENCH_BUILD_TESTS)
     tests/cpp/test_plant.cpp
     tests/cpp/test_filter.cpp
     tests/cpp/test_outer_loop.cpp
-    tests/cpp/test_controllers.cpp)
+    tests/cpp/test_controllers.cpp
+    tests/cpp/test_registry.cpp
+    tests/cpp/test_geo.cpp)
   target_link_libraries(quadbench_tests PRIVATE quadbench::quadbench GTest::gtest GTest::gtest_main)
   target_compile_definitions(quadbench_tests PRIVATE QUADBENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   include(GoogleTest)

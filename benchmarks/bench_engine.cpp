@@ -2,9 +2,10 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 
-#include "controller.hpp"
-#include "simulator.hpp"
+#include "control/registry.hpp"
+#include "sim/simulator.hpp"
 
 int main(int argc, char** argv) {
   using namespace quadbench;
@@ -12,13 +13,16 @@ int main(int argc, char** argv) {
   const SpiralReference ref;
   const SimConfig cfg;
   const Scenario sc = make_scenario("nominal");
+  // Moderate gains by symbol (1 for any other), so that every law flies the whole run.
+  const std::map<std::string, double> by_symbol = {
+      {"N", 100.0}, {"v", 0.1}, {"kx", 4.0}, {"kv", 4.0}, {"kR", 400.0}, {"kOmega", 40.0}};
   for (const auto& name : controller_names()) {
     const ParamSpec& spec = param_spec(name);
     std::vector<double> gains(spec.size());
-    for (std::size_t i = 0; i < gains.size(); ++i)
-      gains[i] = spec.symbols[i % spec.symbols.size()] == "N"   ? 100.0
-                 : spec.symbols[i % spec.symbols.size()] == "v" ? 0.1
-                                                                : 1.0;
+    for (std::size_t i = 0; i < gains.size(); ++i) {
+      const auto it = by_symbol.find(spec.names[i].substr(spec.names[i].find('.') + 1));
+      gains[i] = it == by_symbol.end() ? 1.0 : it->second;
+    }
     auto ctrl = make_controller(name, gains);
     simulate(*ctrl, sc, cfg, ref);  // warm-up
     long steps = 0;

@@ -9,10 +9,10 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "controller.hpp"
-#include "cost.hpp"
-#include "mixing.hpp"
-#include "simulator.hpp"
+#include "control/registry.hpp"
+#include "sim/cost.hpp"
+#include "model/mixing.hpp"
+#include "sim/simulator.hpp"
 
 namespace py = pybind11;
 using namespace quadbench;

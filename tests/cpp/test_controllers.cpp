@@ -1,13 +1,14 @@
-// One suite over all five controllers (Sec. 3), plus the simulator's contract:
-// divergence, early abandon and seeded reproducibility.
+// One suite over every built-in controller (the five of Sec. 3 and geo), plus the
+// simulator's contract: divergence, early abandon and seeded reproducibility.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <string>
 
-#include "controller.hpp"
-#include "cost.hpp"
-#include "simulator.hpp"
+#include "control/axis_controller.hpp"
+#include "control/registry.hpp"
+#include "sim/cost.hpp"
+#include "sim/simulator.hpp"
 #include "test_helpers.hpp"
 
 namespace quadbench {
@@ -24,7 +25,9 @@ class EveryController : public ::testing::TestWithParam<Case> {
     return make_controller(GetParam().name, test::example_gains(GetParam().name));
   }
   // Roll and pitch gains at their upper bounds with the slowest filter (N = 10):
-  // the filter's lag then destabilises the attitude loop of every law.
+  // the filter's lag then destabilises the attitude loop of every per-axis law.
+  // geo differentiates no error, so it gets no damping (kOmega = 0) instead: the
+  // zero-order hold's lag then makes its stiffest attitude loop grow.
   std::unique_ptr<Controller> unstable() const {
     const ParamSpec& spec = param_spec(GetParam().name);
     std::vector<double> g = test::example_gains(GetParam().name);
@@ -32,7 +35,7 @@ class EveryController : public ::testing::TestWithParam<Case> {
       const std::string& n = spec.names[i];
       if (n.rfind("phi.", 0) != 0 && n.rfind("theta.", 0) != 0) continue;
       const std::string sym = n.substr(n.find('.') + 1);
-      g[i] = sym == "N" ? 10.0 : sym == "v" ? spec.lower[i] : spec.upper[i];
+      g[i] = sym == "N" ? 10.0 : sym == "v" || sym == "kOmega" ? spec.lower[i] : spec.upper[i];
     }
     return make_controller(GetParam().name, g);
   }
@@ -41,8 +44,12 @@ class EveryController : public ::testing::TestWithParam<Case> {
 TEST_P(EveryController, ParameterCountAndNamesFollowTable2) {
   const ParamSpec& spec = param_spec(GetParam().name);
   EXPECT_EQ(spec.size(), GetParam().params);
-  EXPECT_EQ(spec.size(), 6 * spec.symbols.size());
-  EXPECT_EQ(spec.names.front(), "x." + spec.symbols.front());
+  ASSERT_EQ(spec.axis_symbols.size(), 6u);
+  std::size_t count = 0;
+  for (const auto& axis : spec.axis_symbols) count += axis.size();
+  EXPECT_EQ(spec.size(), count);
+  if (spec.uniform()) EXPECT_EQ(spec.size(), 6 * spec.symbols.size());
+  EXPECT_EQ(spec.names.front(), "x." + spec.axis_symbols.front().front());
   EXPECT_EQ(spec.names.back(), "psi.N");
   for (std::size_t i = 0; i < spec.size(); ++i) {
     EXPECT_LT(spec.lower[i], spec.upper[i]) << spec.names[i];
@@ -140,9 +147,9 @@ TEST_P(EveryController, SameSeedRepeatsRobustRunAndAnotherChangesIt) {
   EXPECT_NE(a.state, c.state);
 }
 
-INSTANTIATE_TEST_SUITE_P(Sec3, EveryController,
+INSTANTIATE_TEST_SUITE_P(Builtin, EveryController,
                          ::testing::Values(Case{"pid", 24}, Case{"bsc", 18}, Case{"ibsc", 24},
-                                           Case{"smc", 30}, Case{"ismc", 36}),
+                                           Case{"smc", 30}, Case{"ismc", 36}, Case{"geo", 15}),
                          [](const auto& info) { return info.param.name; });
 
 TEST(Controllers, UnknownNameListsTheAllowedOnes) {
@@ -159,9 +166,10 @@ TEST(Controllers, BscLawIsEquation33) {
   std::vector<double> g(18, 50.0);
   g[0] = 2.0;  // x.a1
   g[1] = 3.0;  // x.a2
-  const auto c = make_controller("bsc", g);
+  const auto made = make_controller("bsc", g);
+  const auto& c = dynamic_cast<const AxisController&>(*made);
   const AxisSignals s{0.4, -0.3, 0.0, 1.5};
-  EXPECT_NEAR(c->law(kX, s), 0.4 + 1.5 + 2.0 * -0.3 + 3.0 * (-0.3 + 2.0 * 0.4), 1e-15);
+  EXPECT_NEAR(c.law(kX, s), 0.4 + 1.5 + 2.0 * -0.3 + 3.0 * (-0.3 + 2.0 * 0.4), 1e-15);
 }
 
 TEST(Controllers, IsmcLawIsEquation64WithTanh) {
@@ -172,10 +180,11 @@ TEST(Controllers, IsmcLawIsEquation64WithTanh) {
   g[8] = d2;
   g[9] = d3;
   g[10] = v;  // y axis
-  const auto c = make_controller("ismc", g);
+  const auto made = make_controller("ismc", g);
+  const auto& c = dynamic_cast<const AxisController&>(*made);
   const AxisSignals s{0.1, 0.2, -0.05, 0.3};
   const double sigma = beta * 0.1 + 0.2 + d1 * -0.05;
-  EXPECT_NEAR(c->law(kY, s), beta * 0.2 + 0.3 + d1 * 0.1 + d2 * std::tanh(sigma / v) + d3 * sigma,
+  EXPECT_NEAR(c.law(kY, s), beta * 0.2 + 0.3 + d1 * 0.1 + d2 * std::tanh(sigma / v) + d3 * sigma,
               1e-15);
 }
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <vector>
 
-#include "filter.hpp"
+#include "control/filter.hpp"
 
 namespace quadbench {
 namespace {

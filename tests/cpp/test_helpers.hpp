@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "controller.hpp"
+#include "control/registry.hpp"
 
 #define EXPECT_EIGEN_NEAR(a, b, tol)                                                           \
   do {                                                                                         \

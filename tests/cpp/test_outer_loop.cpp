@@ -4,8 +4,8 @@
 #include <cmath>
 #include <random>
 
-#include "outer_loop.hpp"
-#include "plant.hpp"
+#include "control/outer_loop.hpp"
+#include "model/plant.hpp"
 #include "test_helpers.hpp"
 
 namespace quadbench {

@@ -4,11 +4,11 @@
 #include <cmath>
 #include <random>
 
-#include "mixing.hpp"
-#include "plant.hpp"
-#include "rk4.hpp"
-#include "scenario.hpp"
-#include "simulator.hpp"
+#include "model/mixing.hpp"
+#include "model/plant.hpp"
+#include "model/rk4.hpp"
+#include "sim/scenario.hpp"
+#include "sim/simulator.hpp"
 #include "test_helpers.hpp"
 
 namespace quadbench {

@@ -1,14 +1,13 @@
-#include "simulator.hpp"
+#include "sim/simulator.hpp"
 
 #include <array>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 
-#include "cost.hpp"
-#include "filter.hpp"
-#include "mixing.hpp"
-#include "rk4.hpp"
+#include "sim/cost.hpp"
+#include "model/mixing.hpp"
+#include "model/rk4.hpp"
 
 namespace quadbench {
 
@@ -102,11 +101,8 @@ SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig&
   const bool limited = std::isfinite(sc.max_rotor_speed);
   if (rec) rec->reserve(n);
 
-  std::array<FilteredDerivative, kAxes> d_err;
-  for (int a = 0; a < kAxes; ++a) d_err[a] = FilteredDerivative(ctrl.corner(a), dt);
-  FilteredDerivative d_phi(ctrl.corner(kPhi), dt), dd_phi(ctrl.corner(kPhi), dt);
-  FilteredDerivative d_theta(ctrl.corner(kTheta), dt), dd_theta(ctrl.corner(kTheta), dt);
-  std::array<double, kAxes> xi{}, e_prev{};
+  // The law's per-run state (filters, integrators), at rest.
+  const std::unique_ptr<ControlRun> law = ctrl.start(ControlContext{p, cfg.outer, dt});
   Disturbance disturbance(sc);
 
   State s = cfg.initial_state;
@@ -135,41 +131,12 @@ SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig&
       break;
     }
 
-    auto signals = [&](int a, double dd_ref) {
-      // Trapezoidal integral of e, zero at t = 0.
-      if (k > 0) xi[a] += 0.5 * dt * (e[a] + e_prev[a]);
-      e_prev[a] = e[a];
-      return AxisSignals{e[a], d_err[a].update(e[a]), xi[a], dd_ref};
-    };
-
-    // Outer loop: position laws give the virtual accelerations (Eq. 2).
-    const double ux = ctrl.law(kX, signals(kX, r.acc[0]));
-    const double uy = ctrl.law(kY, signals(kY, r.acc[1]));
-    const double uz = ctrl.law(kZ, signals(kZ, r.acc[2]));
-    const AttitudeCommand cmd = attitude_command(ux, uy, uz, r.psi, p, cfg.outer);
-    // Second derivatives of the commanded attitude: the filter applied twice.
-    const double phi_d2 = dd_phi.update(d_phi.update(cmd.phi));
-    const double theta_d2 = dd_theta.update(d_theta.update(cmd.theta));
-
-    // Inner loop: attitude laws.
-    e[kPhi] = cmd.phi - s[3];
-    e[kTheta] = cmd.theta - s[4];
-    const double v_phi = ctrl.law(kPhi, signals(kPhi, phi_d2));
-    const double v_theta = ctrl.law(kTheta, signals(kTheta, theta_d2));
-    const double v_psi = ctrl.law(kPsi, signals(kPsi, r.ddpsi));
-    const double dphi = s[9], dth = s[10], dpsi = s[11];
     const AngleTrig trig = AngleTrig::of(s);
-    in.U[0] = cmd.lift * p.m / (trig.cphi * trig.cth);  // Eq. 12, as total_thrust()
-    if (ctrl.torque_output()) {
-      in.U[1] = v_phi;
-      in.U[2] = v_theta;
-      in.U[3] = v_psi;
-    } else {
-      // U = J (law) minus the plant's own coupling and gyroscopic terms (Eq. 33 etc.).
-      in.U[1] = p.Jxx * v_phi - (p.Jyy - p.Jzz) * dth * dpsi + p.Jr * wr_prev * dth;
-      in.U[2] = p.Jyy * v_theta - (p.Jzz - p.Jxx) * dphi * dpsi - p.Jr * wr_prev * dphi;
-      in.U[3] = p.Jzz * v_psi - (p.Jxx - p.Jyy) * dphi * dth;
-    }
+    const ControlOutput u = law->step(ControlInput{t, s, trig, r, wr_prev});
+    // Attitude errors against the commanded (saturated) attitude (Eq. 68).
+    e[kPhi] = u.phi_d - s[3];
+    e[kTheta] = u.theta_d - s[4];
+    in.U = u.U;
 
     Rotors rot = rotors_for(p, in.U, sc.max_rotor_speed);
     if (limited) in.U = inputs_from_speeds_squared(p, rot.w.cwiseAbs2());
@@ -183,7 +150,7 @@ SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig&
       rec->t.push_back(t);
       rec->state.insert(rec->state.end(), s.data(), s.data() + 12);
       rec->reference.insert(rec->reference.end(), {r.pos[0], r.pos[1], r.pos[2], r.psi});
-      rec->command.insert(rec->command.end(), {cmd.phi, cmd.theta});
+      rec->command.insert(rec->command.end(), {u.phi_d, u.theta_d});
       rec->inputs.insert(rec->inputs.end(), in.U.data(), in.U.data() + 4);
       rec->errors.insert(rec->errors.end(), e.begin(), e.end());
       rec->rotor.insert(rec->rotor.end(), rot.w.data(), rot.w.data() + 4);

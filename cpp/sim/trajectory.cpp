@@ -1,4 +1,4 @@
-#include "trajectory.hpp"
+#include "sim/trajectory.hpp"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "bsc.hpp"
+#include "control/bsc.hpp"
 
 namespace quadbench {
 

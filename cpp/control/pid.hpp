@@ -4,14 +4,15 @@
 
 #include <vector>
 
-#include "controller.hpp"
+#include "control/axis_controller.hpp"
 
 namespace quadbench {
 
-class PidController final : public Controller {
+class PidController final : public AxisController {
  public:
   static constexpr std::size_t kPerAxis = 4;
-  explicit PidController(std::vector<double> gains) : Controller(std::move(gains), kPerAxis) {}
+  explicit PidController(std::vector<double> gains)
+      : AxisController(std::move(gains), kPerAxis) {}
   static const ParamSpec& Spec();
   const ParamSpec& spec() const override { return Spec(); }
   double law(int axis, const AxisSignals& s) const override;

@@ -3,14 +3,15 @@
 
 #include <vector>
 
-#include "controller.hpp"
+#include "control/axis_controller.hpp"
 
 namespace quadbench {
 
-class BscController final : public Controller {
+class BscController final : public AxisController {
  public:
   static constexpr std::size_t kPerAxis = 3;
-  explicit BscController(std::vector<double> gains) : Controller(std::move(gains), kPerAxis) {}
+  explicit BscController(std::vector<double> gains)
+      : AxisController(std::move(gains), kPerAxis) {}
   static const ParamSpec& Spec();
   const ParamSpec& spec() const override { return Spec(); }
   double law(int axis, const AxisSignals& s) const override;

@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "plant.hpp"
+#include "model/plant.hpp"
 
 namespace quadbench {
 

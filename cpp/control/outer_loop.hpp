@@ -1,7 +1,7 @@
 // The outer loop of Eqs. 10-12: virtual accelerations -> commanded attitude and thrust.
 #pragma once
 
-#include "params.hpp"
+#include "model/params.hpp"
 
 namespace quadbench {
 

@@ -4,8 +4,8 @@
 #include <Eigen/Core>
 #include <limits>
 
-#include "params.hpp"
-#include "plant.hpp"
+#include "model/params.hpp"
+#include "model/plant.hpp"
 
 namespace quadbench {
 

@@ -1,4 +1,4 @@
-#include "ibsc.hpp"
+#include "control/ibsc.hpp"
 
 namespace quadbench {
 

@@ -1,4 +1,4 @@
-#include "mixing.hpp"
+#include "model/mixing.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -4,12 +4,9 @@
 
 #include <Eigen/Core>
 
-namespace quadbench {
+#include "control/reference_sample.hpp"
 
-struct ReferenceSample {
-  Eigen::Vector3d pos, vel, acc;  // xd, yd, zd and their analytic derivatives
-  double psi = 0.0, dpsi = 0.0, ddpsi = 0.0;
-};
+namespace quadbench {
 
 class Reference {
  public:

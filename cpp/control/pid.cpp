@@ -1,4 +1,4 @@
-#include "pid.hpp"
+#include "control/pid.hpp"
 
 namespace quadbench {
 

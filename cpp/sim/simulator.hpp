@@ -6,12 +6,12 @@
 #include <string>
 #include <vector>
 
-#include "controller.hpp"
-#include "outer_loop.hpp"
-#include "params.hpp"
-#include "plant.hpp"
-#include "scenario.hpp"
-#include "trajectory.hpp"
+#include "control/controller.hpp"
+#include "control/outer_loop.hpp"
+#include "model/params.hpp"
+#include "model/plant.hpp"
+#include "sim/scenario.hpp"
+#include "sim/trajectory.hpp"
 
 namespace quadbench {
 
@@ -57,6 +57,8 @@ void validate(const SimConfig& cfg);
 void validate(const Scenario& sc);
 long step_count(const SimConfig& cfg);
 
+// One closed-loop run of ctrl (either kind: an AxisController or a full-state law).
+// An exception thrown by the law's step (ControllerError) propagates.
 SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig& cfg,
                     const Reference& ref, Recording* rec = nullptr);
 

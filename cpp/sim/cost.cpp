@@ -1,4 +1,4 @@
-#include "cost.hpp"
+#include "sim/cost.hpp"
 
 #include <algorithm>
 

@@ -4,7 +4,7 @@
 #include <Eigen/Core>
 #include <cmath>
 
-#include "params.hpp"
+#include "model/params.hpp"
 
 namespace quadbench {
 

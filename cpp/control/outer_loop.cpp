@@ -1,4 +1,4 @@
-#include "outer_loop.hpp"
+#include "control/outer_loop.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "smc.hpp"
+#include "control/smc.hpp"
 
 #include <cmath>
 

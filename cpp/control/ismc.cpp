@@ -1,4 +1,4 @@
-#include "ismc.hpp"
+#include "control/ismc.hpp"
 
 #include <cmath>
 

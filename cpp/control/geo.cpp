@@ -1,0 +1,130 @@
+#include "control/geo.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "control/filter.hpp"
+
+namespace quadbench {
+
+namespace {
+
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+
+// vee of a (near) skew-symmetric matrix: hat(vee(M)) = M.
+Vector3d vee(const Matrix3d& M) { return {M(2, 1), M(0, 2), M(1, 0)}; }
+
+// R = Rz(psi) Ry(theta) Rx(phi), the plant's convention (its thrust direction is R e3).
+Matrix3d rotation(const AngleTrig& t) {
+  Matrix3d R;
+  R << t.cpsi * t.cth, t.cpsi * t.sth * t.sphi - t.spsi * t.cphi,
+      t.cpsi * t.sth * t.cphi + t.spsi * t.sphi,  //
+      t.spsi * t.cth, t.spsi * t.sth * t.sphi + t.cpsi * t.cphi,
+      t.spsi * t.sth * t.cphi - t.cpsi * t.sphi,  //
+      -t.sth, t.cth * t.sphi, t.cth * t.cphi;
+  return R;
+}
+
+class GeoRun final : public ControlRun {
+ public:
+  GeoRun(const GeoController& c, const ControlContext& ctx) : c_(c), ctx_(ctx) {
+    for (int i = 0; i < 3; ++i) d_[i] = dd_[i] = FilteredDerivative(c.N[i], ctx.dt);
+  }
+
+  ControlOutput step(const ControlInput& in) override {
+    const State& s = in.state;
+    const ReferenceSample& r = in.ref;
+    const QuadParams& p = ctx_.params;
+    const OuterLoopConfig& outer = ctx_.outer;
+
+    // Position: the desired acceleration, floored and tilt-limited.
+    const Vector3d e_x = s.head<3>() - r.pos;
+    const Vector3d e_v = s.segment<3>(6) - r.vel;
+    Vector3d a = -c_.kx.cwiseProduct(e_x) - c_.kv.cwiseProduct(e_v) + r.acc;
+    a[2] += p.g;
+    a[2] = std::max(a[2], outer.thrust_floor);
+    const double a_xy = std::sqrt(a[0] * a[0] + a[1] * a[1]);
+    if (std::atan2(a_xy, a[2]) > outer.tilt_limit) {
+      const double f = a[2] * std::tan(outer.tilt_limit) / a_xy;
+      a[0] *= f;
+      a[1] *= f;
+    }
+    const Vector3d b3d = a / a.norm();
+    const Matrix3d R = rotation(in.trig);
+
+    ControlOutput out;
+    out.U[0] = p.m * a.dot(R.col(2));
+
+    // Desired attitude from b3d and the reference heading.
+    const Vector3d b1c(std::cos(r.psi), std::sin(r.psi), 0.0);
+    const Vector3d b2d = b3d.cross(b1c).normalized();
+    const Vector3d b1d = b2d.cross(b3d);
+    Matrix3d Rd;
+    Rd.col(0) = b1d;
+    Rd.col(1) = b2d;
+    Rd.col(2) = b3d;
+    const std::array<double, 3> eta_c = {std::atan2(Rd(2, 1), Rd(2, 2)),
+                                         -std::asin(std::clamp(Rd(2, 0), -1.0, 1.0)),
+                                         std::atan2(Rd(1, 0), Rd(0, 0))};
+    // Its rates (Euler rates, which the plant treats as body rates), filtered twice.
+    Vector3d Omega_d, dOmega_d;
+    for (int i = 0; i < 3; ++i) {
+      Omega_d[i] = d_[i].update(eta_c[i]);
+      dOmega_d[i] = dd_[i].update(Omega_d[i]);
+    }
+
+    // Attitude errors and the torque.
+    const Vector3d Omega = s.tail<3>();
+    const Matrix3d RtRd = R.transpose() * Rd;
+    const Vector3d e_R = 0.5 * vee(Rd.transpose() * R - RtRd);
+    const Vector3d Omega_ref = RtRd * Omega_d;
+    const Vector3d e_Omega = Omega - Omega_ref;
+    const Vector3d J(p.Jxx, p.Jyy, p.Jzz);
+    const Vector3d v = -c_.kR.cwiseProduct(e_R) - c_.kOmega.cwiseProduct(e_Omega) -
+                       Omega.cross(Omega_ref) + RtRd * dOmega_d;
+    const Vector3d M = J.cwiseProduct(v) + Omega.cross(J.cwiseProduct(Omega)) +
+                       Vector3d(p.Jr * in.wr_prev * s[10], -p.Jr * in.wr_prev * s[9], 0.0);
+    out.U.tail<3>() = M;
+    out.phi_d = eta_c[0];
+    out.theta_d = eta_c[1];
+    return out;
+  }
+
+ private:
+  const GeoController& c_;
+  const ControlContext ctx_;
+  std::array<FilteredDerivative, 3> d_, dd_;  // phi_c, theta_c, psi_c
+};
+
+}  // namespace
+
+GeoController::GeoController(const std::vector<double>& g) {
+  for (int i = 0; i < 3; ++i) {
+    kx[i] = g[2 * i];
+    kv[i] = g[2 * i + 1];
+    kR[i] = g[6 + 3 * i];
+    kOmega[i] = g[6 + 3 * i + 1];
+    N[i] = g[6 + 3 * i + 2];
+  }
+}
+
+const ParamSpec& GeoController::Spec() {
+  // Stiffness and damping as BSC can reach under Table 2's bounds (its closed loop
+  // e'' + (a1 + a2) e' + (1 + a1 a2) e = 0 with a1, a2 in [0, 100]); N as Table 2.
+  static const ParamSpec spec = [] {
+    const std::vector<SymbolBounds> pos = {{"kx", 0.0, 1e4}, {"kv", 0.0, 200.0}};
+    const std::vector<SymbolBounds> att = {
+        {"kR", 0.0, 1e4}, {"kOmega", 0.0, 200.0}, {"N", 10.0, 100.0}};
+    return build_spec("geo", {pos, pos, pos, att, att, att});
+  }();
+  return spec;
+}
+
+std::unique_ptr<ControlRun> GeoController::start(const ControlContext& ctx) const {
+  return std::make_unique<GeoRun>(*this, ctx);
+}
+
+}  // namespace quadbench
