@@ -67,7 +67,8 @@ if(QUADBENCH_BUILD_PYTHON)
   pybind11_add_module(_core MODULE
     bindings/module.cpp
     bindings/bind_controllers.cpp
-    bindings/bind_simulation.cpp)
+    bindings/bind_simulation.cpp
+    bindings/python_law.cpp)
   target_link_libraries(_core PRIVATE quadbench::quadbench)
   target_compile_definitions(_core PRIVATE QUADBENCH_VERSION="${PROJECT_VERSION}")
   install(TARGETS _core LIBRARY DESTINATION pyquad)

@@ -13,6 +13,7 @@
 #include "sim/cost.hpp"
 #include "model/mixing.hpp"
 #include "sim/simulator.hpp"
+#include "python_law.hpp"
 
 namespace py = pybind11;
 using namespace quadbench;
@@ -86,17 +87,43 @@ std::vector<double> gains_vector(const Array& g, const char* name) {
   return std::vector<double>(g.data(), g.data() + g.size());
 }
 
+// A controller argument: a registered name or a PythonController.
+struct ControllerArg {
+  std::string name;
+  const ParamSpec* spec = nullptr;
+  std::shared_ptr<const py_law::PythonLawSpec> python;
+
+  explicit ControllerArg(const py::object& c) {
+    if (py::isinstance<py::str>(c)) {
+      name = c.cast<std::string>();
+      spec = &param_spec(name);
+    } else if (py::isinstance<py_law::PythonLawSpec>(c)) {
+      python = c.cast<std::shared_ptr<py_law::PythonLawSpec>>();
+      name = python->label;
+      spec = &python->spec;
+    } else {
+      bad("controller: expected a controller name or a PythonController, got " +
+          py::repr(c).cast<std::string>());
+    }
+  }
+
+  std::unique_ptr<Controller> make(const std::vector<double>& gains) const {
+    if (python) return std::make_unique<py_law::PythonLaw>(python, gains);
+    return make_controller(name, gains);
+  }
+};
+
 }  // namespace
 
 void bind_simulation(py::module_& m) {
   m.def(
       "simulate",
-      [](const std::string& controller, const Array& gains, const std::string& scenario,
+      [](const py::object& controller, const Array& gains, const std::string& scenario,
          double duration, double dt, long long seed, const py::object& itse_threshold,
          const py::object& max_rotor_speed) {
-        param_spec(controller);
+        const ControllerArg c(controller);
         const Scenario sc = scenario_from(scenario, seed, inf_if_none(max_rotor_speed));
-        auto ctrl = make_controller(controller, gains_vector(gains, "gains"));
+        auto ctrl = c.make(gains_vector(gains, "gains"));
         const SimConfig cfg =
             config_from(duration, dt, threshold_from(itse_threshold, "itse_threshold"));
         Recording rec;
@@ -121,18 +148,21 @@ void bind_simulation(py::module_& m) {
       "One closed-loop run on the spiral of Eq. 67, recording every control step. Returns a "
       "dict: summary (itse of Eq. 68, cost, status, reason, t_end s, steps) and arrays t (n), "
       "state (n x 12), reference (n x 4: xd, yd, zd, psi_d), command (n x 2: phi_d, theta_d), "
-      "U (n x 4), errors (n x 6), rotor_speeds (n x 4, rad/s).");
+      "U (n x 4), errors (n x 6), rotor_speeds (n x 4, rad/s). controller is a registered name "
+      "or a PythonController (whose update runs with the GIL taken per control step); a Python "
+      "law that fails raises ControllerError.");
 
   m.def(
       "evaluate",
-      [](const std::string& controller, const Array& batch, const std::string& scenario,
+      [](const py::object& controller, const Array& batch, const std::string& scenario,
          double duration, double dt, long long seed, const py::object& thresholds,
          const py::object& max_rotor_speed) {
-        const ParamSpec& spec = param_spec(controller);
+        const ControllerArg c(controller);
+        const ParamSpec& spec = *c.spec;
         const Scenario sc = scenario_from(scenario, seed, inf_if_none(max_rotor_speed));
         if (batch.ndim() != 2 || static_cast<std::size_t>(batch.shape(1)) != spec.size())
           bad("gains_batch: expected a (k x " + std::to_string(spec.size()) + ") array for " +
-              controller + ", got shape " +
+              c.name + ", got shape " +
               (batch.ndim() == 2 ? "(" + std::to_string(batch.shape(0)) + ", " +
                                        std::to_string(batch.shape(1)) + ")"
                                  : std::to_string(batch.ndim()) + "-D"));
@@ -156,8 +186,7 @@ void bind_simulation(py::module_& m) {
         for (py::ssize_t i = 0; i < k; ++i) {
           const double* row = batch.data() + i * spec.size();
           try {
-            ctrls.push_back(
-                make_controller(controller, std::vector<double>(row, row + spec.size())));
+            ctrls.push_back(c.make(std::vector<double>(row, row + spec.size())));
           } catch (const std::invalid_argument& e) {
             bad("gains_batch[" + std::to_string(i) + "]: " + e.what());
           }

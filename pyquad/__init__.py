@@ -1,9 +1,17 @@
-"""quadbench's Python library: the engine's typed API, gains files, tuning and reports."""
+"""quadbench's Python library: the engine's API, Python laws, gains files, tuning, reports."""
 
 from ._core import __version__
+from .controllers import (
+    ControllerError,
+    controller_key,
+    controller_label,
+    load_controller,
+    resolve_controller,
+)
 from .engine import (
     AXES,
     CONTROLLERS,
+    PAPER_CONTROLLERS,
     PARAMS,
     SCENARIOS,
     STATE_NAMES,
@@ -23,20 +31,26 @@ from .tuning import tuned_gains
 __all__ = [
     "AXES",
     "CONTROLLERS",
+    "PAPER_CONTROLLERS",
     "PARAMS",
     "SCENARIOS",
     "STATE_NAMES",
     "EvalResult",
     "ParamSpec",
     "SimResult",
+    "ControllerError",
     "__version__",
+    "controller_key",
+    "controller_label",
     "evaluate",
     "example_gains",
     "gains_dict",
     "gains_vector",
     "integrate_plant",
+    "load_controller",
     "load_gains",
     "param_spec",
+    "resolve_controller",
     "save_gains",
     "simulate",
     "stable_itse_bound",

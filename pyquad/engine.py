@@ -1,7 +1,10 @@
 """Typed Python face of the C++ engine (``pyquad._core``).
 
 Every function here validates its input, calls the engine once and wraps the
-result in a plain dataclass. Units are SI; angles are radians.
+result in a plain dataclass. Units are SI; angles are radians. A controller is a
+built-in name (``CONTROLLERS``), a key string naming a Python law
+(``"path/to/file.py:Class"``, ``"package.module:Class"``) or such a class
+(see ``pyquad.controllers``).
 """
 
 from __future__ import annotations
@@ -14,10 +17,16 @@ from typing import Union
 import numpy as np
 
 from . import _core
+from .controllers import ControllerLike, controller_label, engine_controller
 
 GainsLike = Union[Sequence[float], np.ndarray, Mapping[str, float]]
 
+#: The registry's controllers: the paper's five, then those beyond it (geo).
 CONTROLLERS: tuple[str, ...] = tuple(_core.controller_names())
+#: The five laws the paper compares, in its order.
+PAPER_CONTROLLERS: tuple[str, ...] = tuple(
+    c["name"] for c in _core.controller_info() if not c["beyond_paper"]
+)
 SCENARIOS: tuple[str, ...] = tuple(_core.SCENARIOS)
 STATUS_NAMES: tuple[str, ...] = ("ok", "diverged", "abandoned")
 STATE_NAMES: tuple[str, ...] = (
@@ -40,21 +49,35 @@ PARAMS: dict[str, float] = dict(_core.PARAMS)
 
 @dataclass(frozen=True)
 class ParamSpec:
-    """Names ("axis.symbol", axis-major) and Table 2 bounds of a controller's parameters."""
+    """Names ("axis.symbol", axis-major) and Table 2 bounds of a controller's parameters.
+
+    ``symbols`` are the distinct symbols in order - every axis' for the paper's five,
+    e.g. ("a1", "a2", "N"); geo takes different ones per axis, listed in ``axis_symbols``
+    (axis -> its symbols; empty for a Python law whose names are not "axis.symbol").
+    ``description`` says it in one line, e.g. "3 per axis: a1, a2, N".
+    """
 
     controller: str
     symbols: tuple[str, ...]
     names: tuple[str, ...]
     lower: np.ndarray
     upper: np.ndarray
+    axis_symbols: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    description: str = ""
 
     def __len__(self) -> int:
         return len(self.names)
 
+    @property
+    def uniform(self) -> bool:
+        """Every axis takes the same symbols (the paper's five)."""
+        lists = list(self.axis_symbols.values())
+        return len(lists) == len(AXES) and all(a == lists[0] for a in lists)
+
     def __repr__(self) -> str:
         return (
             f"ParamSpec({self.controller!r}, {len(self.names)} parameters, "
-            f"per axis: {', '.join(self.symbols)})"
+            f"{self.description or ', '.join(self.symbols)})"
         )
 
 
@@ -110,36 +133,40 @@ def _check_name(kind: str, value: object, allowed: Sequence[str]) -> str:
     return value
 
 
-def param_spec(controller: str) -> ParamSpec:
+def param_spec(controller: ControllerLike) -> ParamSpec:
     """Names and lower/upper bounds of ``controller``'s parameters, in gains order."""
-    _check_name("controller", controller, CONTROLLERS)
-    d = _core.param_spec(controller)
+    c = engine_controller(controller)
+    d = _core.param_spec(c) if isinstance(c, str) else _core.python_param_spec(c)
+    per_axis = d["axis_symbols"]
     return ParamSpec(
         controller=d["controller"],
         symbols=tuple(d["symbols"]),
         names=tuple(d["names"]),
         lower=np.asarray(d["lower"]),
         upper=np.asarray(d["upper"]),
+        axis_symbols={a: tuple(s) for a, s in zip(AXES, per_axis)} if per_axis else {},
+        description=d["description"],
     )
 
 
-def gains_vector(controller: str, gains: GainsLike) -> np.ndarray:
+def gains_vector(controller: ControllerLike, gains: GainsLike) -> np.ndarray:
     """Gains as a float array in ``param_spec`` order, from a sequence or a name -> value map.
 
     Raises ValueError for unknown or missing names and for a wrong count; bounds are
     checked by the engine.
     """
     spec = param_spec(controller)
+    label = spec.controller
     if isinstance(gains, Mapping):
         unknown = sorted(set(gains) - set(spec.names))
         if unknown:
             raise ValueError(
-                f"gains: unknown parameter(s) {', '.join(map(str, unknown))} for {controller}; "
+                f"gains: unknown parameter(s) {', '.join(map(str, unknown))} for {label}; "
                 f"allowed: {', '.join(spec.names)}"
             )
         missing = [n for n in spec.names if n not in gains]
         if missing:
-            raise ValueError(f"gains: {controller} is missing {', '.join(missing)}")
+            raise ValueError(f"gains: {label} is missing {', '.join(missing)}")
         values = [gains[n] for n in spec.names]
     else:
         values = gains
@@ -149,8 +176,8 @@ def gains_vector(controller: str, gains: GainsLike) -> np.ndarray:
         raise ValueError(f"gains: expected numbers, got {values!r}") from exc
     if arr.ndim != 1 or arr.size != len(spec):
         raise ValueError(
-            f"gains: {controller} takes {len(spec)} parameters "
-            f"({len(spec.symbols)} per axis: {', '.join(spec.symbols)}), got shape {arr.shape}"
+            f"gains: {label} takes {len(spec)} parameters ({spec.description}), "
+            f"got shape {arr.shape}"
         )
     return arr
 
@@ -160,7 +187,7 @@ def _optional(value: float | None) -> float | None:
 
 
 def simulate(
-    controller: str,
+    controller: ControllerLike,
     gains: GainsLike,
     scenario: str = "nominal",
     duration: float = 20.0,
@@ -172,6 +199,8 @@ def simulate(
 ) -> SimResult:
     """One closed-loop run on the spiral of Eq. 67, recorded at every control step.
 
+    ``controller`` is a built-in name, a Python law's key string or its class (a Python
+    law that fails raises ``ControllerError``, a ValueError, naming the time and value).
     ``gains`` is a sequence in ``param_spec(controller)`` order or a name -> value map.
     The run stops early when it diverges or its ITSE exceeds ``itse_threshold``
     ("abandoned", with the partial ITSE). ``max_rotor_speed`` (rad/s) optionally
@@ -179,11 +208,11 @@ def simulate(
     produce - an actuator limit the paper does not have; any finite limit also forbids
     negative rotor thrust.
     """
-    _check_name("controller", controller, CONTROLLERS)
+    ctrl = engine_controller(controller)
     _check_name("scenario", scenario, SCENARIOS)
     g = gains_vector(controller, gains)
     d = _core.simulate(
-        controller,
+        ctrl,
         g,
         scenario,
         float(duration),
@@ -193,7 +222,7 @@ def simulate(
         _optional(max_rotor_speed),
     )
     return SimResult(
-        controller=controller,
+        controller=controller_label(controller),
         scenario=scenario,
         itse=d["itse"],
         cost=d["cost"],
@@ -218,7 +247,7 @@ def _seed(seed: int) -> int:
 
 
 def evaluate(
-    controller: str,
+    controller: ControllerLike,
     gains_batch: np.ndarray | Sequence[Sequence[float]],
     scenario: str = "nominal",
     duration: float = 20.0,
@@ -233,7 +262,7 @@ def evaluate(
     No trajectory is recorded. ``thresholds`` (k values, ``inf`` for none) abandons a row
     once its running ITSE exceeds its threshold - a losing candidate stops early.
     """
-    _check_name("controller", controller, CONTROLLERS)
+    ctrl = engine_controller(controller)
     _check_name("scenario", scenario, SCENARIOS)
     try:
         batch = np.asarray(gains_batch, dtype=float)
@@ -248,7 +277,7 @@ def evaluate(
         except (TypeError, ValueError) as exc:
             raise ValueError(f"thresholds: expected numbers: {exc}") from exc
     d = _core.evaluate(
-        controller,
+        ctrl,
         batch,
         scenario,
         float(duration),

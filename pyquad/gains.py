@@ -1,4 +1,9 @@
-"""Gains files: JSON ``{"controller": "bsc", "gains": {"x.a1": 2.0, ...}}``."""
+"""Gains files: JSON ``{"controller": "bsc", "gains": {"x.a1": 2.0, ...}}``.
+
+The ``controller`` field holds the controller's label: a built-in name, or a Python
+law's ``name`` (see ``pyquad.controllers``). A file for a Python law is read by passing
+its class (or key string) as ``controller``: the file alone never names code to run.
+"""
 
 from __future__ import annotations
 
@@ -9,37 +14,55 @@ from typing import Any, Union
 
 import numpy as np
 
+from .controllers import ControllerLike, controller_label, resolve_controller
 from .engine import CONTROLLERS, GainsLike, gains_vector, param_spec
 
 PathLike = Union[str, Path]
 
 
-def gains_dict(controller: str, gains: GainsLike) -> dict[str, float]:
+def gains_dict(controller: ControllerLike, gains: GainsLike) -> dict[str, float]:
     """Gains as an ordered name -> value mapping."""
     vec = gains_vector(controller, gains)
     return {n: float(v) for n, v in zip(param_spec(controller).names, vec)}
 
 
-def parse_gains(data: Any, source: str = "gains") -> tuple[str, np.ndarray]:
-    """(controller, gains vector) from an already-parsed gains document."""
+def parse_gains(
+    data: Any, source: str = "gains", controller: ControllerLike | None = None
+) -> tuple[str, np.ndarray]:
+    """(controller label, gains vector) from an already-parsed gains document.
+
+    ``controller`` (a name, key or class) is required for a Python law's file and, when
+    given, must be the controller the file names.
+    """
     if not isinstance(data, dict) or "controller" not in data or "gains" not in data:
         raise ValueError(
             f"{source}: expected a JSON object with keys 'controller' and 'gains', "
             'e.g. {"controller": "bsc", "gains": {"x.a1": 2.0, ...}}'
         )
-    controller = data["controller"]
-    if controller not in CONTROLLERS:
+    named = data["controller"]
+    if controller is not None:
+        label = controller_label(controller)
+        if named != label:
+            raise ValueError(f"{source}: holds gains for {named!r}, not {label!r}")
+        ctrl: ControllerLike = controller
+    elif named in CONTROLLERS:
+        ctrl = named
+    else:
         raise ValueError(
-            f"{source}: unknown controller {controller!r}; allowed: {', '.join(CONTROLLERS)}"
+            f"{source}: unknown controller {named!r}; allowed: {', '.join(CONTROLLERS)} "
+            "(for a Python law, pass its class or key as controller)"
         )
     try:
-        return controller, gains_vector(controller, data["gains"])
+        return controller_label(ctrl), gains_vector(ctrl, data["gains"])
     except ValueError as exc:
         raise ValueError(f"{source}: {exc}") from exc
 
 
-def load_gains(path: PathLike) -> tuple[str, np.ndarray]:
-    """Read a gains file; a clear ValueError if it is unreadable or malformed."""
+def load_gains(path: PathLike, controller: ControllerLike | None = None) -> tuple[str, np.ndarray]:
+    """Read a gains file; a clear ValueError if it is unreadable or malformed.
+
+    Pass ``controller`` (class or key) to read a Python law's file; see ``parse_gains``.
+    """
     p = Path(path)
     try:
         text = p.read_text()
@@ -49,17 +72,20 @@ def load_gains(path: PathLike) -> tuple[str, np.ndarray]:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ValueError(f"{p}: not valid JSON ({exc.msg} at line {exc.lineno})") from exc
-    return parse_gains(data, str(p))
+    return parse_gains(data, str(p), controller)
 
 
-def gains_document(controller: str, gains: GainsLike, **extra: Any) -> dict[str, Any]:
+def gains_document(controller: ControllerLike, gains: GainsLike, **extra: Any) -> dict[str, Any]:
     """The JSON document for a gains file; ``extra`` keys (e.g. provenance) are kept."""
-    doc: dict[str, Any] = {"controller": controller, "gains": gains_dict(controller, gains)}
+    doc: dict[str, Any] = {
+        "controller": controller_label(controller),
+        "gains": gains_dict(controller, gains),
+    }
     doc.update(extra)
     return doc
 
 
-def save_gains(path: PathLike, controller: str, gains: GainsLike, **extra: Any) -> Path:
+def save_gains(path: PathLike, controller: ControllerLike, gains: GainsLike, **extra: Any) -> Path:
     """Write a gains file atomically (temp file, then rename)."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
@@ -69,11 +95,23 @@ def save_gains(path: PathLike, controller: str, gains: GainsLike, **extra: Any) 
     return p
 
 
-def example_gains(controller: str) -> np.ndarray:
-    """Hand-chosen gains shipped with the package that track the spiral stably (nominal)."""
-    if controller not in CONTROLLERS:
-        raise ValueError(
-            f"controller: unknown name {controller!r}; allowed: {', '.join(CONTROLLERS)}"
-        )
-    ref = resources.files("pyquad") / "data" / "example_gains" / f"{controller}.json"
-    return parse_gains(json.loads(ref.read_text()), f"example gains for {controller}")[1]
+def example_gains(controller: ControllerLike) -> np.ndarray:
+    """Hand-chosen gains that track the spiral stably (nominal).
+
+    Built-in controllers: the files shipped with the package. A Python law: its class's
+    ``defaults`` (in ``params`` order), checked against its bounds.
+    """
+    c = resolve_controller(controller)
+    if isinstance(c, str):
+        ref = resources.files("pyquad") / "data" / "example_gains" / f"{c}.json"
+        return parse_gains(json.loads(ref.read_text()), f"example gains for {c}")[1]
+    label = controller_label(c)
+    defaults = getattr(c, "defaults", None)
+    if defaults is None:
+        raise ValueError(f"controller {label!r}: the class defines no defaults (example gains)")
+    g = gains_vector(c, defaults)
+    spec = param_spec(c)
+    bad = [n for n, v, lo, hi in zip(spec.names, g, spec.lower, spec.upper) if not lo <= v <= hi]
+    if bad:
+        raise ValueError(f"controller {label!r}: defaults outside their bounds: {', '.join(bad)}")
+    return g

@@ -1,0 +1,238 @@
+"""Control laws written in Python, flown by the C++ simulator.
+
+A Python law is a class with a parameter spec and an ``update`` method::
+
+    class PD:
+        name = "pd"                          # optional; default: the class name, lowercased
+        params = [("x.kp", 0.0, 50.0), ...]  # (name, lower, upper) per gain, in gains order
+        defaults = [...]                     # optional: example gains, in params order
+
+        def __init__(self, gains): ...       # gains: 1-D float64 array in params order
+
+        def update(self, t, state, reference):
+            # state: (12,) measured state; reference: (3, 4), rows value, first and second
+            # derivative, columns x, y, z, psi. Return U1..U4, or U1..U4, phi_d, theta_d.
+            ...
+
+The engine instantiates the class once per run and calls ``update`` once per control step,
+taking the GIL only for that call. A law that raises, returns the wrong shape or a
+non-finite value stops the run with :class:`ControllerError` naming the law, the time and
+the value. When ``update`` returns only U1..U4, the ITSE's attitude terms use the
+reference's own attitude: Eq. 10 applied to the reference acceleration (ux, uy, uz =
+acc_d), tilt-limited.
+
+Everywhere pyquad takes a controller it accepts a built-in name (``"bsc"``), a key string
+(``"package.module:Class"`` or ``"path/to/file.py:Class"``) or the class itself.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import math
+import re
+import sys
+from pathlib import Path
+from typing import Any, Union
+
+from . import _core
+
+ControllerError = _core.ControllerError
+
+#: A controller argument: a built-in name, a "module:Class" / "file.py:Class" key, or a class.
+ControllerLike = Union[str, type]
+
+_LABEL = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+_FILE_MODULE_PREFIX = "_quadbench_law_"
+_file_modules: dict[Path, Any] = {}
+_python_controllers: dict[type, Any] = {}  # class -> its _core.PythonController
+
+
+def builtin_names() -> tuple[str, ...]:
+    """The registry's controllers (the paper's five, then geo)."""
+    return tuple(_core.controller_names())
+
+
+def _load_file(path: Path) -> Any:
+    """The module of a Python file, executed once per process (cached by resolved path)."""
+    path = path.resolve()
+    if path in _file_modules:
+        return _file_modules[path]
+    if not path.is_file():
+        raise ControllerError(f"controller: no such file {str(path)!r}")
+    digest = hashlib.sha1(str(path).encode()).hexdigest()[:12]
+    stem = re.sub(r"\W", "_", path.stem)
+    name = f"{_FILE_MODULE_PREFIX}{stem}_{digest}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise ControllerError(f"controller: cannot load {str(path)!r} as a Python file")
+    module = importlib.util.module_from_spec(spec)
+    # Registered so that the module's classes are picklable and found again by name.
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except Exception as exc:
+        del sys.modules[name]
+        raise ControllerError(
+            f"controller: importing {str(path)!r} raised {type(exc).__name__}: {exc}"
+        ) from exc
+    _file_modules[path] = module
+    return module
+
+
+def _is_file_ref(where: str) -> bool:
+    return where.endswith(".py") or "/" in where or "\\" in where
+
+
+def load_controller(ref: str) -> type:
+    """The class named by ``"path/to/file.py:Class"`` or ``"package.module:Class"``, validated."""
+    if not isinstance(ref, str) or ":" not in ref:
+        raise ControllerError(
+            f"controller: unknown name {ref!r}; allowed: {', '.join(builtin_names())}, or a "
+            "Python law as 'path/to/file.py:Class' or 'package.module:Class'"
+        )
+    where, _, qualname = ref.rpartition(":")
+    if not where or not qualname:
+        raise ControllerError(f"controller: {ref!r} must be 'file.py:Class' or 'module:Class'")
+    if _is_file_ref(where):
+        module = _load_file(Path(where))
+    else:
+        try:
+            module = importlib.import_module(where)
+        except Exception as exc:
+            raise ControllerError(
+                f"controller: cannot import module {where!r} ({type(exc).__name__}: {exc})"
+            ) from exc
+    obj: Any = module
+    for part in qualname.split("."):
+        try:
+            obj = getattr(obj, part)
+        except AttributeError:
+            raise ControllerError(
+                f"controller: {where!r} has no class {qualname!r} (from {ref!r})"
+            ) from None
+    return check_controller_class(obj)
+
+
+def _label_of(cls: type) -> Any:
+    return getattr(cls, "name", cls.__name__.lower())
+
+
+def check_controller_class(cls: Any) -> type:
+    """``cls`` if it is a valid Python law class; else ControllerError saying what is wrong."""
+    if not isinstance(cls, type):
+        raise ControllerError(f"controller: expected a class, got {cls!r}")
+    who = f"controller class {cls.__qualname__}"
+    label = _label_of(cls)
+    if not isinstance(label, str) or not _LABEL.match(label):
+        raise ControllerError(
+            f"{who}: name {label!r} is not allowed; allowed: letters, digits, '_', '.', '-'"
+        )
+    if label in builtin_names():
+        raise ControllerError(f"{who}: name {label!r} is a built-in controller's; choose another")
+    params = getattr(cls, "params", None)
+    if isinstance(params, (str, bytes)) or not hasattr(params, "__len__") or not len(params):
+        raise ControllerError(
+            f"{who}: params must be a non-empty sequence of (name, lower, upper), got {params!r}"
+        )
+    seen: set[str] = set()
+    for i, entry in enumerate(params):
+        if not isinstance(entry, (tuple, list)) or len(entry) != 3:
+            raise ControllerError(f"{who}: params[{i}] must be (name, lower, upper), got {entry!r}")
+        name, lower, upper = entry
+        if not isinstance(name, str) or not name:
+            raise ControllerError(f"{who}: params[{i}] name must be a non-empty string: {name!r}")
+        if name in seen:
+            raise ControllerError(f"{who}: parameter {name!r} is declared twice")
+        seen.add(name)
+        for what, v in (("lower", lower), ("upper", upper)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ControllerError(f"{who}: {name} {what} bound {v!r} is not a finite number")
+        if lower > upper:
+            raise ControllerError(f"{who}: {name} has lower {lower!r} > upper {upper!r}")
+    if not callable(getattr(cls, "update", None)):
+        raise ControllerError(f"{who}: it has no update(t, state, reference) method")
+    return cls
+
+
+def resolve_controller(ctrl: ControllerLike) -> str | type:
+    """A built-in name as is, or the validated class of a key string or class."""
+    if isinstance(ctrl, str):
+        if ctrl in builtin_names():
+            return ctrl
+        return load_controller(ctrl)
+    return check_controller_class(ctrl)
+
+
+def controller_label(ctrl: ControllerLike) -> str:
+    """Short name for directories, tables and gains files: a built-in name or the class's name."""
+    c = resolve_controller(ctrl)
+    return c if isinstance(c, str) else _label_of(c)
+
+
+def controller_key(ctrl: ControllerLike) -> str:
+    """A string that resolves to the same controller in another process.
+
+    A built-in name; ``"module:Class"`` for a class importable by its module's name; else
+    the absolute ``"file.py:Class"`` it was defined in.
+    """
+    c = resolve_controller(ctrl)
+    if isinstance(c, str):
+        return c
+    qualname = c.__qualname__
+    if "<locals>" in qualname:
+        raise ControllerError(
+            f"controller class {qualname}: defined inside a function, so no other process can "
+            "find it; define it at a module's top level"
+        )
+    module_name = c.__module__
+    module = sys.modules.get(module_name)
+    is_file_module = module_name.startswith(_FILE_MODULE_PREFIX) or module_name == "__main__"
+    if not is_file_module:
+        try:
+            found: Any = importlib.import_module(module_name)
+            for part in qualname.split("."):
+                found = getattr(found, part)
+            if found is c:
+                return f"{module_name}:{qualname}"
+        except Exception:  # not importable by name here: fall back to its file
+            pass
+    path = getattr(module, "__file__", None)
+    if not path:
+        raise ControllerError(
+            f"controller class {qualname}: its module {module_name!r} has no file, so no other "
+            "process can find it; define it in a .py file or an importable module"
+        )
+    return f"{Path(path).resolve()}:{qualname}"
+
+
+def python_controller(cls: type) -> Any:
+    """The engine's wrapper of a validated class (``_core.PythonController``), cached."""
+    pc = _python_controllers.get(cls)
+    if pc is None:
+        check_controller_class(cls)
+        names = [p[0] for p in cls.params]
+        lower = [float(p[1]) for p in cls.params]
+        upper = [float(p[2]) for p in cls.params]
+        pc = _core.PythonController(controller_label(cls), names, lower, upper, cls)
+        _python_controllers[cls] = pc
+    return pc
+
+
+def engine_controller(ctrl: ControllerLike) -> Any:
+    """What ``_core.simulate`` / ``evaluate`` take: a built-in name or a PythonController."""
+    c = resolve_controller(ctrl)
+    return c if isinstance(c, str) else python_controller(c)
+
+
+__all__ = [
+    "ControllerError",
+    "ControllerLike",
+    "check_controller_class",
+    "controller_key",
+    "controller_label",
+    "engine_controller",
+    "load_controller",
+    "resolve_controller",
+]
