@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "control/axis_loop.hpp"
 #include "sim/cost.hpp"
 #include "model/mixing.hpp"
 #include "model/rk4.hpp"
@@ -23,7 +24,8 @@ constexpr double kHalfPi = 1.5707963267948966;
 
 // Why state s (with position error norm pos_err and yaw error e_psi) is no
 // longer a valid flight, or nullptr.
-const char* divergence(const State& s, double pos_err, double e_psi, const SimConfig& cfg) {
+[[gnu::always_inline]] inline const char* divergence(const State& s, double pos_err, double e_psi,
+                                                    const SimConfig& cfg) {
   if (!s.allFinite()) return "state is not finite";
   if (std::abs(s[3]) >= kHalfPi) return "|phi| reached pi/2";
   if (std::abs(s[4]) >= kHalfPi) return "|theta| reached pi/2";
@@ -93,16 +95,28 @@ void validate(const Scenario& sc) {
     bad("max_rotor_speed", sc.max_rotor_speed, "allowed: > 0 rad/s (or inf)");
 }
 
-SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig& cfg,
-                    const Reference& ref, Recording* rec) {
+namespace {
+
+inline ControlOutput advance(AxisLoop& law, const ControlInput& in) { return law.advance(in); }
+inline ControlOutput advance(std::unique_ptr<ControlRun>& law, const ControlInput& in) {
+  return law->step(in);
+}
+
+// The closed loop; start() gives the law's per-run state, at rest. A template so
+// that the paper's five laws run as the concrete AxisLoop, a local of this function
+// with its step inlined (as fast as one hand-written loop: the compiler sees that
+// the laws' virtual calls cannot touch the filters); every other law is stepped
+// through ControlRun's virtual step(). Each instantiation is optimised on its own.
+template <class Start>
+[[gnu::noinline]] SimSummary run_loop(Start&& start, const Scenario& sc, const SimConfig& cfg,
+                                      const Reference& ref, Recording* rec) {
+  auto law = start();
   const QuadParams& p = cfg.params;
   const double dt = cfg.dt;
   const long n = step_count(cfg);
   const bool limited = std::isfinite(sc.max_rotor_speed);
   if (rec) rec->reserve(n);
 
-  // The law's per-run state (filters, integrators), at rest.
-  const std::unique_ptr<ControlRun> law = ctrl.start(ControlContext{p, cfg.outer, dt});
   Disturbance disturbance(sc);
 
   State s = cfg.initial_state;
@@ -132,11 +146,13 @@ SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig&
     }
 
     const AngleTrig trig = AngleTrig::of(s);
-    const ControlOutput u = law->step(ControlInput{t, s, trig, r, wr_prev});
+    const ControlOutput u = advance(law, ControlInput{t, s, trig, r, wr_prev});
     // Attitude errors against the commanded (saturated) attitude (Eq. 68).
     e[kPhi] = u.phi_d - s[3];
     e[kTheta] = u.theta_d - s[4];
-    in.U = u.U;
+    // Element by element: a vector copy would load the law's U with wider loads than
+    // the scalar stores that wrote it, which stalls store forwarding (~4 % slower).
+    for (int i = 0; i < 4; ++i) in.U[i] = u.U[i];
 
     Rotors rot = rotors_for(p, in.U, sc.max_rotor_speed);
     if (limited) in.U = inputs_from_speeds_squared(p, rot.w.cwiseAbs2());
@@ -182,6 +198,16 @@ SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig&
     out.cost = out.itse;
   }
   return out;
+}
+
+}  // namespace
+
+SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig& cfg,
+                    const Reference& ref, Recording* rec) {
+  const ControlContext ctx{cfg.params, cfg.outer, cfg.dt};
+  if (const auto* axis = dynamic_cast<const AxisController*>(&ctrl))
+    return run_loop([&] { return AxisLoop(*axis, ctx); }, sc, cfg, ref, rec);
+  return run_loop([&] { return ctrl.start(ctx); }, sc, cfg, ref, rec);
 }
 
 std::vector<double> integrate_plant(const State& s0, const std::vector<double>& inputs, double dt,
