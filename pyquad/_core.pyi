@@ -13,10 +13,28 @@ POSITION_ERROR_BOUND: float
 YAW_ERROR_BOUND: float
 SCENARIOS: list[str]
 
+class ControllerError(ValueError):
+    """A controller could not go on: a Python law raised, returned the wrong shape or NaN/inf."""
+
+class PythonController:
+    """A validated Python law class; built by pyquad.controllers.python_controller."""
+
+    def __init__(
+        self, label: str, names: list[str], lower: list[float], upper: list[float], cls: type
+    ) -> None: ...
+    @property
+    def label(self) -> str: ...
+    @property
+    def cls(self) -> type: ...
+
 def controller_names() -> list[str]: ...
+def controller_info() -> list[dict[str, Any]]: ...  # name, description, beyond_paper
+
+# controller, symbols, axis_symbols, names, lower, upper, description
 def param_spec(controller: str) -> dict[str, Any]: ...
+def python_param_spec(controller: PythonController) -> dict[str, Any]: ...
 def simulate(
-    controller: str,
+    controller: str | PythonController,
     gains: npt.ArrayLike,
     scenario: str = "nominal",
     duration: float = 20.0,
@@ -26,7 +44,7 @@ def simulate(
     max_rotor_speed: float | None = None,
 ) -> dict[str, Any]: ...
 def evaluate(
-    controller: str,
+    controller: str | PythonController,
     gains_batch: npt.ArrayLike,
     scenario: str = "nominal",
     duration: float = 20.0,
