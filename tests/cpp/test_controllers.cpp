@@ -188,6 +188,61 @@ TEST(Controllers, IsmcLawIsEquation64WithTanh) {
               1e-15);
 }
 
+// Runs an AxisController through Controller::start(), the virtual path every
+// full-state law takes, instead of the simulator's inlined one.
+class ThroughStart final : public Controller {
+ public:
+  explicit ThroughStart(const Controller& inner) : inner_(inner) {}
+  const ParamSpec& spec() const override { return inner_.spec(); }
+  std::unique_ptr<ControlRun> start(const ControlContext& ctx) const override {
+    return inner_.start(ctx);
+  }
+
+ private:
+  const Controller& inner_;
+};
+
+TEST(Simulator, AxisLoopGivesTheSameRunInlinedOrThroughStart) {
+  for (const char* name : {"pid", "ismc"}) {
+    const auto ctrl = make_controller(name, test::example_gains(name));
+    Recording a, b;
+    const SimSummary sa = simulate(*ctrl, make_scenario("robust", 3), SimConfig(),
+                                   SpiralReference(), &a);
+    const SimSummary sb = simulate(ThroughStart(*ctrl), make_scenario("robust", 3), SimConfig(),
+                                   SpiralReference(), &b);
+    EXPECT_EQ(sa.itse, sb.itse) << name;
+    EXPECT_EQ(a.state, b.state) << name;
+    EXPECT_EQ(a.inputs, b.inputs) << name;
+    EXPECT_EQ(a.command, b.command) << name;
+  }
+}
+
+// A law that gives up after 0.1 s: simulate() lets its ControllerError through.
+class GivesUp final : public Controller {
+ public:
+  const ParamSpec& spec() const override { return param_spec("bsc"); }
+  std::unique_ptr<ControlRun> start(const ControlContext&) const override {
+    struct Run final : ControlRun {
+      ControlOutput step(const ControlInput& in) override {
+        if (in.t >= 0.1) throw ControllerError("gave up at t = " + std::to_string(in.t));
+        ControlOutput out;
+        out.U[0] = 51.012;
+        return out;
+      }
+    };
+    return std::make_unique<Run>();
+  }
+};
+
+TEST(Simulator, AControllerErrorStopsTheRunAndPropagates) {
+  try {
+    simulate(GivesUp(), make_scenario("nominal"), SimConfig(), SpiralReference());
+    FAIL() << "no exception";
+  } catch (const ControllerError& e) {
+    EXPECT_NE(std::string(e.what()).find("gave up at t = 0.1"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Cost, PenaltyExceedsStableBoundAndFallsWithSurvival) {
   const double bound = stable_itse_bound(20.0, 100.0, 0.785, 3.14);
   EXPECT_GT(divergence_penalty(1.0, 20.0, bound), divergence_penalty(10.0, 20.0, bound));

@@ -294,3 +294,10 @@ def test_python_laws_run_concurrently_and_match_serial_runs(pd):
         t.join()
     for r in results:
         assert_array_equal(r.state, serial.state)
+
+
+def test_the_example_runs_as_a_script():
+    out = subprocess.run(
+        [sys.executable, str(PD_FILE)], capture_output=True, text=True, check=True, cwd=ROOT.parent
+    ).stdout
+    assert out.startswith("SimResult(pd, nominal, status='ok'")
