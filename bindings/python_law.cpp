@@ -35,7 +35,10 @@ class PythonRun final : public ControlRun {
  public:
   PythonRun(std::shared_ptr<const PythonLawSpec> def, py::object instance, py::object update,
             const ControlContext& ctx)
-      : def_(std::move(def)), instance_(std::move(instance)), update_(std::move(update)), ctx_(ctx) {}
+      : def_(std::move(def)),
+        instance_(std::move(instance)),
+        update_(std::move(update)),
+        ctx_(ctx) {}
 
   ~PythonRun() override {
     // The run may end with the GIL released (inside simulate): drop the references with it held.
