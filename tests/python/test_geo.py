@@ -100,3 +100,76 @@ def test_evaluate_equals_simulate():
     for i, g in enumerate(batch):
         one = pyquad.simulate("geo", g, "robust", duration=2.0, seed=1)
         assert (ev.itse[i], ev.status[i], ev.t_end[i]) == (one.itse, one.status, one.t_end)
+
+
+class _Tustin:
+    """docs/model.md's filtered differentiator N s / (s + N), started at rest."""
+
+    def __init__(self, n, dt):
+        self.c1, self.c2 = 2 * n / (2 + n * dt), (2 - n * dt) / (2 + n * dt)
+        self.u = self.y = None
+
+    def __call__(self, u):
+        self.y = 0.0 if self.u is None else self.c1 * (u - self.u) + self.c2 * self.y
+        self.u = u
+        return self.y
+
+
+def _geo_step(g, s, ref, wr_prev, filters):
+    """One control step of docs/model.md's geo, written from the text."""
+    kx, kv, kR, kOm = g[0:6:2], g[1:6:2], g[6::3], g[7::3]
+    pos, vel, acc, psi_d = ref
+    a = -kx * (s[:3] - pos) - kv * (s[6:9] - vel) + np.array([0, 0, P["g"]]) + acc
+    a[2] = max(a[2], 0.981)
+    a_xy = np.hypot(a[0], a[1])
+    if np.arctan2(a_xy, a[2]) > np.pi / 4:
+        a[:2] *= a[2] * np.tan(np.pi / 4) / a_xy
+    b3 = a / np.linalg.norm(a)
+    R = _rotation(*s[3:6])
+    u1 = P["m"] * a @ R[:, 2]
+    b2 = np.cross(b3, [np.cos(psi_d), np.sin(psi_d), 0.0])
+    b2 /= np.linalg.norm(b2)
+    Rd = np.column_stack([np.cross(b2, b3), b2, b3])
+    eta = [
+        np.arctan2(Rd[2, 1], Rd[2, 2]),
+        -np.arcsin(np.clip(Rd[2, 0], -1, 1)),
+        np.arctan2(Rd[1, 0], Rd[0, 0]),
+    ]
+    om_d = np.array([f(e) for f, e in zip(filters[0], eta)])
+    dom_d = np.array([f(w) for f, w in zip(filters[1], om_d)])
+    om = s[9:12]
+    E = Rd.T @ R - R.T @ Rd
+    e_R = 0.5 * np.array([E[2, 1], E[0, 2], E[1, 0]])
+    RtRd = R.T @ Rd
+    e_om = om - RtRd @ om_d
+    J = np.array([P["Jxx"], P["Jyy"], P["Jzz"]])
+    M = J * (-kR * e_R - kOm * e_om - np.cross(om, RtRd @ om_d) + RtRd @ dom_d)
+    M += np.cross(om, J * om) + P["Jr"] * wr_prev * np.array([s[10], -s[9], 0.0])
+    return np.array([u1, *M]), eta[:2]
+
+
+def test_a_short_run_matches_the_documented_law_in_numpy():
+    # The engine's run against this file's NumPy reading of docs/model.md, flown
+    # with integrate_plant step by step; rounding is all that separates them.
+    g = pyquad.tuned_gains("geo")  # stiff gains: every term of the law matters
+    n, dt = 300, 1e-3
+    res = pyquad.simulate("geo", g, duration=n * dt)
+    filters = [[_Tustin(N, dt) for N in g[8::3]] for _ in range(2)]
+    w = 0.25 * np.pi
+    s, wr_prev = res.state[0].copy(), 0.0
+    for k in range(n):
+        t = k * dt
+        ref = (
+            np.array([5 * np.cos(w * t), 5 * np.sin(w * t), t]),
+            np.array([-5 * w * np.sin(w * t), 5 * w * np.cos(w * t), 1.0]),
+            np.array([-5 * w * w * np.cos(w * t), -5 * w * w * np.sin(w * t), 0.0]),
+            0.0,
+        )
+        U, cmd = _geo_step(g, s, ref, wr_prev, filters)
+        assert_allclose(res.state[k], s, rtol=1e-9, atol=1e-10, err_msg=f"t = {t}")
+        assert_allclose(res.U[k], U, rtol=1e-8, atol=1e-9, err_msg=f"t = {t}")
+        assert_allclose(res.command[k], cmd, atol=1e-10)
+        w2 = pyquad._core.rotor_speeds_squared(U)
+        rotor = np.sqrt(np.maximum(w2, 0.0))
+        wr_prev = -rotor[0] + rotor[1] - rotor[2] + rotor[3]
+        s = pyquad.integrate_plant(s, U[None, :], dt=dt)[1]
