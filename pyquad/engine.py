@@ -261,6 +261,7 @@ def evaluate(
 
     No trajectory is recorded. ``thresholds`` (k values, ``inf`` for none) abandons a row
     once its running ITSE exceeds its threshold - a losing candidate stops early.
+    ``controller`` is as for ``simulate``: a Python law runs one instance per row.
     """
     ctrl = engine_controller(controller)
     _check_name("scenario", scenario, SCENARIOS)
