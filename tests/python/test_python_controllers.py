@@ -301,3 +301,12 @@ def test_the_example_runs_as_a_script():
         [sys.executable, str(PD_FILE)], capture_output=True, text=True, check=True, cwd=ROOT.parent
     ).stdout
     assert out.startswith("SimResult(pd, nominal, status='ok'")
+
+
+def test_worker_processes_fly_a_python_law_by_its_key(pd):
+    from pyquad.parallel import Evaluator
+
+    g = np.repeat(pyquad.example_gains(pd)[None, :], 4, axis=0)
+    with Evaluator(pyquad.controller_key(pd), duration=1.0, workers=2) as ev:
+        got = ev(g)
+    assert_array_equal(got.itse, pyquad.evaluate(pd, g, duration=1.0).itse)
