@@ -1,0 +1,72 @@
+// A closed-loop run: reference, controller, outer loop, plant and RK4 at a fixed
+// step, with the ITSE, divergence detection and early abandon.
+#pragma once
+
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "control/controller.hpp"
+#include "control/outer_loop.hpp"
+#include "model/params.hpp"
+#include "model/plant.hpp"
+#include "sim/scenario.hpp"
+#include "sim/trajectory.hpp"
+
+namespace quadbench {
+
+struct SimConfig {
+  double duration = 20.0;  // s
+  double dt = 0.001;       // s, control and integration step
+  // Stop as soon as the running ITSE exceeds this ("abandoned"); inf = never.
+  double itse_threshold = std::numeric_limits<double>::infinity();
+  double position_error_bound = 100.0;         // m, Euclidean
+  double yaw_error_bound = 3.141592653589793;  // rad
+  OuterLoopConfig outer;
+  QuadParams params;
+  State initial_state = (State() << 5.0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0).finished();
+};
+
+enum class Status { kOk = 0, kDiverged = 1, kAbandoned = 2 };
+const char* status_name(Status s);
+
+struct SimSummary {
+  double itse = 0.0;  // full ITSE if ok; partial (a lower bound) otherwise
+  Status status = Status::kOk;
+  std::string reason;  // why a run stopped early; empty if ok
+  double t_end = 0.0;  // s: duration if ok, else the time the run stopped
+  long steps = 0;      // control steps taken (RK4 steps = steps, or steps - 1 if stopped)
+  // Tuner's cost: itse if ok or abandoned, divergence_penalty() if diverged.
+  double cost = 0.0;
+};
+
+// Per control step k (t_k = k dt), row-major, n = steps rows.
+struct Recording {
+  std::vector<double> t;          // n
+  std::vector<double> state;      // n x 12, at t_k
+  std::vector<double> reference;  // n x 4: xd, yd, zd, psi_d
+  std::vector<double> command;    // n x 2: phi_d, theta_d (saturated)
+  std::vector<double> inputs;     // n x 4: U1..U4 as applied to the plant
+  std::vector<double> errors;     // n x 6: e_x, e_y, e_z, e_phi, e_theta, e_psi
+  std::vector<double> rotor;      // n x 4: rotor speeds w1..w4, rad/s
+  void reserve(long n);
+};
+
+// Throws std::invalid_argument naming the bad setting and what is allowed.
+void validate(const SimConfig& cfg);
+void validate(const Scenario& sc);
+long step_count(const SimConfig& cfg);
+
+// One closed-loop run of ctrl (either kind: an AxisController or a full-state law).
+// An exception thrown by the law's step (ControllerError) propagates.
+SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig& cfg,
+                    const Reference& ref, Recording* rec = nullptr);
+
+// The plant and RK4 alone, for independent checks: inputs (n x 4, row-major)
+// held over each step, Wr from their mixing, optional disturbance (n x 3 or empty).
+// Returns (n + 1) x 12 states, row-major.
+std::vector<double> integrate_plant(const State& s0, const std::vector<double>& inputs, double dt,
+                                    double mass, const std::vector<double>& disturbance,
+                                    const QuadParams& p = QuadParams());
+
+}  // namespace quadbench
