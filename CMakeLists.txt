@@ -35,7 +35,11 @@ add_library(quadbench STATIC
   cpp/sim/trajectory.cpp
   cpp/sim/scenario.cpp
   cpp/sim/cost.cpp
-  cpp/sim/simulator.cpp)
+  cpp/sim/simulator.cpp
+  cpp/sim/paths.cpp
+  cpp/sim/dryden.cpp
+  cpp/sim/sensors.cpp
+  cpp/sim/disturbances.cpp)
 add_library(quadbench::quadbench ALIAS quadbench)
 target_include_directories(quadbench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp)
 target_link_libraries(quadbench PUBLIC Eigen3::Eigen)
@@ -51,7 +55,9 @@ if(QUADBENCH_BUILD_TESTS)
     tests/cpp/test_outer_loop.cpp
     tests/cpp/test_controllers.cpp
     tests/cpp/test_registry.cpp
-    tests/cpp/test_geo.cpp)
+    tests/cpp/test_geo.cpp
+    tests/cpp/test_scenario_parts.cpp
+    tests/cpp/test_plant_ext.cpp)
   target_link_libraries(quadbench_tests PRIVATE quadbench::quadbench GTest::gtest GTest::gtest_main)
   target_compile_definitions(quadbench_tests PRIVATE QUADBENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   include(GoogleTest)

@@ -7,9 +7,9 @@
 
 #include <Eigen/Core>
 
-#include "mixing.hpp"
-#include "plant.hpp"
-#include "rk4.hpp"
+#include "model/mixing.hpp"
+#include "model/plant.hpp"
+#include "model/rk4.hpp"
 
 namespace quadbench {
 

@@ -1,4 +1,4 @@
-#include "disturbances.hpp"
+#include "sim/disturbances.hpp"
 
 #include <cmath>
 

@@ -9,8 +9,8 @@
 #include <memory>
 #include <vector>
 
-#include "dryden.hpp"
-#include "random.hpp"
+#include "sim/dryden.hpp"
+#include "sim/random.hpp"
 
 namespace quadbench {
 

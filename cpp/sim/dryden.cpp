@@ -1,4 +1,4 @@
-#include "dryden.hpp"
+#include "sim/dryden.hpp"
 
 #include <Eigen/Cholesky>
 #include <cmath>

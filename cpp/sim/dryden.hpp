@@ -5,7 +5,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 
-#include "random.hpp"
+#include "sim/random.hpp"
 
 namespace quadbench {
 

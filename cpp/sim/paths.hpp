@@ -6,7 +6,7 @@
 #include <array>
 #include <vector>
 
-#include "trajectory.hpp"
+#include "sim/trajectory.hpp"
 
 namespace quadbench {
 

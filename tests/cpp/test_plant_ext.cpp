@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "plant_ext.hpp"
+#include "model/plant_ext.hpp"
 
 namespace quadbench {
 namespace {

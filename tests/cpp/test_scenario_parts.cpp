@@ -7,11 +7,11 @@
 #include <memory>
 #include <vector>
 
-#include "disturbances.hpp"
-#include "dryden.hpp"
-#include "paths.hpp"
-#include "random.hpp"
-#include "sensors.hpp"
+#include "sim/disturbances.hpp"
+#include "sim/dryden.hpp"
+#include "sim/paths.hpp"
+#include "sim/random.hpp"
+#include "sim/sensors.hpp"
 
 namespace quadbench {
 namespace {
@@ -37,7 +37,7 @@ TEST(Paths, CircleAndFigureEightDerivativesMatchFiniteDifferences) {
   EXPECT_DOUBLE_EQ(c.pos[0], 2.0);
   EXPECT_DOUBLE_EQ(c.pos[2], 1.0);
   // The figure eight crosses itself at the origin every half period.
-  const ReferenceSample l = LemniscateReference(3.0, 0.4, 1.5).at(M_PI / 0.4);
+  const ReferenceSample l = LemniscateReference(3.0, 0.4, 1.5).at(3.141592653589793 / 0.4);
   EXPECT_NEAR(l.pos[0], 0.0, 1e-12);
   EXPECT_NEAR(l.pos[1], 0.0, 1e-12);
 }
