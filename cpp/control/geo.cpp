@@ -31,7 +31,7 @@ Matrix3d rotation(const AngleTrig& t) {
 class GeoRun final : public ControlRun {
  public:
   GeoRun(const GeoController& c, const ControlContext& ctx) : c_(c), ctx_(ctx) {
-    for (int i = 0; i < 3; ++i) d_[i] = dd_[i] = FilteredDerivative(c.N[i], ctx.dt);
+    for (int i = 0; i < 2; ++i) d_[i] = dd_[i] = FilteredDerivative(c.N[i], ctx.dt);
   }
 
   ControlOutput step(const ControlInput& in) override {
@@ -58,23 +58,19 @@ class GeoRun final : public ControlRun {
     ControlOutput out;
     out.U[0] = p.m * a.dot(R.col(2));
 
-    // Desired attitude from b3d and the reference heading.
-    const Vector3d b1c(std::cos(r.psi), std::sin(r.psi), 0.0);
-    const Vector3d b2d = b3d.cross(b1c).normalized();
-    const Vector3d b1d = b2d.cross(b3d);
-    Matrix3d Rd;
-    Rd.col(0) = b1d;
-    Rd.col(1) = b2d;
-    Rd.col(2) = b3d;
-    const std::array<double, 3> eta_c = {std::atan2(Rd(2, 1), Rd(2, 2)),
-                                         -std::asin(std::clamp(Rd(2, 0), -1.0, 1.0)),
-                                         std::atan2(Rd(1, 0), Rd(0, 0))};
-    // Its rates (Euler rates, which the plant treats as body rates), filtered twice.
-    Vector3d Omega_d, dOmega_d;
-    for (int i = 0; i < 3; ++i) {
-      Omega_d[i] = d_[i].update(eta_c[i]);
-      dOmega_d[i] = dd_[i].update(Omega_d[i]);
-    }
+    // Desired attitude: the one with the reference's heading psi_d (ZYX yaw, as the ITSE
+    // measures it) whose thrust axis is b3d. With h = Rz(-psi_d) b3d = Ry(theta) Rx(phi) e3:
+    // phi_c = atan2(-h_y, |(h_x, h_z)|), theta_c = atan2(h_x, h_z).
+    const double cps = std::cos(r.psi), sps = std::sin(r.psi);
+    const Vector3d h(cps * b3d[0] + sps * b3d[1], cps * b3d[1] - sps * b3d[0], b3d[2]);
+    const double phi_c = std::atan2(-h[1], std::sqrt(h[0] * h[0] + h[2] * h[2]));
+    const double theta_c = std::atan2(h[0], h[2]);
+    const Matrix3d Rd = rotation(AngleTrig{std::sin(phi_c), std::cos(phi_c), std::sin(theta_c),
+                                           std::cos(theta_c), sps, cps});
+    // Its rates (Euler rates, which the plant treats as body rates): phi_c and theta_c
+    // through the filtered differentiator twice; psi_d's are the reference's own.
+    Vector3d Omega_d(d_[0].update(phi_c), d_[1].update(theta_c), r.dpsi);
+    Vector3d dOmega_d(dd_[0].update(Omega_d[0]), dd_[1].update(Omega_d[1]), r.ddpsi);
 
     // Attitude errors and the torque.
     const Vector3d Omega = s.tail<3>();
@@ -88,15 +84,15 @@ class GeoRun final : public ControlRun {
     const Vector3d M = J.cwiseProduct(v) + Omega.cross(J.cwiseProduct(Omega)) +
                        Vector3d(p.Jr * in.wr_prev * s[10], -p.Jr * in.wr_prev * s[9], 0.0);
     out.U.tail<3>() = M;
-    out.phi_d = eta_c[0];
-    out.theta_d = eta_c[1];
+    out.phi_d = phi_c;
+    out.theta_d = theta_c;
     return out;
   }
 
  private:
   const GeoController& c_;
   const ControlContext ctx_;
-  std::array<FilteredDerivative, 3> d_, dd_;  // phi_c, theta_c, psi_c
+  std::array<FilteredDerivative, 2> d_, dd_;  // phi_c, theta_c
 };
 
 }  // namespace
@@ -105,10 +101,14 @@ GeoController::GeoController(const std::vector<double>& g) {
   for (int i = 0; i < 3; ++i) {
     kx[i] = g[2 * i];
     kv[i] = g[2 * i + 1];
-    kR[i] = g[6 + 3 * i];
-    kOmega[i] = g[6 + 3 * i + 1];
-    N[i] = g[6 + 3 * i + 2];
   }
+  for (int i = 0; i < 2; ++i) {  // phi, theta: kR, kOmega, N
+    kR[i] = g[6 + 3 * i];
+    kOmega[i] = g[7 + 3 * i];
+    N[i] = g[8 + 3 * i];
+  }
+  kR[2] = g[12];  // psi: kR, kOmega (its rates are the reference's, no filter)
+  kOmega[2] = g[13];
 }
 
 const ParamSpec& GeoController::Spec() {
@@ -118,7 +118,8 @@ const ParamSpec& GeoController::Spec() {
     const std::vector<SymbolBounds> pos = {{"kx", 0.0, 1e4}, {"kv", 0.0, 200.0}};
     const std::vector<SymbolBounds> att = {
         {"kR", 0.0, 1e4}, {"kOmega", 0.0, 200.0}, {"N", 10.0, 100.0}};
-    return build_spec("geo", {pos, pos, pos, att, att, att});
+    const std::vector<SymbolBounds> yaw = {{"kR", 0.0, 1e4}, {"kOmega", 0.0, 200.0}};
+    return build_spec("geo", {pos, pos, pos, att, att, yaw});
   }();
   return spec;
 }

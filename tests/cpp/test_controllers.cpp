@@ -50,7 +50,7 @@ TEST_P(EveryController, ParameterCountAndNamesFollowTable2) {
   EXPECT_EQ(spec.size(), count);
   if (spec.uniform()) EXPECT_EQ(spec.size(), 6 * spec.symbols.size());
   EXPECT_EQ(spec.names.front(), "x." + spec.axis_symbols.front().front());
-  EXPECT_EQ(spec.names.back(), "psi.N");
+  EXPECT_EQ(spec.names.back().rfind("psi.", 0), 0u);
   for (std::size_t i = 0; i < spec.size(); ++i) {
     EXPECT_LT(spec.lower[i], spec.upper[i]) << spec.names[i];
     if (spec.names[i].size() > 2 && spec.names[i].substr(spec.names[i].size() - 2) == ".N") {
@@ -65,7 +65,7 @@ TEST_P(EveryController, RejectsWrongCountAndOutOfRangeGains) {
   g.pop_back();
   EXPECT_THROW(make_controller(GetParam().name, g), std::invalid_argument);
   g = test::example_gains(GetParam().name);
-  g.back() = 5.0;  // psi.N below 10
+  g.back() = -5.0;  // below every lower bound (psi.N's 10, geo's psi.kOmega's 0)
   EXPECT_THROW(make_controller(GetParam().name, g), std::invalid_argument);
   g.back() = std::nan("");
   EXPECT_THROW(make_controller(GetParam().name, g), std::invalid_argument);
@@ -149,7 +149,7 @@ TEST_P(EveryController, SameSeedRepeatsRobustRunAndAnotherChangesIt) {
 
 INSTANTIATE_TEST_SUITE_P(Builtin, EveryController,
                          ::testing::Values(Case{"pid", 24}, Case{"bsc", 18}, Case{"ibsc", 24},
-                                           Case{"smc", 30}, Case{"ismc", 36}, Case{"geo", 15}),
+                                           Case{"smc", 30}, Case{"ismc", 36}, Case{"geo", 14}),
                          [](const auto& info) { return info.param.name; });
 
 TEST(Controllers, UnknownNameListsTheAllowedOnes) {

@@ -13,12 +13,12 @@
 namespace quadbench {
 namespace {
 
-TEST(Geo, SpecHasFifteenPerAxisParametersInOrder) {
+TEST(Geo, SpecHasFourteenPerAxisParametersInOrder) {
   const ParamSpec& spec = param_spec("geo");
   EXPECT_EQ(spec.names,
             (std::vector<std::string>{"x.kx", "x.kv", "y.kx", "y.kv", "z.kx", "z.kv", "phi.kR",
                                       "phi.kOmega", "phi.N", "theta.kR", "theta.kOmega",
-                                      "theta.N", "psi.kR", "psi.kOmega", "psi.N"}));
+                                      "theta.N", "psi.kR", "psi.kOmega"}));
   for (std::size_t i = 0; i < spec.size(); ++i) {
     const std::string sym = spec.names[i].substr(spec.names[i].find('.') + 1);
     const double lo = sym == "N" ? 10.0 : 0.0;
@@ -31,14 +31,14 @@ TEST(Geo, SpecHasFifteenPerAxisParametersInOrder) {
 }
 
 TEST(Geo, GainsAreReadInSpecOrder) {
-  std::vector<double> g(15);
+  std::vector<double> g(14);
   for (std::size_t i = 0; i < g.size(); ++i) g[i] = 10.0 + i;
   const GeoController c(g);
   EXPECT_EIGEN_NEAR(c.kx, Eigen::Vector3d(10, 12, 14), 0.0);
   EXPECT_EIGEN_NEAR(c.kv, Eigen::Vector3d(11, 13, 15), 0.0);
   EXPECT_EIGEN_NEAR(c.kR, Eigen::Vector3d(16, 19, 22), 0.0);
   EXPECT_EIGEN_NEAR(c.kOmega, Eigen::Vector3d(17, 20, 23), 0.0);
-  EXPECT_EIGEN_NEAR(c.N, Eigen::Vector3d(18, 21, 24), 0.0);
+  EXPECT_EIGEN_NEAR(c.N, Eigen::Vector2d(18, 21), 0.0);
 }
 
 TEST(Geo, HoverIsAnEquilibrium) {
@@ -67,7 +67,7 @@ TEST(Geo, HoverIsAnEquilibrium) {
 // linearised, e'' + kOmega e' + kR e = 0.
 TEST(Geo, SmallTiltStepDecaysAsTheLinearisationPredicts) {
   const double kR = 400.0, kOmega = 16.0, phi0 = 0.05;  // wn = 20 rad/s, zeta = 0.4
-  std::vector<double> g = {0, 0, 0, 0, 0, 0, kR, kOmega, 100, kR, kOmega, 100, kR, kOmega, 100};
+  std::vector<double> g = {0, 0, 0, 0, 0, 0, kR, kOmega, 100, kR, kOmega, 100, kR, kOmega};
   const auto ctrl = make_controller("geo", g);
   SimConfig cfg;
   cfg.duration = 1.0;

@@ -143,7 +143,7 @@ TEST(Registry, SpecFromFreeNamesKeepsThemAsSymbols) {
 
 TEST(Registry, DescribeGroupsAxesWithTheSameSymbols) {
   EXPECT_EQ(param_spec("bsc").describe(), "3 per axis: a1, a2, N");
-  EXPECT_EQ(param_spec("geo").describe(), "x, y, z: kx, kv; phi, theta, psi: kR, kOmega, N");
+  EXPECT_EQ(param_spec("geo").describe(), "x, y, z: kx, kv; phi, theta: kR, kOmega, N; psi: kR, kOmega");
 }
 
 }  // namespace
