@@ -1,9 +1,9 @@
-"""Controller names as users give them: the one place that says what a valid controller is.
+"""Controllers as users give them: the one place that says what a valid controller is.
 
 Every study, the tuner and the CLI check a controller through ``check_controller``, and
 every file or directory named after a controller gets its name from ``controller_label``.
-Controllers beyond the engine's built-in laws (a Python class, or a ``file.py:Class``
-string) are to be accepted here, and nowhere else.
+A controller is a built-in law's name (``pyquad.CONTROLLERS``), a law written in Python
+as a ``"path/to/file.py:Class"`` or ``"package.module:Class"`` key, or such a class.
 """
 
 from __future__ import annotations
@@ -11,18 +11,22 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Any
 
-from .engine import CONTROLLERS
+from . import controllers as _controllers
+from .engine import CONTROLLERS, PAPER_CONTROLLERS
 
 
 def _allowed() -> str:
-    return ", ".join(CONTROLLERS)
+    return f"{', '.join(CONTROLLERS)}, or a Python law as file.py:Class or module:Class"
 
 
 def check_controller(controller: Any) -> str:
-    """The controller's canonical name; ValueError naming the allowed ones if it is unknown."""
-    if not isinstance(controller, str) or controller not in CONTROLLERS:
+    """The controller's canonical form: a built-in name, or the key of a Python law (a
+    string another process resolves to the same class). ValueError says what is allowed."""
+    if isinstance(controller, str) and controller in CONTROLLERS:
+        return controller
+    if not isinstance(controller, (str, type)):
         raise ValueError(f"controller: unknown name {controller!r}; allowed: {_allowed()}")
-    return controller
+    return _controllers.controller_key(controller)
 
 
 def check_controllers(controllers: Iterable[Any]) -> tuple[str, ...]:
@@ -43,7 +47,13 @@ def check_controllers(controllers: Iterable[Any]) -> tuple[str, ...]:
     return tuple(out)
 
 
-def controller_label(controller: str) -> str:
+def controller_label(controller: Any) -> str:
     """The name a controller's files and directories carry (``DIR/<label>/gains.json``,
-    ``<label>.json``, ``runs/nominal_<label>.png``); a built-in law's label is its name."""
-    return check_controller(controller)
+    ``<label>.json``, ``runs/nominal_<label>.png``): a built-in law's name, or a Python
+    law's ``name`` attribute (its class name, lowercased, by default)."""
+    return _controllers.controller_label(check_controller(controller))
+
+
+def beyond_paper(controller: Any) -> bool:
+    """True for every law the paper did not compare (geo and laws written in Python)."""
+    return check_controller(controller) not in PAPER_CONTROLLERS

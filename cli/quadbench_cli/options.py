@@ -26,7 +26,7 @@ class ControllerType(click.ParamType):
         self.case_sensitive = case_sensitive
 
     def get_metavar(self, param: click.Parameter, ctx: click.Context | None = None) -> str:
-        return "[" + "|".join(pyquad.CONTROLLERS) + "]"
+        return "[" + "|".join(pyquad.CONTROLLERS) + "|FILE.py:CLASS]"
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
         try:

@@ -23,7 +23,12 @@ PathLike = Union[str, Path]
 FORMATS = ("png", "pdf")
 
 #: One colour per controller, the same in every figure.
-COLORS = dict(zip(CONTROLLERS, ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple")))
+COLORS = dict(
+    zip(
+        CONTROLLERS,
+        ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"),
+    )
+)
 
 
 def _save(fig: plt.Figure, stem: PathLike, dpi: int = 120) -> list[Path]:

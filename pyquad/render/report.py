@@ -12,7 +12,7 @@ from ..metrics import HOVER_ROTOR_SPEED, HOVER_THRUST
 from ..names import controller_label
 from ..results import Budget, MonteCarloResult, ScenarioResult, TuneRecord
 from .files import montecarlo_stems, result_stems
-from .tables import montecarlo_table, scenario_table, to_markdown
+from .tables import controller_cell, montecarlo_table, scenario_table, to_markdown
 
 PathLike = Union[str, Path]
 
@@ -76,7 +76,8 @@ def _comparison(
     out = ["| " + " | ".join(cols) + " |", "|---" + "|---:" * (len(cols) - 1) + "|"]
     for r in nom.rows:
         rr = rob.row(r.controller)
-        cells = [r.controller.upper(), r.verdict, r.paper_verdict, rr.verdict, rr.paper_verdict]
+        cells = [controller_cell(r.controller), r.verdict, r.paper_verdict, rr.verdict]
+        cells.append(rr.paper_verdict)
         if shipped:
             cells += [shipped[0].row(r.controller).verdict, shipped[1].row(r.controller).verdict]
         out.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")

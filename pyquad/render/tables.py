@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Union
 
+from ..engine import PAPER_CONTROLLERS
 from ..metrics import HOVER_ROTOR_SPEED, HOVER_THRUST
 from ..results import PAPER_ITSE, MonteCarloResult, RunRow, ScenarioResult, paper_verdict
 
@@ -94,10 +95,40 @@ SCENARIO_CSV_COLUMNS = (
 )
 
 
+BEYOND_MARK = " \u2020"  # a dagger: a law beyond the paper's five
+
+
+def controller_cell(controller: str) -> str:
+    """The controller's name as a table shows it, daggered when the paper has no such law."""
+    return controller.upper() + ("" if controller in PAPER_CONTROLLERS else BEYOND_MARK)
+
+
+def _controllers_words(controllers: tuple[str, ...]) -> str:
+    beyond = [c.upper() for c in controllers if c not in PAPER_CONTROLLERS]
+    paper = [c for c in controllers if c in PAPER_CONTROLLERS]
+    words = "the five controllers" if len(paper) == 5 else ", ".join(c.upper() for c in paper)
+    if beyond:
+        words = (words + " and " if paper else "") + ", ".join(beyond) + " (beyond the paper)"
+    return words
+
+
+def _beyond_note(controllers: tuple[str, ...]) -> tuple[str, ...]:
+    beyond = [c for c in controllers if c not in PAPER_CONTROLLERS]
+    if not beyond:
+        return ()
+    names = ", ".join(
+        "GEO: geometric tracking on SE(3), Lee, Leok and McClamroch (2010)"
+        if c == "geo"
+        else f"{c.upper()}: a law written in Python"
+        for c in beyond
+    )
+    return (f"\u2020 Beyond the paper, which has no such law ({names}).",)
+
+
 def _scenario_cells(r: RunRow) -> tuple[str, ...]:
     c = r.cost
     return (
-        r.controller.upper(),
+        controller_cell(r.controller),
         r.verdict,
         r.paper_verdict,
         *(_pair(p, q) for p, q in zip(c.U_peak, c.U_rms)),
@@ -137,8 +168,9 @@ def _scenario_caption(result: ScenarioResult) -> str:
         else f"+20 % mass and random disturbance, seed {result.seed}"
     )
     what += _limit_text(result.max_rotor_speed)
+    controllers = tuple(r.controller for r in result.rows)
     return (
-        f"{result.table_name}: ITSE of the five controllers, {what} "
+        f"{result.table_name}: ITSE of {_controllers_words(controllers)}, {what} "
         f"(T = {result.duration:g} s, dt = {result.dt:g} s)"
     )
 
@@ -158,7 +190,7 @@ def _scenario_notes(result: ScenarioResult) -> tuple[str, ...]:
         + "a real multirotor of this size has a thrust-to-weight ratio of about 2 to 3. "
         "Negative rotor thrust: time during which U1..U4 need some rotor's w^2 < 0, which "
         "a fixed-pitch rotor cannot give; the paper's plant applies U regardless.",
-    )
+    ) + _beyond_note(tuple(r.controller for r in result.rows))
 
 
 def scenario_table(result: ScenarioResult) -> Table:
@@ -202,7 +234,7 @@ def montecarlo_table(result: MonteCarloResult) -> Table:
         worst = "-" if s["worst_seed"] is None else f"{_num(s['worst'])} ({s['worst_seed']})"
         rows.append(
             (
-                r.controller.upper(),
+                controller_cell(r.controller),
                 str(s["n_runs"]),
                 _num(s["mean"]),
                 _num(s["std"]),
@@ -234,7 +266,9 @@ def montecarlo_table(result: MonteCarloResult) -> Table:
         f"Monte Carlo robustness: the {result.scenario} scenario over {n} disturbance "
         f"{seed_text}{_limit_text(result.max_rotor_speed)} (T = {result.duration:g} s)"
     )
-    notes = ("Mean, sample standard deviation and worst ITSE are over the stable runs.",)
+    notes = (
+        "Mean, sample standard deviation and worst ITSE are over the stable runs.",
+    ) + _beyond_note(tuple(r.controller for r in result.rows))
     csv_columns = (
         "controller",
         "runs",
@@ -279,6 +313,7 @@ def to_csv(table: Table) -> str:
 
 
 _LATEX_ESCAPES = {
+    "\u2020": r"\dag{}",
     "\\": r"\textbackslash{}",
     "&": r"\&",
     "%": r"\%",

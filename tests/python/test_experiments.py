@@ -93,7 +93,10 @@ def test_verdict_text():
 def test_scenario_tables_have_all_controllers_and_both_columns(short_results, which):
     res = short_results[0] if which == "nominal" else short_results[1]
     t = tables.scenario_table(res)
-    assert [r[0] for r in t.rows] == [c.upper() for c in pyquad.CONTROLLERS]
+    beyond = [c for c in pyquad.CONTROLLERS if c not in pyquad.PAPER_CONTROLLERS]
+    assert [r[0] for r in t.rows] == [
+        c.upper() + (" \u2020" if c in beyond else "") for c in pyquad.CONTROLLERS
+    ]
     md, tex, text_csv = tables.to_markdown(t), tables.to_latex(t), tables.to_csv(t)
     for needle in (
         "ITSE (ours)",
@@ -114,10 +117,12 @@ def test_scenario_tables_have_all_controllers_and_both_columns(short_results, wh
         for k in ("U1_peak", "U4_rms", "rotor_speed_peak", "tilt_peak_deg"):
             assert math.isfinite(float(r[k]))
     paper = PAPER_ITSE[res.scenario]
-    for c in pyquad.CONTROLLERS:
-        assert ("unstable" if paper[c] is None else f"{paper[c]:.4f}") in dict(
-            (r[0], r[2]) for r in t.rows
-        )[c.upper()]
+    cells = {r[0].split()[0]: r[2] for r in t.rows}
+    for c in pyquad.PAPER_CONTROLLERS:
+        assert ("unstable" if paper[c] is None else f"{paper[c]:.4f}") in cells[c.upper()]
+    for c in beyond:  # the paper has no entry for a law beyond it
+        assert cells[c.upper()] == "-"
+    assert "Beyond the paper" in md and r"\dag{}" in tex
     assert tex.startswith(r"\begin{table}") and tex.rstrip().endswith(r"\end{table}")
 
 
@@ -185,7 +190,7 @@ def test_monte_carlo_with_a_rotor_limit(example_set, tmp_path):
 
 def test_monte_carlo_table_has_all_controllers(short_results):
     t = tables.montecarlo_table(short_results[2])
-    assert [r[0] for r in t.rows] == [c.upper() for c in pyquad.CONTROLLERS]
+    assert [r[0] for r in t.rows] == [tables.controller_cell(c) for c in pyquad.CONTROLLERS]
     for col in ("Mean ITSE", "Std ITSE", "Worst ITSE (seed)", "Unstable", "Paper, Table 4"):
         assert col in t.columns
 
@@ -228,7 +233,7 @@ def test_cli_tables_write_all_formats(tmp_path):
     r = _run(["nominal", "--example-gains", "--duration", str(SHORT), "--out", str(out)])
     assert r.exit_code == 0, r.output
     for c in pyquad.CONTROLLERS:
-        assert f"| {c.upper()} |" in r.output
+        assert f"| {tables.controller_cell(c)} |" in r.output
     for ext in ("md", "csv", "tex", "json"):
         assert (out / f"table3_nominal.{ext}").is_file()
     for ext in ("png", "pdf"):

@@ -42,3 +42,19 @@ def test_the_cli_controller_type_goes_through_the_same_check(monkeypatch):
     # Whatever check_controller accepts, the CLI accepts: the one place to extend.
     monkeypatch.setattr(options, "check_controller", lambda c: f"checked {c}")
     assert strict.convert("my_law.py:Law", None, None) == "checked my_law.py:Law"
+
+
+def test_python_laws_pass_as_keys_and_label_by_their_name():
+    from pathlib import Path
+
+    example = Path(__file__).parents[2] / "examples" / "pd.py"
+    key = check_controller(f"{example}:PD")
+    assert key == f"{example.resolve()}:PD"
+    assert controller_label(key) == "pd"
+    cls = pyquad.resolve_controller(key)
+    assert check_controller(cls) == key  # a class checks to the same key
+    from pyquad.names import beyond_paper
+
+    assert beyond_paper(key) and beyond_paper("geo") and not beyond_paper("bsc")
+    with pytest.raises(ValueError, match="no such file"):
+        check_controller("missing_law.py:Law")
