@@ -11,6 +11,7 @@ import numpy as np
 
 import pyquad
 from pyquad.gains_sets import GainsError, load_one
+from pyquad.names import controller_label
 from pyquad.studies.single_run import single_run
 
 from .options import CTRL, SCENARIO
@@ -27,9 +28,11 @@ def params(controller: str, as_json: bool) -> None:
             {"name": n, "lower": float(lo), "upper": float(hi)}
             for n, lo, hi in zip(spec.names, spec.lower, spec.upper)
         ]
-        click.echo(json.dumps({"controller": controller, "parameters": rows}, indent=2))
+        click.echo(
+            json.dumps({"controller": controller_label(controller), "parameters": rows}, indent=2)
+        )
         return
-    click.echo(f"{controller}: {len(spec)} parameters ({', '.join(spec.symbols)} per axis)")
+    click.echo(f"{controller_label(controller)}: {len(spec)} parameters ({spec.description})")
     click.echo(f"{'name':<14}{'lower':>10}{'upper':>10}")
     for n, lo, hi in zip(spec.names, spec.lower, spec.upper):
         click.echo(f"{n:<14}{lo:>10g}{hi:>10g}")
@@ -117,7 +120,7 @@ def simulate(
     if as_json:
         click.echo(json.dumps(summary))
         return
-    line = f"{controller:<5} {scenario:<8} ITSE {res.itse:.6g}  status {res.status}"
+    line = f"{summary['controller']:<5} {scenario:<8} ITSE {res.itse:.6g}  status {res.status}"
     if res.status != "ok":
         line += f" at t = {res.t_end:g} s ({res.reason})"
     click.echo(line)
@@ -147,12 +150,20 @@ def simulate(
     show_default=True,
     help="Candidates in the evaluate() comparison.",
 )
+@click.option(
+    "--ctrl",
+    "controllers",
+    type=CTRL,
+    multiple=True,
+    help="Controller to time (repeatable; a Python law as FILE.py:CLASS).  [default: every "
+    "built-in law]",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
-def bench(repeat: int, batch: int, as_json: bool) -> None:
+def bench(repeat: int, batch: int, controllers: tuple[str, ...], as_json: bool) -> None:
     """Engine speed on one core: 20 s simulations per second, ns per RK4 step."""
     from pyquad.studies.bench import run_bench
 
-    rows = run_bench(repeat=repeat, batch=batch)
+    rows = run_bench(repeat=repeat, batch=batch, controllers=controllers or pyquad.CONTROLLERS)
     if as_json:
         click.echo(json.dumps(rows, indent=2))
         return

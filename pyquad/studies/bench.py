@@ -8,6 +8,7 @@ import numpy as np
 
 from ..engine import CONTROLLERS, evaluate
 from ..gains import example_gains
+from ..names import controller_label
 
 
 def _timed(fn, repeat: int = 3) -> float:
@@ -20,13 +21,18 @@ def _timed(fn, repeat: int = 3) -> float:
 
 
 def run_bench(
-    repeat: int = 20, batch: int = 80, duration: float = 20.0, dt: float = 0.001
+    repeat: int = 20,
+    batch: int = 80,
+    duration: float = 20.0,
+    dt: float = 0.001,
+    controllers: tuple = CONTROLLERS,
 ) -> list[dict]:
     """Per controller: sims/s and ns per RK4 step of ``repeat`` nominal runs of the
     example gains (best of 3 timings), and the time of one ``evaluate`` of ``batch``
-    candidates over ``batch`` single-row ``evaluate`` calls (its batching overhead)."""
+    candidates over ``batch`` single-row ``evaluate`` calls (its batching overhead).
+    ``controllers`` may name Python laws (keys or classes) beside the built-in ones."""
     rows = []
-    for ctrl in CONTROLLERS:
+    for ctrl in controllers:
         one = example_gains(ctrl)[None, :]
         many = np.repeat(one, repeat, axis=0)
         batch_rows = np.repeat(one, batch, axis=0)
@@ -42,7 +48,7 @@ def run_bench(
         t_single = _timed(lambda one=one: [run(one) for _ in range(batch)], 2)
         rows.append(
             {
-                "controller": ctrl,
+                "controller": controller_label(ctrl),
                 "sims_per_s": repeat / t_many,
                 "ms_per_sim": 1e3 * t_many / repeat,
                 "ns_per_step": 1e9 * t_many / steps,

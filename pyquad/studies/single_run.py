@@ -6,8 +6,9 @@ from typing import Any
 
 import numpy as np
 
-from ..engine import SimResult, simulate
+from ..engine import CONTROLLERS, SimResult, simulate
 from ..metrics import tracking_cost
+from ..names import controller_label
 
 
 def single_run(
@@ -25,7 +26,7 @@ def single_run(
     (peak and RMS of U1..U4, thrust-to-weight, peak rotor speed, peak tilt)."""
     res = simulate(controller, gains, scenario, duration, dt, seed, max_rotor_speed=max_rotor_speed)
     summary = {
-        "controller": controller,
+        "controller": controller_label(controller),
         "gains_source": gains_source,
         "scenario": scenario,
         "seed": seed,
@@ -36,4 +37,6 @@ def single_run(
         "t_end": res.t_end,
         **tracking_cost(res).as_dict(),
     }
+    if controller not in CONTROLLERS:  # a Python law: say which code flew
+        summary["controller_key"] = str(controller)
     return res, summary

@@ -105,3 +105,14 @@ class Counter(Hover):
         self.calls += 1
         self.times.append(t)
         return super().update(t, state, reference)
+
+
+class FailsForStiffGains(Hover):
+    """Works for most gains; raises for a stiff z gain, as a law with a bug in one branch."""
+
+    name = "fails_stiff"
+
+    def update(self, t, state, reference):
+        if self.kp > 45.0 and t >= 0.05:
+            raise FloatingPointError("the stiff branch is broken")
+        return super().update(t, state, reference)
