@@ -37,9 +37,8 @@ py::array_t<double> to_array(const std::vector<double>& v, py::ssize_t cols) {
   return py::array_t<double>({rows, cols}, v.data());
 }
 
-Scenario scenario_from(const std::string& name, long long seed, double max_rotor_speed) {
-  if (seed < 0) bad("seed: " + std::to_string(seed) + " is not allowed; allowed: an integer >= 0");
-  Scenario sc = make_scenario(name, static_cast<std::uint64_t>(seed));
+Scenario scenario_from(const std::string& name, std::uint64_t seed, double max_rotor_speed) {
+  Scenario sc = make_scenario(name, seed);
   if (std::isnan(max_rotor_speed) || max_rotor_speed <= 0.0)
     bad("max_rotor_speed: " + str(max_rotor_speed) +
         " is not allowed; allowed: a speed > 0 rad/s, or None for no limit");
@@ -119,7 +118,7 @@ void bind_simulation(py::module_& m) {
   m.def(
       "simulate",
       [](const py::object& controller, const Array& gains, const std::string& scenario,
-         double duration, double dt, long long seed, const py::object& itse_threshold,
+         double duration, double dt, std::uint64_t seed, const py::object& itse_threshold,
          const py::object& max_rotor_speed) {
         const ControllerArg c(controller);
         const Scenario sc = scenario_from(scenario, seed, inf_if_none(max_rotor_speed));
@@ -155,7 +154,7 @@ void bind_simulation(py::module_& m) {
   m.def(
       "evaluate",
       [](const py::object& controller, const Array& batch, const std::string& scenario,
-         double duration, double dt, long long seed, const py::object& thresholds,
+         double duration, double dt, std::uint64_t seed, const py::object& thresholds,
          const py::object& max_rotor_speed) {
         const ControllerArg c(controller);
         const ParamSpec& spec = *c.spec;

@@ -46,6 +46,57 @@ STATE_NAMES: tuple[str, ...] = (
 AXES: tuple[str, ...] = ("x", "y", "z", "phi", "theta", "psi")
 PARAMS: dict[str, float] = dict(_core.PARAMS)
 
+#: Largest recording ``simulate`` builds unless told otherwise (bytes; one control step
+#: takes RECORDING_BYTES_PER_STEP in the engine and again in the returned arrays).
+MAX_RECORDING_BYTES = 2 * 1024**3
+RECORDING_BYTES_PER_STEP = 2 * 8 * (1 + 12 + 4 + 2 + 4 + 6 + 4)
+SEED_MAX = 2**64 - 1
+
+
+def _is_real(v: object) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(
+        v, (bool, np.bool_)
+    )
+
+
+def real_number(name: str, value: object, allowed: str, *, finite: bool = True) -> float:
+    """``value`` as a float if it is a real number (not a bool, complex or string)."""
+    if not _is_real(value) or math.isnan(value) or (finite and not math.isfinite(value)):
+        raise ValueError(f"{name}: {value!r} is not allowed; allowed: {allowed}")
+    return float(value)
+
+
+def real_array(name: str, values: object, *, finite: bool = True) -> np.ndarray:
+    """A float array of real numbers: booleans, complex numbers, strings, None and other
+    objects are refused (numpy would convert "1.5" and True silently); with ``finite``,
+    NaN and infinities too (without it they pass on to a check that names them better,
+    e.g. the engine's bounds, which name the parameter)."""
+    try:
+        # Lists are read element by element: np.asarray would turn [1.0, True] into floats.
+        raw = values if isinstance(values, np.ndarray) else np.asarray(values, dtype=object)
+        if raw.dtype.kind == "O" and raw.size and all(_is_real(v) for v in raw.flat):
+            raw = np.asarray(values)
+    except (TypeError, ValueError) as exc:  # ragged nesting
+        raise ValueError(f"{name}: expected an array of numbers: {exc}") from None
+    if raw.dtype.kind == "O":
+        bad = next((v for v in raw.flat if not _is_real(v)), None)
+        if bad is not None:
+            raise ValueError(f"{name}: {bad!r} is not a real number")
+    elif raw.dtype.kind not in "iuf":
+        what = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "bytes"}
+        raise ValueError(
+            f"{name}: expected real numbers, got {what.get(raw.dtype.kind, raw.dtype.name)}"
+        )
+    arr = raw.astype(float)
+    bad_mask = ~np.isfinite(arr)
+    if finite and np.any(bad_mask):
+        where = tuple(int(i) for i in np.argwhere(bad_mask)[0])
+        raise ValueError(
+            f"{name}: entry {where if len(where) > 1 else where[0]} is {arr[where]!r}; "
+            "allowed: finite numbers"
+        )
+    return arr
+
 
 @dataclass(frozen=True)
 class ParamSpec:
@@ -170,10 +221,12 @@ def gains_vector(controller: ControllerLike, gains: GainsLike) -> np.ndarray:
         values = [gains[n] for n in spec.names]
     else:
         values = gains
-    try:
-        arr = np.asarray(values, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"gains: expected numbers, got {values!r}") from exc
+    if not isinstance(values, np.ndarray) and isinstance(values, Sequence):
+        if len(values) == len(spec):  # name the parameter whose value is not a number
+            for n, v in zip(spec.names, values):
+                if not _is_real(v):
+                    raise ValueError(f"gains: {n} = {v!r} is not allowed; allowed: real numbers")
+    arr = real_array("gains", values, finite=False)  # NaN and inf: the bounds name them
     if arr.ndim != 1 or arr.size != len(spec):
         raise ValueError(
             f"gains: {label} takes {len(spec)} parameters ({spec.description}), "
@@ -182,8 +235,21 @@ def gains_vector(controller: ControllerLike, gains: GainsLike) -> np.ndarray:
     return arr
 
 
-def _optional(value: float | None) -> float | None:
-    return None if value is None else float(value)
+def _optional(name: str, value: float | None) -> float | None:
+    """An optional positive limit: None (none), a number > 0, or inf (also none)."""
+    if value is None:
+        return None
+    v = real_number(name, value, "a number > 0, or None for none", finite=False)
+    if v <= 0:
+        raise ValueError(f"{name}: {value!r} is not allowed; allowed: a number > 0, or None")
+    return v
+
+
+def _run_length(duration: object, dt: object) -> tuple[float, float]:
+    return (
+        real_number("duration", duration, "0 < duration <= 3600 s"),
+        real_number("dt", dt, "0 < dt <= 0.01 s"),
+    )
 
 
 def simulate(
@@ -196,6 +262,7 @@ def simulate(
     itse_threshold: float | None = None,
     *,
     max_rotor_speed: float | None = None,
+    max_recording_bytes: int = MAX_RECORDING_BYTES,
 ) -> SimResult:
     """One closed-loop run on the spiral of Eq. 67, recorded at every control step.
 
@@ -206,21 +273,19 @@ def simulate(
     ("abandoned", with the partial ITSE). ``max_rotor_speed`` (rad/s) optionally
     limits the rotors to [0, limit] (torque before thrust) and applies the U they
     produce - an actuator limit the paper does not have; any finite limit also forbids
-    negative rotor thrust.
+    negative rotor thrust. A run whose recording would take more than
+    ``max_recording_bytes`` (2 GB by default) is refused before it starts; ``evaluate``
+    keeps only summaries and has no such limit.
     """
     ctrl = engine_controller(controller)
     _check_name("scenario", scenario, SCENARIOS)
     g = gains_vector(controller, gains)
-    d = _core.simulate(
-        ctrl,
-        g,
-        scenario,
-        float(duration),
-        float(dt),
-        _seed(seed),
-        _optional(itse_threshold),
-        _optional(max_rotor_speed),
-    )
+    duration, dt = _run_length(duration, dt)
+    seed = _seed(seed)
+    threshold = _optional("itse_threshold", itse_threshold)
+    limit = _optional("max_rotor_speed", max_rotor_speed)
+    _check_recording(duration, dt, max_recording_bytes)
+    d = _core.simulate(ctrl, g, scenario, duration, dt, seed, threshold, limit)
     return SimResult(
         controller=controller_label(controller),
         scenario=scenario,
@@ -241,9 +306,27 @@ def simulate(
 
 
 def _seed(seed: int) -> int:
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-        raise ValueError(f"seed: {seed!r} is not allowed; allowed: an integer >= 0")
+    if (
+        isinstance(seed, (bool, np.bool_))
+        or not isinstance(seed, (int, np.integer))
+        or not 0 <= int(seed) <= SEED_MAX
+    ):
+        raise ValueError(f"seed: {seed!r} is not allowed; allowed: an integer >= 0, < 2**64")
     return int(seed)
+
+
+def _check_recording(duration: float, dt: float, limit: object) -> None:
+    if isinstance(limit, bool) or not isinstance(limit, (int, np.integer)) or limit <= 0:
+        raise ValueError(f"max_recording_bytes: {limit!r} is not allowed; allowed: bytes > 0")
+    if not (dt > 0 and duration > 0):
+        return  # the engine names the bad value
+    need = (duration / dt + 1) * RECORDING_BYTES_PER_STEP
+    if need > limit:
+        raise ValueError(
+            f"duration: a recording of {duration:g} s at dt = {dt:g} s needs about "
+            f"{need / 1e9:.1f} GB, over the limit of {int(limit) / 1e9:.1f} GB; shorten the "
+            "run, raise max_recording_bytes, or use evaluate(), which records nothing"
+        )
 
 
 def evaluate(
@@ -265,28 +348,13 @@ def evaluate(
     """
     ctrl = engine_controller(controller)
     _check_name("scenario", scenario, SCENARIOS)
-    try:
-        batch = np.asarray(gains_batch, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"gains_batch: expected a (k x p) array of numbers: {exc}") from exc
+    batch = real_array("gains", gains_batch, finite=False)
     if batch.ndim == 1 and batch.size == 0:
         batch = batch.reshape(0, len(param_spec(controller)))
-    th = None
-    if thresholds is not None:
-        try:
-            th = np.asarray(thresholds, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"thresholds: expected numbers: {exc}") from exc
-    d = _core.evaluate(
-        ctrl,
-        batch,
-        scenario,
-        float(duration),
-        float(dt),
-        _seed(seed),
-        th,
-        _optional(max_rotor_speed),
-    )
+    th = None if thresholds is None else real_array("thresholds", thresholds, finite=False)
+    duration, dt = _run_length(duration, dt)
+    limit = _optional("max_rotor_speed", max_rotor_speed)
+    d = _core.evaluate(ctrl, batch, scenario, duration, dt, _seed(seed), th, limit)
     return EvalResult(
         itse=d["itse"],
         cost=d["cost"],
@@ -308,17 +376,17 @@ def integrate_plant(
     Wr comes from the inputs' rotor mixing; ``disturbance`` (n x 3, m/s^2) is added to
     the translational accelerations. For checking the engine against independent solvers.
     """
-    try:
-        s0 = np.asarray(state0, dtype=float)
-        u = np.asarray(inputs, dtype=float)
-        dist = None if disturbance is None else np.asarray(disturbance, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"integrate_plant: expected numeric arrays: {exc}") from exc
-    return _core.integrate_plant(s0, u, float(dt), float(mass), dist)
+    s0 = real_array("state0", state0)
+    u = real_array("inputs", inputs)
+    dist = None if disturbance is None else real_array("disturbance", disturbance)
+    dt = real_number("dt", dt, "a finite number > 0 s")
+    mass = real_number("mass", mass, "a finite mass > 0 kg")
+    return _core.integrate_plant(s0, u, dt, mass, dist)
 
 
 def stable_itse_bound(duration: float = 20.0) -> float:
     """Upper bound on the ITSE of any run that does not diverge (see docs/model.md)."""
-    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
+    d = real_number("duration", duration, "a number > 0")
+    if d <= 0:
         raise ValueError(f"duration: {duration!r} is not allowed; allowed: a number > 0")
-    return float(_core.stable_itse_bound(float(duration)))
+    return float(_core.stable_itse_bound(d))

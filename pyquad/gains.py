@@ -72,26 +72,47 @@ def load_gains(path: PathLike, controller: ControllerLike | None = None) -> tupl
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ValueError(f"{p}: not valid JSON ({exc.msg} at line {exc.lineno})") from exc
+    except RecursionError:
+        raise ValueError(f"{p}: not a gains file (JSON nested too deeply)") from None
     return parse_gains(data, str(p), controller)
+
+
+def checked_gains(controller: ControllerLike, gains: GainsLike) -> np.ndarray:
+    """The gains vector, each value finite and within its bounds (the engine's own rule),
+    or a ValueError naming the first parameter that is not."""
+    g = gains_vector(controller, gains)
+    spec = param_spec(controller)
+    for name, v, lo, hi in zip(spec.names, g, spec.lower, spec.upper):
+        if not lo <= v <= hi:  # NaN fails too
+            raise ValueError(f"gains: {name} = {v!r} is outside its range [{lo:g}, {hi:g}]")
+    return g
 
 
 def gains_document(controller: ControllerLike, gains: GainsLike, **extra: Any) -> dict[str, Any]:
     """The JSON document for a gains file; ``extra`` keys (e.g. provenance) are kept."""
     doc: dict[str, Any] = {
         "controller": controller_label(controller),
-        "gains": gains_dict(controller, gains),
+        "gains": gains_dict(controller, checked_gains(controller, gains)),
     }
     doc.update(extra)
     return doc
 
 
 def save_gains(path: PathLike, controller: ControllerLike, gains: GainsLike, **extra: Any) -> Path:
-    """Write a gains file atomically (temp file, then rename)."""
+    """Write a gains file atomically (temp file, then rename); only valid gains (finite,
+    within bounds) and strict JSON are written, and nothing is left behind on failure."""
     p = Path(path)
+    try:
+        text = json.dumps(gains_document(controller, gains, **extra), indent=2, allow_nan=False)
+    except ValueError as exc:
+        raise ValueError(f"{p}: {exc}") from None
     p.parent.mkdir(parents=True, exist_ok=True)
     tmp = p.with_name(p.name + ".tmp")
-    tmp.write_text(json.dumps(gains_document(controller, gains, **extra), indent=2) + "\n")
-    tmp.replace(p)
+    try:
+        tmp.write_text(text + "\n")
+        tmp.replace(p)
+    finally:
+        tmp.unlink(missing_ok=True)
     return p
 
 

@@ -11,7 +11,7 @@ cmake -S . -B build/tests -DQUADBENCH_BUILD_TESTS=ON -DQUADBENCH_BUILD_PYTHON=OF
 cmake --build build/tests -j 2
 ctest --test-dir build/tests --output-on-failure
 
-"$venv/bin/ruff" check pyquad cli tests benchmarks
-"$venv/bin/ruff" format --check pyquad cli tests benchmarks
+"$venv/bin/ruff" check pyquad cli tests benchmarks examples
+"$venv/bin/ruff" format --check pyquad cli tests benchmarks examples
 
 MPLBACKEND=Agg "$venv/bin/pytest" "$@"
