@@ -17,10 +17,10 @@ namespace quadbench {
 class AxisLoop final : public ControlRun {
  public:
   AxisLoop(const AxisController& ctrl, const ControlContext& ctx) : ctrl_(ctrl), ctx_(ctx) {
-    const double dt = ctx.dt;
-    for (int a = 0; a < kAxes; ++a) d_err_[a] = FilteredDerivative(ctrl.corner(a), dt);
-    d_phi_ = dd_phi_ = FilteredDerivative(ctrl.corner(kPhi), dt);
-    d_theta_ = dd_theta_ = FilteredDerivative(ctrl.corner(kTheta), dt);
+    const double dt = ctx.dt, k = ctx.corner_scale;
+    for (int a = 0; a < kAxes; ++a) d_err_[a] = FilteredDerivative(k * ctrl.corner(a), dt);
+    d_phi_ = dd_phi_ = FilteredDerivative(k * ctrl.corner(kPhi), dt);
+    d_theta_ = dd_theta_ = FilteredDerivative(k * ctrl.corner(kTheta), dt);
   }
 
   ControlOutput step(const ControlInput& in) override { return advance(in); }
@@ -42,7 +42,10 @@ class AxisLoop final : public ControlRun {
       // Trapezoidal integral of e, zero at t = 0.
       if (started_) xi_[a] += 0.5 * dt * (e[a] + e_prev_[a]);
       e_prev_[a] = e[a];
-      return AxisSignals{e[a], d_err_[a].update(e[a]), xi_[a], dd_ref};
+      // The position axes' de exactly from the measured velocity, if the reading says so.
+      const double de = (a < kPhi && ctx_.exact_position_rates) ? r.vel[a] - s[6 + a]
+                                                                : d_err_[a].update(e[a]);
+      return AxisSignals{e[a], de, xi_[a], dd_ref};
     };
 
     // Outer loop: position laws give the virtual accelerations (Eq. 2).

@@ -27,6 +27,9 @@ struct ControlContext {
   QuadParams params;      // the model the law assumes (nominal mass 5.2 kg)
   OuterLoopConfig outer;  // tilt limit and thrust floor
   double dt = 0.001;      // s, the control step
+  // Readings of what the paper leaves open (docs/scenarios.md, [readings]):
+  double corner_scale = 1.0;          // a gain N means N * corner_scale rad/s (2 pi: Hz)
+  bool exact_position_rates = false;  // position-axis de from measured velocity, not filtered
 };
 
 // What a law sees at one control step t_k.

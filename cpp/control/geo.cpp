@@ -31,7 +31,8 @@ Matrix3d rotation(const AngleTrig& t) {
 class GeoRun final : public ControlRun {
  public:
   GeoRun(const GeoController& c, const ControlContext& ctx) : c_(c), ctx_(ctx) {
-    for (int i = 0; i < 2; ++i) d_[i] = dd_[i] = FilteredDerivative(c.N[i], ctx.dt);
+    for (int i = 0; i < 2; ++i)
+      d_[i] = dd_[i] = FilteredDerivative(ctx.corner_scale * c.N[i], ctx.dt);
   }
 
   ControlOutput step(const ControlInput& in) override {

@@ -21,24 +21,34 @@ struct PlantExtras {
   Eigen::Vector3d drag = Eigen::Vector3d::Zero();  // N per m/s of air-relative speed, per axis
 };
 
-// What one step holds fixed: the rotor speed commands, the air's velocity (mean
-// wind plus gust, m/s) and the other disturbance (m/s^2, added to ddx, ddy, ddz).
+// What one step holds fixed: the rotor speed commands (with rotor lag) or the inputs
+// U and Wr themselves (without: as the paper's plant applies them, negative rotor
+// thrust included), the air's velocity (mean wind plus gust, m/s) and the other
+// disturbance (m/s^2, added to ddx, ddy, ddz).
 struct ExtInput {
   Eigen::Vector4d w_cmd = Eigen::Vector4d::Zero();
+  Inputs U = Inputs::Zero();
+  double wr = 0.0;
   Eigen::Vector3d wind = Eigen::Vector3d::Zero();
   Eigen::Vector3d dist = Eigen::Vector3d::Zero();
 };
 
-// d/dt of the extended state: the thrust and torques and Wr come from the rotors'
-// actual speeds; each speed relaxes to its command with time constant motor_tau
-// (motor_tau = 0: the speeds are not states and follow w_cmd, derivative 0).
+// d/dt of the extended state. With rotor lag the thrust, torques and Wr come from
+// the rotors' actual speeds, each relaxing to its command with time constant
+// motor_tau; without (motor_tau = 0) the speeds are not states (derivative 0) and the
+// step's U and Wr act as given.
 inline ExtState ext_derivative(const QuadParams& p, double mass, const PlantExtras& x,
                                const ExtState& s, const ExtInput& in) {
   const State s12 = s.head<12>();
-  const Eigen::Vector4d w = x.motor_tau > 0.0 ? Eigen::Vector4d(s.tail<4>()) : in.w_cmd;
   PlantInput pin;
-  pin.U = inputs_from_speeds_squared(p, w.cwiseAbs2());
-  pin.wr = -w[0] + w[1] - w[2] + w[3];
+  if (x.motor_tau > 0.0) {
+    const Eigen::Vector4d w = s.tail<4>();
+    pin.U = inputs_from_speeds_squared(p, w.cwiseAbs2());
+    pin.wr = -w[0] + w[1] - w[2] + w[3];
+  } else {
+    pin.U = in.U;
+    pin.wr = in.wr;
+  }
   pin.dist = in.dist;
   ExtState ds;
   ds.head<12>() = plant_derivative(p, mass, s12, pin);

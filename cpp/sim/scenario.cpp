@@ -4,6 +4,16 @@
 
 namespace quadbench {
 
+bool Scenario::featured() const {
+  const QuadParams table1;
+  const bool same_plant = plant.g == table1.g && plant.Jxx == table1.Jxx &&
+                          plant.Jyy == table1.Jyy && plant.Jzz == table1.Jzz &&
+                          plant.l == table1.l && plant.Jr == table1.Jr && plant.kt == table1.kt &&
+                          plant.km == table1.km;
+  return !same_plant || extras.motor_tau > 0.0 || !extras.drag.isZero(0.0) ||
+         !disturbances.empty() || !sensors.ideal();
+}
+
 const std::vector<std::string>& scenario_names() {
   static const std::vector<std::string> names = {"nominal", "robust"};
   return names;

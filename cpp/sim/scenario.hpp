@@ -9,6 +9,11 @@
 #include <string_view>
 #include <vector>
 
+#include "model/params.hpp"
+#include "model/plant_ext.hpp"
+#include "sim/disturbances.hpp"
+#include "sim/sensors.hpp"
+
 namespace quadbench {
 
 struct Scenario {
@@ -19,6 +24,15 @@ struct Scenario {
   std::uint64_t seed = 0;       // seeds the disturbance's r stream
   // Optional actuator limit (not in the paper): rotor speeds clipped to this, rad/s.
   double max_rotor_speed = std::numeric_limits<double>::infinity();
+
+  // What a scenario file adds (docs/scenarios.md); the defaults are the paper's plant.
+  QuadParams plant;                            // the plant's Table 1 values (plant.m unused)
+  PlantExtras extras;                          // rotor lag, linear drag
+  std::vector<DisturbanceSpec> disturbances;   // if any, used instead of dist_amplitude
+  SensorConfig sensors;                        // noise, bias, delay, sample-and-hold
+
+  // Anything beyond the paper's ideal plant, which the simulator's plain loop flies.
+  bool featured() const;
 };
 
 // "nominal": no disturbance, 5.2 kg. "robust": 6.24 kg (+20 %) and

@@ -8,7 +8,9 @@
 #include "control/axis_loop.hpp"
 #include "sim/cost.hpp"
 #include "model/mixing.hpp"
+#include "model/plant_ext.hpp"
 #include "model/rk4.hpp"
+#include "sim/random.hpp"
 
 namespace quadbench {
 
@@ -106,18 +108,39 @@ inline ControlOutput advance(std::unique_ptr<ControlRun>& law, const ControlInpu
 // that the paper's five laws run as the concrete AxisLoop with its step inlined
 // (their output then never goes through memory: 4 % faster than the virtual call,
 // measured); every other law is stepped through ControlRun's virtual step(). Each
-// instantiation is optimised on its own.
-template <class Start>
+// instantiation is optimised on its own. Featured = false is the paper's ideal plant,
+// exactly as it always ran; Featured = true adds what a scenario file can ask for
+// (sensors between plant and law, the disturbance set, rotor lag and drag integrated
+// as the extended plant), compiled away from the plain loop.
+template <bool Featured, class Start>
 [[gnu::noinline]] SimSummary run_loop(Start&& start, const Scenario& sc, const SimConfig& cfg,
                                       const Reference& ref, Recording* rec) {
   auto law = start();
-  const QuadParams& p = cfg.params;
+  const QuadParams& p = Featured ? sc.plant : cfg.params;  // the plant and its rotors
   const double dt = cfg.dt;
   const long n = step_count(cfg);
   const bool limited = std::isfinite(sc.max_rotor_speed);
   if (rec) rec->reserve(n);
 
   Disturbance disturbance(sc);
+  [[maybe_unused]] std::vector<DisturbanceSpec> specs = sc.disturbances;
+  if (Featured && specs.empty() && sc.dist_amplitude != 0.0) {
+    DisturbanceSpec paper;  // the legacy fields, as the one paper disturbance
+    paper.amplitude = sc.dist_amplitude;
+    paper.frequency = sc.dist_frequency;
+    specs.push_back(paper);
+  }
+  [[maybe_unused]] DisturbanceSet dset(Featured ? specs : std::vector<DisturbanceSpec>{},
+                                       sc.plant_mass, dt, sc.seed);
+  [[maybe_unused]] SensorModel sensors(sc.sensors, stream_seed(sc.seed, 1));
+  [[maybe_unused]] const bool lag = sc.extras.motor_tau > 0.0;
+  [[maybe_unused]] const bool extended = lag || !sc.extras.drag.isZero(0.0);
+  [[maybe_unused]] ExtState xs = ExtState::Zero();
+  if (Featured) {
+    xs.head<12>() = cfg.initial_state;
+    // Rotors start at the plant's hover speed: the vehicle is flying when the run starts.
+    xs.tail<4>().setConstant(std::sqrt(sc.plant_mass * p.g / (4.0 * p.kt)));
+  }
 
   State s = cfg.initial_state;
   double wr_prev = 0.0;  // the previous step's Wr: this step's depends on the U being computed
@@ -146,7 +169,18 @@ template <class Start>
     }
 
     const AngleTrig trig = AngleTrig::of(s);
-    const ControlOutput u = advance(law, ControlInput{t, s, trig, r, wr_prev});
+    ControlOutput u;
+    if constexpr (Featured) {
+      // The law sees the sensors' view; the cost, the true state.
+      const State& seen = sensors.measure(k, s);
+      if (lag) {  // the gyroscopic term's Wr from the rotors' actual speeds
+        const auto w = xs.tail<4>();
+        wr_prev = -w[0] + w[1] - w[2] + w[3];
+      }
+      u = advance(law, ControlInput{t, seen, AngleTrig::of(seen), r, wr_prev});
+    } else {
+      u = advance(law, ControlInput{t, s, trig, r, wr_prev});
+    }
     // Attitude errors against the commanded (saturated) attitude (Eq. 68).
     e[kPhi] = u.phi_d - s[3];
     e[kTheta] = u.theta_d - s[4];
@@ -158,7 +192,18 @@ template <class Start>
     if (limited) in.U = inputs_from_speeds_squared(p, rot.w.cwiseAbs2());
     in.wr = rot.wr;
     wr_prev = rot.wr;
-    in.dist = disturbance.sample(t);
+    [[maybe_unused]] DisturbanceSample ds;
+    [[maybe_unused]] const Eigen::Vector4d w_cmd = rot.w;
+    if constexpr (Featured) {
+      ds = dset.sample(t);
+      in.dist = ds.accel;
+      if (lag) {  // what acts at this step's start: the rotors' actual speeds
+        rot.w = xs.tail<4>();
+        in.U = inputs_from_speeds_squared(p, rot.w.cwiseAbs2());
+      }
+    } else {
+      in.dist = disturbance.sample(t);
+    }
 
     out.itse += itse_term(t, e, dt);
     out.steps = k + 1;
@@ -176,6 +221,21 @@ template <class Start>
       break;
     }
 
+    if constexpr (Featured) {
+      if (extended) {
+        ExtInput xin;
+        xin.w_cmd = w_cmd;
+        xin.U = in.U;
+        xin.wr = in.wr;
+        xin.wind = ds.wind;
+        xin.dist = ds.accel;
+        xs.head<12>() = s;
+        if (!lag) xs.tail<4>() = w_cmd;
+        xs = rk4_ext_step(p, sc.plant_mass, sc.extras, xs, xin, dt);
+        s = xs.head<12>();
+        continue;
+      }
+    }
     s = rk4_plant_step(p, sc.plant_mass, s, trig, in, dt);
   }
 
@@ -200,14 +260,22 @@ template <class Start>
   return out;
 }
 
+template <class Start>
+SimSummary dispatch(Start&& start, const Scenario& sc, const SimConfig& cfg, const Reference& ref,
+                    Recording* rec) {
+  if (sc.featured()) return run_loop<true>(start, sc, cfg, ref, rec);
+  return run_loop<false>(start, sc, cfg, ref, rec);
+}
+
 }  // namespace
 
 SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig& cfg,
                     const Reference& ref, Recording* rec) {
-  const ControlContext ctx{cfg.params, cfg.outer, cfg.dt};
+  const ControlContext ctx{cfg.params, cfg.outer, cfg.dt, cfg.corner_scale,
+                           cfg.exact_position_rates};
   if (const auto* axis = dynamic_cast<const AxisController*>(&ctrl))
-    return run_loop([&] { return AxisLoop(*axis, ctx); }, sc, cfg, ref, rec);
-  return run_loop([&] { return ctrl.start(ctx); }, sc, cfg, ref, rec);
+    return dispatch([&] { return AxisLoop(*axis, ctx); }, sc, cfg, ref, rec);
+  return dispatch([&] { return ctrl.start(ctx); }, sc, cfg, ref, rec);
 }
 
 std::vector<double> integrate_plant(const State& s0, const std::vector<double>& inputs, double dt,

@@ -23,7 +23,9 @@ struct SimConfig {
   double position_error_bound = 100.0;         // m, Euclidean
   double yaw_error_bound = 3.141592653589793;  // rad
   OuterLoopConfig outer;
-  QuadParams params;
+  QuadParams params;  // the model the controllers assume (params.m: the nominal mass)
+  double corner_scale = 1.0;          // readings: N in rad/s (1) or Hz (2 pi)
+  bool exact_position_rates = false;  // readings: position de exact instead of filtered
   State initial_state = (State() << 5.0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0).finished();
 };
 

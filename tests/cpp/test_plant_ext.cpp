@@ -37,6 +37,8 @@ TEST(PlantExt, InstantRotorsReproduceThePapersPlant) {
   pin.U = inputs_from_speeds_squared(p, in.w_cmd.cwiseAbs2());
   pin.wr = -in.w_cmd[0] + in.w_cmd[1] - in.w_cmd[2] + in.w_cmd[3];
   pin.dist = in.dist;
+  in.U = pin.U;
+  in.wr = pin.wr;
   const State s12 = s.head<12>();
   const State want = rk4_step([&](const State& v) { return plant_derivative(p, 6.0, v, pin); },
                               s12, 0.001);
@@ -45,14 +47,14 @@ TEST(PlantExt, InstantRotorsReproduceThePapersPlant) {
 }
 
 TEST(PlantExt, DragGivesTheTerminalVelocityOfAConstantForce) {
-  // Level hover thrust (U1 = m g from equal rotors) and a constant 3 N push along x
+  // Level hover thrust (U1 = m g) and a constant 3 N push along x
   // against 1.5 N/(m/s) of drag: v(t) = (F/c)(1 - exp(-c t / m)), terminal 2 m/s.
   const QuadParams p;
   const double mass = 5.2, F = 3.0, c = 1.5;
   PlantExtras x;
   x.drag.setConstant(c);
   ExtInput in;
-  in.w_cmd.setConstant(std::sqrt(mass * p.g / (4.0 * p.kt)));
+  in.U << mass * p.g, 0.0, 0.0, 0.0;  // level hover thrust
   in.dist << F / mass, 0.0, 0.0;
   ExtState s = ExtState::Zero();
   const double dt = 0.001;
@@ -73,7 +75,7 @@ TEST(PlantExt, WindMovesTheVehicleWithTheAir) {
   PlantExtras x;
   x.drag.setConstant(2.0);
   ExtInput in;
-  in.w_cmd.setConstant(std::sqrt(5.2 * p.g / (4.0 * p.kt)));
+  in.U << 5.2 * p.g, 0.0, 0.0, 0.0;
   in.wind << 0.0, 4.0, 0.0;
   ExtState s = ExtState::Zero();
   for (int k = 0; k < 60000; ++k) s = rk4_ext_step(p, 5.2, x, s, in, 0.001);
