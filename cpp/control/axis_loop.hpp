@@ -14,9 +14,13 @@ namespace quadbench {
 // order within a step is the one docs/model.md states (position errors, their
 // derivatives and integrals; ux, uy, uz; commanded attitude and its filtered
 // derivatives; attitude errors and laws; U1 of Eq. 12; torques).
-class AxisLoop final : public ControlRun {
+// ExactRates: the position axes' de from the measured velocity (a reading of the
+// paper, docs/scenarios.md) - a template argument, so that the usual filtered loop
+// carries no test for it.
+template <bool ExactRates>
+class BasicAxisLoop final : public ControlRun {
  public:
-  AxisLoop(const AxisController& ctrl, const ControlContext& ctx) : ctrl_(ctrl), ctx_(ctx) {
+  BasicAxisLoop(const AxisController& ctrl, const ControlContext& ctx) : ctrl_(ctrl), ctx_(ctx) {
     const double dt = ctx.dt, k = ctx.corner_scale;
     for (int a = 0; a < kAxes; ++a) d_err_[a] = FilteredDerivative(k * ctrl.corner(a), dt);
     d_phi_ = dd_phi_ = FilteredDerivative(k * ctrl.corner(kPhi), dt);
@@ -43,8 +47,8 @@ class AxisLoop final : public ControlRun {
       if (started_) xi_[a] += 0.5 * dt * (e[a] + e_prev_[a]);
       e_prev_[a] = e[a];
       // The position axes' de exactly from the measured velocity, if the reading says so.
-      const double de = (a < kPhi && ctx_.exact_position_rates) ? r.vel[a] - s[6 + a]
-                                                                : d_err_[a].update(e[a]);
+      const double de =
+          (ExactRates && a < kPhi) ? r.vel[a] - s[6 + a] : d_err_[a].update(e[a]);
       return AxisSignals{e[a], de, xi_[a], dd_ref};
     };
 
@@ -92,5 +96,8 @@ class AxisLoop final : public ControlRun {
   std::array<double, kAxes> xi_{}, e_prev_{};
   bool started_ = false;
 };
+
+using AxisLoop = BasicAxisLoop<false>;
+using ExactRatesAxisLoop = BasicAxisLoop<true>;
 
 }  // namespace quadbench

@@ -99,7 +99,10 @@ void validate(const Scenario& sc) {
 
 namespace {
 
-inline ControlOutput advance(AxisLoop& law, const ControlInput& in) { return law.advance(in); }
+template <bool ExactRates>
+inline ControlOutput advance(BasicAxisLoop<ExactRates>& law, const ControlInput& in) {
+  return law.advance(in);
+}
 inline ControlOutput advance(std::unique_ptr<ControlRun>& law, const ControlInput& in) {
   return law->step(in);
 }
@@ -273,8 +276,11 @@ SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig&
                     const Reference& ref, Recording* rec) {
   const ControlContext ctx{cfg.params, cfg.outer, cfg.dt, cfg.corner_scale,
                            cfg.exact_position_rates};
-  if (const auto* axis = dynamic_cast<const AxisController*>(&ctrl))
+  if (const auto* axis = dynamic_cast<const AxisController*>(&ctrl)) {
+    if (cfg.exact_position_rates)
+      return dispatch([&] { return ExactRatesAxisLoop(*axis, ctx); }, sc, cfg, ref, rec);
     return dispatch([&] { return AxisLoop(*axis, ctx); }, sc, cfg, ref, rec);
+  }
   return dispatch([&] { return ctrl.start(ctx); }, sc, cfg, ref, rec);
 }
 
