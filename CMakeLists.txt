@@ -74,7 +74,8 @@ if(QUADBENCH_BUILD_PYTHON)
     bindings/module.cpp
     bindings/bind_controllers.cpp
     bindings/bind_simulation.cpp
-    bindings/python_law.cpp)
+    bindings/python_law.cpp
+    bindings/scenario_setup.cpp)
   target_link_libraries(_core PRIVATE quadbench::quadbench)
   target_compile_definitions(_core PRIVATE QUADBENCH_VERSION="${PROJECT_VERSION}")
   install(TARGETS _core LIBRARY DESTINATION pyquad)

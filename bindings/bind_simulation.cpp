@@ -14,6 +14,7 @@
 #include "model/mixing.hpp"
 #include "sim/simulator.hpp"
 #include "python_law.hpp"
+#include "scenario_setup.hpp"
 
 namespace py = pybind11;
 using namespace quadbench;
@@ -35,25 +36,6 @@ py::array_t<double> to_array(const std::vector<double>& v, py::ssize_t cols) {
   const py::ssize_t rows = cols ? static_cast<py::ssize_t>(v.size()) / cols : 0;
   if (cols == 1) return py::array_t<double>(rows, v.data());
   return py::array_t<double>({rows, cols}, v.data());
-}
-
-Scenario scenario_from(const std::string& name, std::uint64_t seed, double max_rotor_speed) {
-  Scenario sc = make_scenario(name, seed);
-  if (std::isnan(max_rotor_speed) || max_rotor_speed <= 0.0)
-    bad("max_rotor_speed: " + str(max_rotor_speed) +
-        " is not allowed; allowed: a speed > 0 rad/s, or None for no limit");
-  sc.max_rotor_speed = max_rotor_speed;
-  validate(sc);
-  return sc;
-}
-
-SimConfig config_from(double duration, double dt, double threshold) {
-  SimConfig cfg;
-  cfg.duration = duration;
-  cfg.dt = dt;
-  cfg.itse_threshold = threshold;
-  validate(cfg);
-  return cfg;
 }
 
 double threshold_from(const py::object& t, const char* name) {
@@ -117,19 +99,19 @@ struct ControllerArg {
 void bind_simulation(py::module_& m) {
   m.def(
       "simulate",
-      [](const py::object& controller, const Array& gains, const std::string& scenario,
+      [](const py::object& controller, const Array& gains, const py::object& scenario,
          double duration, double dt, std::uint64_t seed, const py::object& itse_threshold,
          const py::object& max_rotor_speed) {
         const ControllerArg c(controller);
-        const Scenario sc = scenario_from(scenario, seed, inf_if_none(max_rotor_speed));
+        const ScenarioSetup setup =
+            scenario_setup(scenario, duration, dt, seed, inf_if_none(max_rotor_speed),
+                           threshold_from(itse_threshold, "itse_threshold"));
         auto ctrl = c.make(gains_vector(gains, "gains"));
-        const SimConfig cfg =
-            config_from(duration, dt, threshold_from(itse_threshold, "itse_threshold"));
         Recording rec;
         SimSummary sum;
         {
           py::gil_scoped_release release;
-          sum = simulate(*ctrl, sc, cfg, SpiralReference(), &rec);
+          sum = simulate(*ctrl, setup.scenario, setup.config, *setup.reference, &rec);
         }
         py::dict d = summary_dict(sum);
         d["t"] = to_array(rec.t, 1);
@@ -153,12 +135,15 @@ void bind_simulation(py::module_& m) {
 
   m.def(
       "evaluate",
-      [](const py::object& controller, const Array& batch, const std::string& scenario,
+      [](const py::object& controller, const Array& batch, const py::object& scenario,
          double duration, double dt, std::uint64_t seed, const py::object& thresholds,
          const py::object& max_rotor_speed) {
         const ControllerArg c(controller);
         const ParamSpec& spec = *c.spec;
-        const Scenario sc = scenario_from(scenario, seed, inf_if_none(max_rotor_speed));
+        const ScenarioSetup setup =
+            scenario_setup(scenario, duration, dt, seed, inf_if_none(max_rotor_speed),
+                           std::numeric_limits<double>::infinity());
+        const Scenario& sc = setup.scenario;
         if (batch.ndim() != 2 || static_cast<std::size_t>(batch.shape(1)) != spec.size())
           bad("gains_batch: expected a (k x " + std::to_string(spec.size()) + ") array for " +
               c.name + ", got shape " +
@@ -190,7 +175,7 @@ void bind_simulation(py::module_& m) {
             bad("gains_batch[" + std::to_string(i) + "]: " + e.what());
           }
         }
-        const SimConfig base = config_from(duration, dt, std::numeric_limits<double>::infinity());
+        const SimConfig& base = setup.config;
 
         py::array_t<double> itse(k), cost(k), t_end(k);
         py::array_t<std::int8_t> status(k);
@@ -201,7 +186,7 @@ void bind_simulation(py::module_& m) {
           std::int8_t* ps = status.mutable_data();
           long* pn = steps.mutable_data();
           py::gil_scoped_release release;
-          const SpiralReference ref;
+          const Reference& ref = *setup.reference;
           for (py::ssize_t i = 0; i < k; ++i) {
             SimConfig cfg = base;
             cfg.itse_threshold = limit[i];

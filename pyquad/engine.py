@@ -12,12 +12,14 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Union
 
 import numpy as np
 
 from . import _core
 from .controllers import ControllerLike, controller_label, engine_controller
+from .scenarios import Scenario, ScenarioError, builtin_scenarios, load_scenario
 
 GainsLike = Union[Sequence[float], np.ndarray, Mapping[str, float]]
 
@@ -27,7 +29,11 @@ CONTROLLERS: tuple[str, ...] = tuple(_core.controller_names())
 PAPER_CONTROLLERS: tuple[str, ...] = tuple(
     c["name"] for c in _core.controller_info() if not c["beyond_paper"]
 )
-SCENARIOS: tuple[str, ...] = tuple(_core.SCENARIOS)
+#: The built-in scenarios: the files shipped in pyquad/data/scenarios (the paper's
+#: nominal and robust first). Any scenario file's path is accepted too.
+SCENARIOS: tuple[str, ...] = tuple(
+    sorted(builtin_scenarios(), key=lambda n: (n not in ("nominal", "robust"), n != "nominal", n))
+)
 STATUS_NAMES: tuple[str, ...] = ("ok", "diverged", "abandoned")
 STATE_NAMES: tuple[str, ...] = (
     "x",
@@ -252,19 +258,57 @@ def _run_length(duration: object, dt: object) -> tuple[float, float]:
     )
 
 
+ScenarioLike = Union[str, Path, Scenario]
+
+
+def resolve_scenario(scenario: ScenarioLike) -> Scenario:
+    """A built-in name, a scenario file's path or a loaded Scenario, validated."""
+    if isinstance(scenario, Scenario):
+        return scenario
+    if not isinstance(scenario, (str, Path)):
+        raise ValueError(
+            f"scenario: {scenario!r} is not allowed; allowed: {', '.join(SCENARIOS)} or a path"
+        )
+    try:
+        return load_scenario(scenario)
+    except ScenarioError as exc:
+        raise ValueError(str(exc)) from None
+
+
+def _run_settings(sc: Scenario, duration, dt, seed, max_rotor_speed):
+    """The run's settings: explicit arguments, else the scenario file's."""
+    run, plant = sc.data["run"], sc.data["plant"]
+    duration, dt = _run_length(
+        run["duration"] if duration is None else duration, run["dt"] if dt is None else dt
+    )
+    seed = _seed(run["seed"] if seed is None else seed)
+    limit = plant["max_rotor_speed"] if max_rotor_speed is None else max_rotor_speed
+    limit = _optional("max_rotor_speed", limit)
+    return duration, dt, seed, None if limit == math.inf else limit
+
+
+def _engine_scenario(sc: Scenario) -> object:
+    """What _core takes: the scenario's data (the engine maps the paper's two onto the
+    loop they always ran in, so their results stay bit-identical)."""
+    return dict(sc.data)
+
+
 def simulate(
     controller: ControllerLike,
     gains: GainsLike,
-    scenario: str = "nominal",
-    duration: float = 20.0,
-    dt: float = 0.001,
-    seed: int = 0,
+    scenario: ScenarioLike = "nominal",
+    duration: float | None = None,
+    dt: float | None = None,
+    seed: int | None = None,
     itse_threshold: float | None = None,
     *,
     max_rotor_speed: float | None = None,
     max_recording_bytes: int = MAX_RECORDING_BYTES,
 ) -> SimResult:
-    """One closed-loop run on the spiral of Eq. 67, recorded at every control step.
+    """One closed-loop run of a scenario (a built-in name, a scenario file's path or a
+    loaded ``Scenario``; the paper's spiral of Eq. 67 by default), recorded at every
+    control step. ``duration``, ``dt``, ``seed`` and ``max_rotor_speed`` default to the
+    scenario file's (``inf`` for an explicit "no limit").
 
     ``controller`` is a built-in name, a Python law's key string or its class (a Python
     law that fails raises ``ControllerError``, a ValueError, naming the time and value).
@@ -278,17 +322,15 @@ def simulate(
     keeps only summaries and has no such limit.
     """
     ctrl = engine_controller(controller)
-    _check_name("scenario", scenario, SCENARIOS)
+    sc = resolve_scenario(scenario)
     g = gains_vector(controller, gains)
-    duration, dt = _run_length(duration, dt)
-    seed = _seed(seed)
+    duration, dt, seed, limit = _run_settings(sc, duration, dt, seed, max_rotor_speed)
     threshold = _optional("itse_threshold", itse_threshold)
-    limit = _optional("max_rotor_speed", max_rotor_speed)
     _check_recording(duration, dt, max_recording_bytes)
-    d = _core.simulate(ctrl, g, scenario, duration, dt, seed, threshold, limit)
+    d = _core.simulate(ctrl, g, _engine_scenario(sc), duration, dt, seed, threshold, limit)
     return SimResult(
         controller=controller_label(controller),
-        scenario=scenario,
+        scenario=sc.name,
         itse=d["itse"],
         cost=d["cost"],
         status=d["status"],
@@ -332,10 +374,10 @@ def _check_recording(duration: float, dt: float, limit: object) -> None:
 def evaluate(
     controller: ControllerLike,
     gains_batch: np.ndarray | Sequence[Sequence[float]],
-    scenario: str = "nominal",
-    duration: float = 20.0,
-    dt: float = 0.001,
-    seed: int = 0,
+    scenario: ScenarioLike = "nominal",
+    duration: float | None = None,
+    dt: float | None = None,
+    seed: int | None = None,
     thresholds: np.ndarray | Sequence[float] | None = None,
     *,
     max_rotor_speed: float | None = None,
@@ -347,14 +389,13 @@ def evaluate(
     ``controller`` is as for ``simulate``: a Python law runs one instance per row.
     """
     ctrl = engine_controller(controller)
-    _check_name("scenario", scenario, SCENARIOS)
+    sc = resolve_scenario(scenario)
     batch = real_array("gains", gains_batch, finite=False)
     if batch.ndim == 1 and batch.size == 0:
         batch = batch.reshape(0, len(param_spec(controller)))
     th = None if thresholds is None else real_array("thresholds", thresholds, finite=False)
-    duration, dt = _run_length(duration, dt)
-    limit = _optional("max_rotor_speed", max_rotor_speed)
-    d = _core.evaluate(ctrl, batch, scenario, duration, dt, _seed(seed), th, limit)
+    duration, dt, seed, limit = _run_settings(sc, duration, dt, seed, max_rotor_speed)
+    d = _core.evaluate(ctrl, batch, _engine_scenario(sc), duration, dt, seed, th, limit)
     return EvalResult(
         itse=d["itse"],
         cost=d["cost"],

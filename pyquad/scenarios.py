@@ -266,11 +266,29 @@ def scenario_path(name_or_path: PathLike) -> Path:
     )
 
 
+_cache: dict[tuple, Scenario] = {}
+
+
 def load_scenario(name_or_path: PathLike) -> Scenario:
-    """A built-in scenario or a TOML file, validated; ScenarioError says what is wrong."""
+    """A built-in scenario or a TOML file, validated; ScenarioError says what is wrong.
+    A file read before is not parsed again unless it changed (size or modification time)."""
     if isinstance(name_or_path, Scenario):
         return name_or_path
     path = scenario_path(name_or_path)
+    try:
+        st = path.stat()
+        key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
+    except OSError:
+        key = None
+    if key in _cache:
+        return _cache[key]
+    sc = _load(path)
+    if key is not None:
+        _cache[key] = sc
+    return sc
+
+
+def _load(path: Path) -> Scenario:
     try:
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:

@@ -39,7 +39,10 @@ def refused(fn, name: str) -> None:
 @given(seed=st.one_of(JUNK, st.integers(min_value=-(2**70), max_value=2**70)))
 def test_seeds_are_integers_in_range_or_refused(seed):
     gains = pyquad.example_gains("bsc")
-    valid = isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2**64
+    # None: the scenario file's seed.
+    valid = (
+        seed is None or isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2**64
+    )
     call = lambda: pyquad.evaluate("bsc", [gains], "robust", duration=0.05, seed=seed)  # noqa: E731
     if valid:
         assert np.isfinite(call().itse).all()
@@ -59,8 +62,10 @@ def test_non_real_gains_are_refused(value):
 @FAST
 @given(value=JUNK, which=st.sampled_from(["duration", "dt", "itse_threshold", "max_rotor_speed"]))
 def test_non_real_settings_are_refused(value, which):
-    if value is None and which in ("itse_threshold", "max_rotor_speed"):
-        return  # None means "no threshold" / "no limit"
+    if value is None:
+        return  # None: no threshold, or the scenario file's value
+    if which == "max_rotor_speed" and value == math.inf:
+        return  # inf: explicitly no limit
     kwargs = {"duration": 0.05, which: value}
     refused(lambda: pyquad.simulate("bsc", pyquad.example_gains("bsc"), **kwargs), which)
 
