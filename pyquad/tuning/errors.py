@@ -1,10 +1,15 @@
-"""The tuner's two exceptions: a bad option or checkpoint, and Ctrl-C."""
+"""The tuner's exceptions: a bad option, a refused checkpoint, and Ctrl-C."""
 
 from __future__ import annotations
 
 
 class TuningError(ValueError):
     """A clear, user-facing problem with a tuning run (bad option, checkpoint conflict)."""
+
+
+class CheckpointError(TuningError):
+    """The run directory's checkpoint cannot be used: an existing run without resume, a
+    mismatch, a corrupt, edited or unverifiable checkpoint. Nothing was changed."""
 
 
 class TuningInterrupted(KeyboardInterrupt):

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..engine import stable_itse_bound
 from ..optim import Optimizer
-from ..parallel import Evaluator
+from ..parallel import Evaluator, WorkerError
 from .cost import evaluate_generation
 from .errors import TuningInterrupted
 from .options import TuneOptions
@@ -176,6 +176,12 @@ class GenerationLoop:
         except KeyboardInterrupt as exc:
             self.bar.close()
             raise self._interrupted() from exc
+        except WorkerError as exc:
+            # The checkpoint of the last completed generation stays valid: say how to go on.
+            self.bar.close()
+            exc.resume_command = o.command_line(o.out_dir) + " --resume"  # type: ignore[attr-defined]
+            exc.generations_done = len(self.state.history)  # type: ignore[attr-defined]
+            raise
         self.bar.close()
         return self.wall_time()
 

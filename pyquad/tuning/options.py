@@ -15,15 +15,25 @@ from typing import Any
 
 import numpy as np
 
-from ..engine import SCENARIOS, param_spec
+from ..engine import SCENARIOS, evaluate, param_spec
+from ..fileio import OutputPathError, check_output_dir
 from ..names import check_controller, controller_label
 from ..optim import OPTIMIZERS, Optimizer, make_optimizer
 from .errors import TuningError
 
+#: The largest seed the engine takes (a signed 64-bit integer).
+MAX_SEED = 2**63 - 1
 
-def check_int(name: str, value: Any, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise TuningError(f"{name}: {value!r} is not allowed; allowed: an integer >= {minimum}")
+
+def check_int(name: str, value: Any, minimum: int, maximum: int | None = None) -> int:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, np.integer))
+        or value < minimum
+        or (maximum is not None and value > maximum)
+    ):
+        span = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum}]"
+        raise TuningError(f"{name}: {value!r} is not allowed; allowed: an integer {span}")
     return int(value)
 
 
@@ -127,6 +137,24 @@ def _check_controller(value: Any) -> str:
         raise TuningError(str(exc)) from None
 
 
+def _check_with_the_engine(
+    controller: str,
+    scenarios: tuple[str, ...],
+    duration: float,
+    dt: float,
+    seed: int,
+    limit: float | None,
+) -> None:
+    """The engine's own limits (longest duration, largest step, ...) through an empty
+    batch in every scenario: TuningError before anything is written or run."""
+    empty = np.empty((0, len(param_spec(controller))))
+    for name in scenarios:
+        try:
+            evaluate(controller, empty, name, duration, dt, seed, max_rotor_speed=limit)
+        except (TypeError, ValueError) as exc:
+            raise TuningError(str(exc).splitlines()[0]) from None
+
+
 @dataclass(frozen=True)
 class TuneOptions:
     """A tuning run's options, all checked (build one with ``TuneOptions.build``)."""
@@ -172,14 +200,15 @@ class TuneOptions:
         command: str | None = None,
     ) -> TuneOptions:
         """The options of ``tune``, every one checked (controller, scenarios, optimizer, budget,
-        seed, workers, duration, dt, rotor limit, in that order): TuningError naming the first
-        bad one. The optimizer's own settings are checked by ``make_optimizer``."""
+        seed, workers, duration, dt, rotor limit, what the engine accepts of them, the output
+        directory, in that order): TuningError naming the first bad one. The optimizer's own
+        settings are checked by ``make_optimizer``. Nothing is written."""
         controller = _check_controller(controller)
         scenarios = check_scenarios(scenario)
         check_choice("optimizer", optimizer, OPTIMIZERS)
         population = check_int("population", population, 5)
         iterations = check_int("iterations", iterations, 0)
-        seed = check_int("seed", seed, 0)
+        seed = check_int("seed", seed, 0, MAX_SEED)
         workers = check_int("workers", workers, 1)
         duration = check_positive("duration", duration)
         dt = check_positive("dt", dt)
@@ -187,6 +216,12 @@ class TuneOptions:
             raise TuningError(
                 f"dt: {dt!r} is not allowed; allowed: 0 < dt <= duration ({duration})"
             )
+        limit = check_max_rotor_speed(max_rotor_speed)
+        _check_with_the_engine(controller, scenarios, duration, dt, seed, limit)
+        try:
+            check_output_dir(out_dir, "out_dir")
+        except OutputPathError as exc:
+            raise TuningError(str(exc)) from None
         opts = cls(
             controller=controller,
             scenarios=scenarios,
@@ -199,7 +234,7 @@ class TuneOptions:
             resume=bool(resume),
             duration=duration,
             dt=dt,
-            max_rotor_speed=check_max_rotor_speed(max_rotor_speed),
+            max_rotor_speed=limit,
             dask_address=dask_address,
             early_abandon=bool(early_abandon),
             progress=bool(progress),

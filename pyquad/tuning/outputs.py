@@ -1,5 +1,7 @@
 """The files a finished tuning run leaves in its directory: ``gains.json`` (with provenance),
-``history.csv``, ``convergence.png`` and ``metadata.json``, each written atomically."""
+``history.csv``, ``convergence.png`` and ``metadata.json``. All four are written into a
+staging directory first and renamed into place together, so a failure (a full disk, a
+figure that cannot be drawn) leaves the earlier files as they were and no temporary file."""
 
 from __future__ import annotations
 
@@ -14,10 +16,11 @@ import numpy as np
 
 from .._core import __version__
 from ..engine import simulate
+from ..fileio import atomic_write_bytes, staged_directory
 from ..gains import save_gains
 from .cost import combined_cost
 from .options import TuneOptions
-from .store import RunState, atomic_write_bytes
+from .store import RunState
 
 
 def write_history(path: Path, history: list[dict]) -> None:
@@ -47,9 +50,9 @@ def plot_convergence(history: list[dict], path: Path, title: str = "") -> Path:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp)
-    tmp.replace(path)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    atomic_write_bytes(path, buf.getvalue())
     return path
 
 
@@ -146,13 +149,27 @@ def write_outputs(
     checked = check_runs(opts, best_x)
     check_doc, by_scenario = checked
     meta = metadata(opts, settings, state, best_cost, checked, wall)
-    run_dir = opts.run_dir
+    with staged_directory(opts.run_dir) as stage:
+        _write_all(stage, opts, state, best, check_doc["status"], by_scenario, meta, wall)
+
+
+def _write_all(
+    run_dir: Path,
+    opts: TuneOptions,
+    state: RunState,
+    best: tuple[np.ndarray, float],
+    status: str,
+    by_scenario: dict[str, Any],
+    meta: dict[str, Any],
+    wall: float,
+) -> None:
+    best_x, best_cost = best
     save_gains(
         run_dir / "gains.json",
         opts.controller,
         best_x,
         itse=best_cost,
-        status=check_doc["status"],
+        status=status,
         scenario=opts.scenario,
         **by_scenario,
         seed=opts.seed,

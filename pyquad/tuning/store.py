@@ -2,7 +2,11 @@
 directory, written atomically after every generation, read back and matched on resume.
 
 JSON holds the settings, generation, history, counters, the optimizer's state (RNG
-included) and the SHA-256 of the arrays; the npz holds the arrays. Never pickle.
+included) and the SHA-256 of the arrays; the npz holds the arrays. Never pickle. The last
+field of the JSON, ``digest``, is the SHA-256 of the document's canonical form (every other
+field, sorted keys, compact separators), so it covers the arrays' SHA-256 too: it is checked
+first on reading, and any change to either file refuses the checkpoint. Every field is then
+checked for type, range and consistency (``validate.py``) before anything runs.
 """
 
 from __future__ import annotations
@@ -11,6 +15,7 @@ import contextlib
 import hashlib
 import io
 import json
+import re
 import signal
 import threading
 from collections.abc import Iterator
@@ -21,11 +26,15 @@ from typing import Any
 import numpy as np
 
 from .._core import __version__
+from ..fileio import atomic_write_bytes
 from ..optim import Optimizer
-from .errors import TuningError
+from .errors import CheckpointError, TuningError
+from .validate import validate_checkpoint
 
 CHECKPOINT_FORMAT = "quadbench-tune-checkpoint"
 CHECKPOINT_VERSION = 1
+DIGEST_FIELD = "digest"
+_SHA256 = re.compile(r"[0-9a-f]{64}")
 # Settings a resumed run must share with its checkpoint (iterations may grow: nothing an
 # optimizer draws depends on the target, so continuing further stays exact).
 MATCHED_FIELDS = (
@@ -40,11 +49,14 @@ MATCHED_FIELDS = (
     "max_rotor_speed",
 )
 
+__all__ = ["atomic_write_bytes", "CheckpointStore", "RunState", "TuningError"]
 
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(data)
-    tmp.replace(path)
+
+def document_digest(doc: dict[str, Any]) -> str:
+    """SHA-256 of the canonical JSON of ``doc`` without its digest field."""
+    body = {k: v for k, v in doc.items() if k != DIGEST_FIELD}
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 @contextlib.contextmanager
@@ -82,12 +94,19 @@ def write_checkpoint(directory: Path, doc: dict[str, Any], arrays: dict[str, np.
     JSON with its arrays in checkpoint.next.npz, which ``read_checkpoint`` then uses.
     """
     data = _npz_bytes(arrays)
-    doc = dict(doc, arrays_sha256=hashlib.sha256(data).hexdigest())
+    doc = {k: v for k, v in doc.items() if k != DIGEST_FIELD}
+    doc["arrays_sha256"] = hashlib.sha256(data).hexdigest()
+    doc[DIGEST_FIELD] = document_digest(doc)  # last: it covers everything above it
     text = (json.dumps(doc, indent=1) + "\n").encode()
+    nxt = directory / NEXT_ARRAYS
     with _sigint_deferred():
-        atomic_write_bytes(directory / NEXT_ARRAYS, data)
-        atomic_write_bytes(directory / "checkpoint.json", text)
-        (directory / NEXT_ARRAYS).replace(directory / "checkpoint.npz")
+        atomic_write_bytes(nxt, data)
+        try:
+            atomic_write_bytes(directory / "checkpoint.json", text)
+        except BaseException:
+            nxt.unlink(missing_ok=True)  # the old pair stays, as if nothing was written
+            raise
+        nxt.replace(directory / "checkpoint.npz")
 
 
 _REQUIRED = (
@@ -105,21 +124,49 @@ _REQUIRED = (
 _HINT = "delete the run directory or choose another --out to start afresh"
 
 
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in pairs:
+        if k in out:
+            raise ValueError(f"duplicate key {k!r}")
+        out[k] = v
+    return out
+
+
 def _read_document(jpath: Path) -> dict[str, Any]:
+    """The checkpoint's JSON, its format, version and digest checked (in that order), the
+    digest removed. CheckpointError for anything else."""
     try:
-        doc = json.loads(jpath.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise TuningError(f"{jpath}: corrupt checkpoint ({exc}); {_HINT}") from exc
+        doc = json.loads(jpath.read_bytes().decode("utf-8"), object_pairs_hook=_no_duplicates)
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
+        raise CheckpointError(f"{jpath}: corrupt checkpoint ({exc}); {_HINT}") from exc
     if not isinstance(doc, dict) or doc.get("format") != CHECKPOINT_FORMAT:
-        raise TuningError(f"{jpath}: not a quadbench tuning checkpoint; {_HINT}")
-    missing = [k for k in _REQUIRED if k not in doc]
-    if missing:
-        raise TuningError(f"{jpath}: corrupt checkpoint (missing {', '.join(missing)}); {_HINT}")
-    if doc["version"] != CHECKPOINT_VERSION:
-        raise TuningError(
-            f"{jpath}: checkpoint version {doc['version']!r} is not supported "
+        raise CheckpointError(f"{jpath}: not a quadbench tuning checkpoint; {_HINT}")
+    if doc.get("version") != CHECKPOINT_VERSION:
+        raise CheckpointError(
+            f"{jpath}: checkpoint version {doc.get('version')!r} is not supported "
             f"(this quadbench writes version {CHECKPOINT_VERSION})"
         )
+    digest = doc.get(DIGEST_FIELD)
+    if digest is None:
+        raise CheckpointError(
+            f"{jpath}: checkpoint refused: it has no digest (written by a quadbench before "
+            f"checkpoints were signed), so it cannot be verified; {_HINT}, or finish it with "
+            f"the quadbench that wrote it"
+        )
+    if not isinstance(digest, str) or document_digest(doc) != digest:
+        raise CheckpointError(
+            f"{jpath}: corrupt checkpoint (its content does not match its digest: the file "
+            f"was edited or damaged); {_HINT}"
+        )
+    del doc[DIGEST_FIELD]
+    missing = [k for k in _REQUIRED if k not in doc]
+    if missing:
+        raise CheckpointError(
+            f"{jpath}: corrupt checkpoint (missing {', '.join(missing)}); {_HINT}"
+        )
+    if not isinstance(doc["arrays_sha256"], str) or not _SHA256.fullmatch(doc["arrays_sha256"]):
+        raise CheckpointError(f"{jpath}: corrupt checkpoint (field arrays_sha256); {_HINT}")
     return doc
 
 
@@ -139,23 +186,24 @@ def _read_arrays(directory: Path, sha256: str) -> dict[str, np.ndarray]:
         if pending is not None and hashlib.sha256(pending).hexdigest() == sha256:
             data = pending
     if data is None:
-        raise TuningError(
+        raise CheckpointError(
             f"{npath}: cannot read the checkpoint's arrays ({failure}); {_HINT}"
         ) from failure
     if hashlib.sha256(data).hexdigest() != sha256:
-        raise TuningError(
+        raise CheckpointError(
             f"{npath}: corrupt checkpoint (its arrays do not match "
             f"checkpoint.json's SHA-256); {_HINT}"
         )
     try:
         with np.load(io.BytesIO(data), allow_pickle=False) as z:
             return {k: z[k] for k in z.files}
-    except (OSError, ValueError) as exc:
-        raise TuningError(f"{npath}: corrupt checkpoint arrays ({exc}); {_HINT}") from exc
+    except Exception as exc:  # zipfile, numpy format and pickle refusals alike
+        raise CheckpointError(f"{npath}: corrupt checkpoint arrays ({exc}); {_HINT}") from exc
 
 
 def read_checkpoint(directory: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """The checkpoint's JSON document and arrays; TuningError if either is corrupt."""
+    """The checkpoint's JSON document (without its digest) and arrays; CheckpointError if
+    either is corrupt, edited or unsigned."""
     doc = _read_document(directory / "checkpoint.json")
     return doc, _read_arrays(directory, doc["arrays_sha256"])
 
@@ -165,13 +213,13 @@ def check_match(directory: Path, saved: dict[str, Any], wanted: dict[str, Any]) 
     (``saved`` also holds ``generations_done``), or an ``iterations`` below what is done."""
     for name in MATCHED_FIELDS:
         if saved.get(name) != wanted[name]:
-            raise TuningError(
+            raise CheckpointError(
                 f"{directory / 'checkpoint.json'}: the checkpoint was made with "
                 f"{name}={saved.get(name)!r}, this run asks for {name}={wanted[name]!r}; "
                 f"resume with the checkpoint's settings, or use another --out"
             )
     if wanted["iterations"] < saved["generations_done"] - 1:
-        raise TuningError(
+        raise CheckpointError(
             f"{directory / 'checkpoint.json'}: the checkpoint already has "
             f"{saved['generations_done'] - 1} iterations, more than iterations="
             f"{wanted['iterations']}; ask for at least that many"
@@ -208,7 +256,7 @@ class CheckpointStore:
         if resume:
             return self.resume(settings, opt)
         if self.holds_a_run():
-            raise TuningError(
+            raise CheckpointError(
                 f"{self.run_dir} already holds a tuning run; pass --resume to continue it, or "
                 f"choose another --out (nothing was overwritten)"
             )
@@ -216,38 +264,44 @@ class CheckpointStore:
 
     def resume(self, settings: dict[str, Any], opt: Optimizer) -> RunState:
         """The checkpoint's state after checking that it matches ``settings``; ``opt`` gets
-        the optimizer's state. TuningError, with nothing changed, for any mismatch."""
+        the optimizer's state. CheckpointError, with nothing changed, for a mismatch or a
+        checkpoint that is corrupt, edited, unsigned or inconsistent in any field."""
         ckpt = self.json_path
         if not opt.resumable:
-            raise TuningError(
+            raise CheckpointError(
                 f"optimizer {settings['optimizer']!r} cannot resume (its state can only be "
                 f"saved by pickle); rerun it into another --out"
             )
         if not ckpt.exists():
-            raise TuningError(
+            raise CheckpointError(
                 f"--resume: no checkpoint in {self.run_dir}; run without --resume to start"
             )
         doc, arrays = read_checkpoint(self.run_dir)
-        if not doc["resumable"]:
-            raise TuningError(
+        if doc["resumable"] is not True:
+            raise CheckpointError(
                 f"{ckpt}: the run used optimizer {doc['settings'].get('optimizer')!r},"
                 f" which cannot resume; use another --out"
             )
+        if not isinstance(doc["settings"], dict) or not isinstance(doc["generation"], int):
+            raise CheckpointError(f"{ckpt}: corrupt checkpoint (settings or generation)")
         # Checkpoints older than the rotor-speed limit were all made without one.
         saved = {"max_rotor_speed": None, **doc["settings"], "generations_done": doc["generation"]}
         check_match(self.run_dir, saved, settings)
+        k = 1 if isinstance(settings["scenario"], str) else len(settings["scenario"])
+        full_steps = int(round(settings["duration"] / settings["dt"]))
+        validate_checkpoint(ckpt, doc, arrays, (opt.lower, opt.upper), k, full_steps)
         try:
             opt.set_state(doc["optimizer_state"], arrays)
         except (KeyError, ValueError, TypeError) as exc:
-            raise TuningError(f"{ckpt}: corrupt optimizer state ({exc})") from exc
-        state = RunState(list(doc["history"]))
+            raise CheckpointError(f"{ckpt}: corrupt optimizer state ({exc})") from exc
+        state = RunState([dict(row) for row in doc["history"]])
         if len(state.history) != opt.generation:
-            raise TuningError(
+            raise CheckpointError(
                 f"{ckpt}: corrupt checkpoint (history has {len(state.history)} rows, "
                 f"the state {opt.generation} generations)"
             )
-        for k in state.counters:
-            state.counters[k] = int(doc.get("counters", {}).get(k, 0))
+        for name in state.counters:
+            state.counters[name] = int(doc.get("counters", {}).get(name, 0))
         state.counters["evaluations"] = int(doc["evaluations"])
         state.wall_before = float(doc["wall_time"])
         return state

@@ -22,6 +22,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
         (
             "pyquad._core",
             "pyquad.engine",
+            "pyquad.fileio",
             "pyquad.gains",
             "pyquad.metrics",
             "pyquad.names",

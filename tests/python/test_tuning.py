@@ -19,8 +19,10 @@ from pyquad.tuning import (
     TuningInterrupted,
     combined_cost,
     evaluate_generation,
+    read_checkpoint,
     tune,
     tuned_gains,
+    write_checkpoint,
 )
 
 # Tiny budgets and short flights keep the suite fast; the logic does not depend on size.
@@ -305,10 +307,10 @@ def test_limited_checkpoint_refuses_an_unlimited_resume(tmp_path):
 def test_checkpoint_without_a_rotor_limit_key_reads_as_no_limit(tmp_path):
     ref = small(tmp_path, "ref", iterations=4)
     small(tmp_path, "old", iterations=2)
-    path = tmp_path / "old" / "bsc" / "checkpoint.json"
-    doc = json.loads(path.read_text())
+    run = tmp_path / "old" / "bsc"
+    doc, arrays = read_checkpoint(run)
     del doc["settings"]["max_rotor_speed"]  # as written before the limit existed
-    path.write_text(json.dumps(doc, indent=1) + "\n")
+    write_checkpoint(run, doc, arrays)  # signed again: an edit by hand is refused
     with pytest.raises(TuningError, match="max_rotor_speed=None"):
         small(tmp_path, "old", iterations=4, resume=True, max_rotor_speed=LIMIT)
     assert_same_run(ref, small(tmp_path, "old", iterations=4, resume=True))

@@ -165,8 +165,11 @@ def test_store_saves_and_resumes_the_optimizer_exactly(tmp_path):
     assert state == RunState()
     o.run_dir.mkdir(parents=True)
     rng = np.random.default_rng(0)
-    opt.tell(rng.uniform(size=len(opt.ask())))  # generation 0
-    state.history.append({"generation": 0, "evaluations": 6, "best": 0.1, "median": 0.2})
+    cost = rng.uniform(size=len(opt.ask()))
+    opt.tell(cost)  # generation 0
+    # The row the loop records (a resume checks it against the arrays).
+    row = {"generation": 0, "evaluations": 6, "best": cost.min(), "median": np.median(cost)}
+    state.history.append(row)
     state.counters["evaluations"] = 6
     store.save(o.settings(opt), opt, state, 1.5)
     with pytest.raises(TuningError, match="already holds a tuning run"):
