@@ -81,25 +81,37 @@ def moved(paths: list[Path], stage: Path, out: PathLike) -> list[Path]:
     return [Path(out) / Path(p).relative_to(stage) for p in paths]
 
 
+def _first_existing(p: Path) -> Path:
+    probe = p
+    while not os.path.lexists(probe) and probe != probe.parent:
+        probe = probe.parent
+    return probe
+
+
+_DIR_ALLOWED = "a directory that exists or can be created, on a writable filesystem"
+
+
+def _check_on_the_way(p: Path, option: str, allowed: str, leaf_is_file: bool) -> None:
+    probe = _first_existing(p)
+    if os.path.lexists(probe) and not probe.is_dir() and not (leaf_is_file and probe == p):
+        where = "is a file" if probe == p else f"is under {probe}, which is a file"
+        raise OutputPathError(f"{option}: {p} {where}; allowed: {allowed}")
+    target = probe.parent if probe == p and leaf_is_file else probe
+    target = target if str(target) else Path(".")
+    if not os.access(target, os.W_OK | os.X_OK):
+        raise OutputPathError(
+            f"{option}: cannot create or write {p}: {target} is not writable (read-only "
+            f"filesystem or permissions); allowed: {allowed}"
+        )
+
+
 def check_output_dir(path: PathLike, option: str = "--out") -> Path:
     """``path`` as a Path if it is a directory that exists or can be created and written:
     OutputPathError naming ``option`` if it or a parent is a file, or the first existing
     directory on its way is not writable (read-only filesystem, permissions). Writes
     nothing."""
     p = Path(path)
-    allowed = "a directory that exists or can be created, on a writable filesystem"
-    probe = p
-    while not os.path.lexists(probe) and probe != probe.parent:
-        probe = probe.parent
-    if os.path.lexists(probe) and not probe.is_dir():
-        where = "is a file" if probe == p else f"is under {probe}, which is a file"
-        raise OutputPathError(f"{option}: {p} {where}; allowed: {allowed}")
-    target = probe if str(probe) else Path(".")
-    if not os.access(target, os.W_OK | os.X_OK):
-        raise OutputPathError(
-            f"{option}: cannot create or write {p}: {target} is not writable (read-only "
-            f"filesystem or permissions); allowed: {allowed}"
-        )
+    _check_on_the_way(p, option, _DIR_ALLOWED, leaf_is_file=False)
     return p
 
 
@@ -129,7 +141,7 @@ def check_plot_path(path: PathLike, option: str = "--plot") -> Path:
         )
     if p.is_dir():
         raise OutputPathError(f"{option}: {p} is a directory; allowed: a file name")
-    check_output_dir(p.parent if str(p.parent) else Path("."), option)
+    _check_on_the_way(p, option, "a file name in a directory that can be written", True)
     return p
 
 

@@ -10,10 +10,12 @@ import click
 import numpy as np
 
 import pyquad
+from pyquad.fileio import dumps_json
 from pyquad.gains_sets import GainsError, load_one
 from pyquad.studies.single_run import single_run
+from pyquad.tuning.options import MAX_SEED
 
-from .options import CTRL, SCENARIO
+from .options import CTRL, ROTOR_LIMIT, SCENARIO, usable_plot
 
 
 @click.command()
@@ -62,14 +64,14 @@ def _load(controller: str, gains_file: Path | None, tuned: bool) -> np.ndarray:
 @click.option("--dt", type=float, default=0.001, show_default=True, help="Step, seconds.")
 @click.option(
     "--seed",
-    type=click.IntRange(min=0),
+    type=click.IntRange(min=0, max=MAX_SEED),
     default=0,
     show_default=True,
     help="Disturbance seed (robust scenario).",
 )
 @click.option(
     "--max-rotor-speed",
-    type=click.FloatRange(min=0, min_open=True),
+    type=ROTOR_LIMIT,
     default=None,
     metavar="W",
     help="Limit the rotors to W rad/s (not in the paper; docs/model.md). Default: none.",
@@ -94,6 +96,8 @@ def simulate(
     plot_file: Path | None,
 ) -> None:
     """Run one closed-loop simulation on the spiral and report its ITSE."""
+    if plot_file is not None:
+        usable_plot(plot_file)
     gains = _load(controller, gains_file, tuned)
     source = "tuned" if tuned else str(gains_file) if gains_file else "example"
     try:
@@ -115,7 +119,7 @@ def simulate(
         plot_run(res, plot_file)
         summary["plot"] = str(plot_file)
     if as_json:
-        click.echo(json.dumps(summary))
+        click.echo(dumps_json(summary))
         return
     line = f"{controller:<5} {scenario:<8} ITSE {res.itse:.6g}  status {res.status}"
     if res.status != "ok":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import math
 import shlex
 from pathlib import Path
 from typing import Any, Callable
@@ -11,7 +12,10 @@ import click
 from click.core import ParameterSource
 
 import pyquad
+from pyquad.fileio import OutputPathError, check_output_dir, check_plot_path
 from pyquad.names import check_controller
+
+from .errors import BadUsage, short
 
 SCENARIO = click.Choice(list(pyquad.SCENARIOS), case_sensitive=False)
 
@@ -41,6 +45,43 @@ class ControllerType(click.ParamType):
 
 
 CTRL = ControllerType(case_sensitive=False)
+
+
+class RotorLimitType(click.ParamType):
+    """A rotor-speed limit: a finite number > 0, rad/s (inf and nan are refused, so that
+    every result and its JSON hold a number)."""
+
+    name = "W"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            v = math.nan
+        if not (math.isfinite(v) and v > 0):
+            self.fail(f"{value!r} is not allowed; allowed: a finite number > 0 (rad/s)", param, ctx)
+        return v
+
+
+ROTOR_LIMIT = RotorLimitType()
+
+
+def usable_out(path: Any, option: str = "--out") -> None:
+    """BadUsage (exit status 2) unless ``path`` is a directory that exists or can be created and
+    written (checked before anything runs; nothing is written)."""
+    try:
+        check_output_dir(path, option)
+    except OutputPathError as exc:
+        raise BadUsage(short(str(exc))) from None
+
+
+def usable_plot(path: Any, option: str = "--plot") -> None:
+    """BadUsage (exit status 2) unless a figure can be saved at ``path`` (a suffix matplotlib
+    writes, in a writable directory)."""
+    try:
+        check_plot_path(path, option)
+    except OutputPathError as exc:
+        raise BadUsage(short(str(exc))) from None
 
 
 def command_line(ctx: click.Context) -> str:
@@ -121,7 +162,7 @@ def limit_option(help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]
     """--max-rotor-speed (rad/s, default none) with the command's own help text."""
     return click.option(
         "--max-rotor-speed",
-        type=click.FloatRange(min=0, min_open=True),
+        type=ROTOR_LIMIT,
         default=None,
         metavar="W",
         help=help + " Default: none (the paper's unlimited rotors).",

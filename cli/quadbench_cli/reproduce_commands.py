@@ -12,8 +12,11 @@ from pyquad.results import BUDGETS, get_budget
 from pyquad.studies.montecarlo import DEFAULT_MC_SEEDS
 from pyquad.studies.reproduction import ROTOR_LIMIT_OVER_HOVER
 from pyquad.studies.reproduction import reproduce as run_reproduce
+from pyquad.tuning.errors import CheckpointError
+from pyquad.tuning.options import MAX_SEED
 
-from .options import CTRL, command_line, duration_options, limit_option
+from .errors import short
+from .options import CTRL, command_line, duration_options, limit_option, usable_out
 
 
 @click.command()
@@ -54,7 +57,11 @@ from .options import CTRL, command_line, duration_options, limit_option
     help="Controller (repeatable). Default: all five.",
 )
 @click.option(
-    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Tuner seed."
+    "--seed",
+    type=click.IntRange(min=0, max=MAX_SEED),
+    default=0,
+    show_default=True,
+    help="Tuner seed.",
 )
 @click.option(
     "--workers",
@@ -100,6 +107,7 @@ def reproduce(
 ) -> None:
     """Tune all five controllers, run Tables 3 and 4 and the Monte Carlo study, and write
     OUT/report.md with the tables, figures and provenance of every number."""
+    usable_out(out_dir)
     choice = {"controllers": controllers} if controllers else {}
     try:
         b = get_budget(budget, population, iterations)
@@ -119,10 +127,10 @@ def reproduce(
             command=command_line(ctx),
             log=lambda m: click.echo(m, err=True),
         )
-    except GainsError as exc:
-        raise click.ClickException(str(exc)) from exc
+    except (GainsError, CheckpointError) as exc:
+        raise click.ClickException(short(str(exc))) from exc
     except ValueError as exc:
-        raise click.UsageError(str(exc)) from exc
+        raise click.UsageError(short(str(exc))) from exc
     except KeyboardInterrupt as exc:
         # The tuner checkpoints every generation: the same command with --resume continues.
         click.echo(f"\n{getattr(exc, 'message', 'interrupted')}", err=True)

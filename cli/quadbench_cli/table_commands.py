@@ -14,8 +14,9 @@ from pyquad.render import tables
 from pyquad.render.files import write_montecarlo, write_scenario
 from pyquad.studies.montecarlo import DEFAULT_MC_SEEDS, monte_carlo
 from pyquad.studies.paper_tables import run_scenario
+from pyquad.tuning.options import MAX_SEED
 
-from .options import command_line, duration_options, gains_options, limit_option
+from .options import command_line, duration_options, gains_options, limit_option, usable_out
 
 
 def output_options(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -58,6 +59,7 @@ def _print_written(paths: Sequence[Path], out_dir: Path) -> None:
 
 
 def _scenario_command(ctx: click.Context, scenario: str, seed: int, **kw: Any) -> None:
+    usable_out(kw["out_dir"])
     gs = _gains(kw["gains_dir"], kw["example_gains"], kw["controllers"])
     try:
         res = run_scenario(
@@ -93,7 +95,11 @@ def nominal(ctx: click.Context, **kw: Any) -> None:
 @output_options
 @table_limit
 @click.option(
-    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Disturbance seed."
+    "--seed",
+    type=click.IntRange(min=0, max=MAX_SEED),
+    default=0,
+    show_default=True,
+    help="Disturbance seed.",
 )
 @click.pass_context
 def robustness(ctx: click.Context, seed: int, **kw: Any) -> None:
@@ -117,6 +123,7 @@ def robustness(ctx: click.Context, seed: int, **kw: Any) -> None:
 def montecarlo(ctx: click.Context, seeds: int, **kw: Any) -> None:
     """Monte Carlo robustness: the robust scenario over N disturbance seeds, per controller
     mean, std and worst ITSE and the share of unstable runs, with a box plot."""
+    usable_out(kw["out_dir"])
     gs = _gains(kw["gains_dir"], kw["example_gains"], kw["controllers"])
     try:
         res = monte_carlo(

@@ -10,10 +10,14 @@ import click
 import pyquad
 from pyquad.metrics import HOVER_ROTOR_SPEED
 from pyquad.optim import OPTIMIZERS
+from pyquad.parallel import WorkerError
 from pyquad.tuning import TuningError, TuningInterrupted
 from pyquad.tuning import tune as run_tune
+from pyquad.tuning.errors import CheckpointError
+from pyquad.tuning.options import MAX_SEED
 
-from .options import ControllerType
+from .errors import BadUsage, short, worker_message
+from .options import ROTOR_LIMIT, ControllerType, usable_out
 
 
 @click.command()
@@ -50,7 +54,7 @@ from .options import ControllerType
 )
 @click.option(
     "--seed",
-    type=click.IntRange(min=0),
+    type=click.IntRange(min=0, max=MAX_SEED),
     default=0,
     show_default=True,
     help="Seed of the optimizer (and of the robust scenario's disturbance).",
@@ -88,7 +92,7 @@ from .options import ControllerType
 @click.option("--dt", type=float, default=0.001, show_default=True, help="Step, s.")
 @click.option(
     "--max-rotor-speed",
-    type=click.FloatRange(min=0, min_open=True),
+    type=ROTOR_LIMIT,
     default=None,
     metavar="W",
     help="Tune for rotors limited to W rad/s (U is what the allocated rotors produce). "
@@ -132,6 +136,7 @@ def tune(
     Writes DIR/CTRL/gains.json (for 'quadbench simulate --gains'), history.csv,
     convergence.png, metadata.json and a checkpoint after every generation.
     """
+    usable_out(out_dir)
     try:
         res = run_tune(
             controller,
@@ -153,8 +158,12 @@ def tune(
     except TuningInterrupted as exc:
         click.echo(f"\n{exc.message}", err=True)
         sys.exit(130)
-    except (TuningError, ValueError) as exc:
-        raise click.ClickException(str(exc)) from exc
+    except CheckpointError as exc:
+        raise click.ClickException(short(str(exc))) from exc
+    except TuningError as exc:
+        raise BadUsage(short(str(exc))) from exc
+    except WorkerError as exc:
+        raise click.ClickException(worker_message(exc)) from exc
     meta = res.out_dir / "metadata.json"
     limit = "" if max_rotor_speed is None else f" (rotors <= {max_rotor_speed:g} rad/s)"
     what = "best ITSE" if len(scenarios) == 1 else "best cost (sum over the scenarios)"

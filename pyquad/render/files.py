@@ -8,6 +8,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Union
 
+from ..fileio import atomic_write_bytes, moved, staged_directory
 from ..names import controller_label
 from ..results import MonteCarloResult, ScenarioResult
 from . import tables
@@ -26,8 +27,8 @@ FIGURE_STEMS = {
 def save_json(result: ScenarioResult | MonteCarloResult, path: PathLike) -> Path:
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(json.dumps(result.as_dict(), indent=2, allow_nan=True) + "\n")
-    return p
+    text = json.dumps(result.as_dict(), indent=2, allow_nan=True) + "\n"
+    return atomic_write_bytes(p, text.encode())
 
 
 def load_result(path: PathLike) -> ScenarioResult | MonteCarloResult:
@@ -56,19 +57,21 @@ def write_scenario(
     result: ScenarioResult, out_dir: PathLike, *, figures: bool = True, per_controller: bool = True
 ) -> list[Path]:
     """Table (md, csv, tex, json) and, with ``figures``, the overlay and per-controller
-    figures (png, pdf) of a scenario result into ``out_dir``."""
+    figures (png, pdf) of a scenario result into ``out_dir``: all written into a staging
+    directory first and renamed into place together, so a failure changes no file."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     stem, fstem, rstem = result_stems(result)
-    paths = tables.write_table(tables.scenario_table(result), out / stem)
-    paths.append(save_json(result, out / f"{stem}.json"))
-    if figures and result.runs:
-        from . import figures as figs  # matplotlib only when figures are drawn
+    with staged_directory(out) as stage:
+        paths = tables.write_table(tables.scenario_table(result), stage / stem)
+        paths.append(save_json(result, stage / f"{stem}.json"))
+        if figures and result.runs:
+            from . import figures as figs  # matplotlib only when figures are drawn
 
-        paths += figs.overlay_figure(result.runs, out / fstem, title=_figure_title(result))
-        for c, res in result.runs.items() if per_controller else ():
-            paths += figs.controller_figure(res, out / "runs" / f"{rstem}_{controller_label(c)}")
-    return paths
+            paths += figs.overlay_figure(result.runs, stage / fstem, title=_figure_title(result))
+            for c, res in result.runs.items() if per_controller else ():
+                name = f"{rstem}_{controller_label(c)}"
+                paths += figs.controller_figure(res, stage / "runs" / name)
+    return moved(paths, stage, out)
 
 
 def _limit_suffix(max_rotor_speed: float | None) -> str:
@@ -106,13 +109,15 @@ def montecarlo_stems(result: MonteCarloResult) -> tuple[str, str]:
 def write_montecarlo(
     result: MonteCarloResult, out_dir: PathLike, *, figures: bool = True
 ) -> list[Path]:
+    """Table (md, csv, tex, json) and, with ``figures``, the box plot of a Monte Carlo
+    result into ``out_dir``, renamed into place together (as ``write_scenario``)."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     stem, fstem = montecarlo_stems(result)
-    paths = tables.write_table(tables.montecarlo_table(result), out / stem)
-    paths.append(save_json(result, out / f"{stem}.json"))
-    if figures:
-        from . import figures as figs  # matplotlib only when figures are drawn
+    with staged_directory(out) as stage:
+        paths = tables.write_table(tables.montecarlo_table(result), stage / stem)
+        paths.append(save_json(result, stage / f"{stem}.json"))
+        if figures:
+            from . import figures as figs  # matplotlib only when figures are drawn
 
-        paths += figs.boxplot_figure(result, out / fstem)
-    return paths
+            paths += figs.boxplot_figure(result, stage / fstem)
+    return moved(paths, stage, out)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import matplotlib
@@ -10,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from ..engine import SimResult  # noqa: E402
+from ..fileio import atomic_write_bytes  # noqa: E402
 
 
 def plot_run(res: SimResult, path: str | Path) -> Path:
@@ -49,6 +51,9 @@ def plot_run(res: SimResult, path: str | Path) -> Path:
     status = res.status if res.status == "ok" else f"{res.status} at {res.t_end:g} s"
     fig.suptitle(f"{res.controller.upper()} - {res.scenario}: ITSE {res.itse:.4g} ({status})")
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    buf = io.BytesIO()
+    try:
+        fig.savefig(buf, dpi=110, format=path.suffix.lstrip(".").lower() or None)
+    finally:
+        plt.close(fig)
+    return atomic_write_bytes(path, buf.getvalue())

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Union
 
 from .._core import __version__
+from ..fileio import atomic_write_bytes
 from ..metrics import HOVER_ROTOR_SPEED, HOVER_THRUST
 from ..names import controller_label
 from ..results import Budget, MonteCarloResult, ScenarioResult, TuneRecord
@@ -253,5 +254,4 @@ def write_report(
     lines += _montecarlo(montecarlo, tuned_for, figures)
     lines += _limited(limited, figures)
     p = Path(out_dir) / "report.md"
-    p.write_text("\n".join(lines) + "\n")
-    return p
+    return atomic_write_bytes(p, ("\n".join(lines) + "\n").encode())

@@ -492,8 +492,9 @@ def test_reproduce_smoke_with_a_rotor_limit(tmp_path):
     for link in re.findall(r"\]\(([^)]+)\)", report):
         assert (out / link).is_file(), link
     # A resume with another limit is refused, naming the field.
+    # (a refused checkpoint is a run failure, exit status 1, as for quadbench tune)
     r2 = CliRunner().invoke(cli, [*args, "--max-rotor-speed", "900", "--resume"])
-    assert r2.exit_code == 2 and "max_rotor_speed=1277.0" in r2.output
+    assert r2.exit_code == 1 and "max_rotor_speed=1277.0" in r2.output
     r3 = CliRunner().invoke(cli, [*args, "--max-rotor-speed", "0"])
     assert r3.exit_code == 2 and "--max-rotor-speed" in r3.output
     with pytest.raises(ValueError, match="max_rotor_speed: nan is not allowed"):

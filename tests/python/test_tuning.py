@@ -383,8 +383,8 @@ def test_cli_tune_with_a_rotor_limit_records_it(tmp_path):
     for bad in ("0", "-1"):
         r3 = runner.invoke(cli, [*args, "--max-rotor-speed", bad])
         assert r3.exit_code == 2 and "--max-rotor-speed" in r3.output, r3.output
-    r4 = runner.invoke(cli, [*args, "--max-rotor-speed", "nan"])
-    assert r4.exit_code == 1 and "max_rotor_speed: nan is not allowed" in r4.output
+    r4 = runner.invoke(cli, [*args, "--max-rotor-speed", "nan"])  # a usage error, status 2
+    assert r4.exit_code == 2 and "'nan' is not allowed; allowed: a finite number" in r4.output
     assert "Traceback" not in r2.output + r3.output + r4.output
 
 
@@ -533,7 +533,7 @@ def test_cli_tune_over_two_scenarios(tmp_path):
     )
     assert r2.exit_code == 0, r2.output
     r3 = runner.invoke(cli, [*args, "--scenario", "robust", "--resume"])
-    assert r3.exit_code == 1 and "given twice" in r3.output and "Traceback" not in r3.output
+    assert r3.exit_code == 2 and "given twice" in r3.output and "Traceback" not in r3.output
 
 
 def test_cli_ctrl_c_exits_130_and_says_how_to_resume(tmp_path, monkeypatch):

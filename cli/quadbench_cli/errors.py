@@ -1,0 +1,55 @@
+"""How an error reaches the user: one or two lines naming what is wrong and what is allowed,
+exit status 2 for a usage error (a bad option, an output that cannot be written) and 1 for
+a run that failed (a full disk, a worker that died, a refused checkpoint, a controller that
+raised). ``quadbench --debug`` shows the traceback instead."""
+
+from __future__ import annotations
+
+import click
+
+from pyquad.fileio import OutputPathError
+from pyquad.parallel import WorkerError
+from pyquad.tuning import TuningError
+from pyquad.tuning.errors import CheckpointError
+
+MAX_LINES = 2
+
+
+class BadUsage(click.ClickException):
+    """A usage error found once the options are parsed (a value the engine refuses, an
+    output that cannot be written): exit status 2, the message alone."""
+
+    exit_code = 2
+
+
+def short(text: str, lines: int = MAX_LINES) -> str:
+    """``text`` cut to its first ``lines`` non-empty lines."""
+    kept = [line for line in str(text).splitlines() if line.strip()][:lines]
+    return "\n".join(kept) if kept else "(no message)"
+
+
+def os_message(exc: OSError) -> str:
+    what = exc.strerror or str(exc)
+    where = f" {exc.filename}" if exc.filename else ""
+    return f"cannot write or read{where}: {what}"
+
+
+def worker_message(exc: WorkerError) -> str:
+    msg = short(str(exc), 1)
+    again = getattr(exc, "resume_command", None)
+    if again:
+        msg += f"\nthe checkpoint of the last completed generation is valid; resume with: {again}"
+    return msg
+
+
+def to_click(exc: Exception) -> click.ClickException:
+    """The click exception (and so the exit status and message) for ``exc``."""
+    if isinstance(exc, CheckpointError):
+        return click.ClickException(short(str(exc)))
+    if isinstance(exc, (TuningError, OutputPathError)):
+        return BadUsage(short(str(exc)))
+    if isinstance(exc, WorkerError):
+        return click.ClickException(worker_message(exc))
+    if isinstance(exc, OSError):
+        return click.ClickException(os_message(exc))
+    return click.ClickException(f"the run failed: {type(exc).__name__}: {short(str(exc), 1)}")
