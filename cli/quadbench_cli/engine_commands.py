@@ -80,7 +80,7 @@ def _load(controller: str, gains_file: Path | None, tuned: bool) -> np.ndarray:
 @click.option(
     "--plot",
     "plot_file",
-    type=click.Path(path_type=Path, dir_okay=False),
+    type=click.Path(path_type=Path),
     help="Save a figure of the run (PNG, PDF, ...). Default: no figure.",
 )
 def simulate(
