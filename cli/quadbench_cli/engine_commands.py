@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
@@ -29,7 +28,7 @@ def params(controller: str, as_json: bool) -> None:
             {"name": n, "lower": float(lo), "upper": float(hi)}
             for n, lo, hi in zip(spec.names, spec.lower, spec.upper)
         ]
-        click.echo(json.dumps({"controller": controller, "parameters": rows}, indent=2))
+        click.echo(dumps_json({"controller": controller, "parameters": rows}, indent=2))
         return
     click.echo(f"{controller}: {len(spec)} parameters ({', '.join(spec.symbols)} per axis)")
     click.echo(f"{'name':<14}{'lower':>10}{'upper':>10}")
@@ -158,7 +157,7 @@ def bench(repeat: int, batch: int, as_json: bool) -> None:
 
     rows = run_bench(repeat=repeat, batch=batch)
     if as_json:
-        click.echo(json.dumps(rows, indent=2))
+        click.echo(dumps_json(rows, indent=2))
         return
     click.echo(f"{'ctrl':<6}{'sims/s':>10}{'ms/sim':>9}{'ns/step':>10}{'batch/single':>14}")
     for r in rows:

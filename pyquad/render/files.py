@@ -8,7 +8,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Union
 
-from ..fileio import atomic_write_bytes, moved, staged_directory
+from ..fileio import atomic_write_bytes, dumps_json, moved, staged_directory
 from ..names import controller_label
 from ..results import MonteCarloResult, ScenarioResult
 from . import tables
@@ -27,7 +27,7 @@ FIGURE_STEMS = {
 def save_json(result: ScenarioResult | MonteCarloResult, path: PathLike) -> Path:
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(result.as_dict(), indent=2, allow_nan=True) + "\n"
+    text = dumps_json(result.as_dict(), indent=2) + "\n"  # non-finite numbers as strings
     return atomic_write_bytes(p, text.encode())
 
 

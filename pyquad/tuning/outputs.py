@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -16,7 +15,7 @@ import numpy as np
 
 from .._core import __version__
 from ..engine import simulate
-from ..fileio import atomic_write_bytes, staged_directory
+from ..fileio import atomic_write_bytes, dumps_json, staged_directory
 from ..gains import save_gains
 from .cost import combined_cost
 from .options import TuneOptions
@@ -193,5 +192,5 @@ def _write_all(
         + ("" if limit is None else f", rotors <= {limit:.0f} rad/s")
         + f": best {best_cost:.4g}",
     )
-    text = json.dumps(meta, indent=2) + "\n"
+    text = dumps_json(meta, indent=2) + "\n"  # as json.dumps, but never NaN or Infinity
     atomic_write_bytes(run_dir / "metadata.json", text.encode())
