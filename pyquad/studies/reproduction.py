@@ -16,7 +16,7 @@ from ..render.files import write_montecarlo, write_scenario
 from ..render.report import write_report
 from ..results import Budget, ReproduceResult, ScenarioResult, TuneRecord, get_budget
 from ..shipped import shipped_gains_available
-from ..tuning import check_max_rotor_speed, tune
+from ..tuning import CheckpointStore, TuneOptions, check_max_rotor_speed, tune
 from .montecarlo import DEFAULT_MC_SEEDS, monte_carlo
 from .paper_tables import nominal_table, robustness_table
 
@@ -52,6 +52,26 @@ def _tune_one(
         float(tr.wall_time),
         gfile.relative_to(out).as_posix(),
     )
+
+
+def _check_tuning(ctrls: tuple[str, ...], b: Budget, out: Path, **tune_kw: Any) -> None:
+    """Every controller's tuning options, output directory and checkpoint checked before
+    the first one is tuned (TuningError), so that a bad option or a conflicting run
+    directory is found before minutes of tuning, and nothing is written."""
+    for c in ctrls:
+        opts = TuneOptions.build(
+            c,
+            scenario="nominal",
+            population=b.population,
+            iterations=b.iterations,
+            out_dir=str(out / "tuning"),
+            **tune_kw,
+        )
+        opt = opts.make_optimizer()
+        store = CheckpointStore(opts.run_dir)
+        if opts.resume and not store.holds_a_run():
+            continue  # not reached before the interruption: tune says so in its turn
+        store.start(opts.settings(opt), opt, resume=opts.resume)
 
 
 def _tuned_set(out: Path, ctrls: tuple[str, ...]) -> dict[str, GainsEntry]:
@@ -129,10 +149,11 @@ def reproduce(
     # Checked before any tuning starts; the tuner's own check gives the same message.
     limit = check_max_rotor_speed(max_rotor_speed)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     tune_kw = dict(seed=seed, workers=workers, optimizer=optimizer, resume=resume)
     tune_kw.update(duration=duration, dt=dt, max_rotor_speed=limit, progress=progress)
+    _check_tuning(ctrls, b, out, **tune_kw)
+    out.mkdir(parents=True, exist_ok=True)
     records = tuple(_tune_one(c, b, out, log, **tune_kw) for c in ctrls)
     tuned = _tuned_set(out, ctrls)
     log("running Table 3 (nominal), Table 4 (robust) and the Monte Carlo study")

@@ -608,3 +608,27 @@ def test_a_write_failure_of_the_outputs_leaves_the_earlier_set(base, tmp_path, m
     r2 = CliRunner().invoke(cli, [*ARGS, "--out", str(out), "--resume"])
     assert r2.exit_code == 0 and (out / "bsc" / "history.csv").read_bytes() == base["ref_history"]
     record_fault("run failure", "clean error")
+
+
+REPRODUCE = ["reproduce", "--ctrl", "bsc", "--ctrl", "ibsc", "--population", "6"]
+REPRODUCE += ["--iterations", "1", "--duration", "1", "--seeds", "2", "--quiet", "--no-figures"]
+
+
+@pytest.mark.parametrize("bad", [["--duration", "1e12"], ["--dt", "1"], ["--seed", str(2**63)]])
+def test_late_validation_of_reproduce_writes_nothing(tmp_path, bad):
+    out = tmp_path / "o"
+    r = CliRunner().invoke(cli, [*REPRODUCE, "--out", str(out), *bad])
+    outcome_of(r)
+    assert r.exit_code == 2 and not out.exists(), r.output
+    record_fault("late validation (reproduce)", "clean error")
+
+
+def test_reproduce_checks_every_run_directory_before_tuning(tmp_path):
+    out = tmp_path / "o"
+    tune("ibsc", **dict(TINY, iterations=0, out_dir=out / "tuning"))  # the second one
+    before = snapshot(out)
+    r = CliRunner().invoke(cli, [*REPRODUCE, "--out", str(out)])
+    outcome_of(r)
+    assert r.exit_code == 1 and "already holds a tuning run" in r.output, r.output
+    assert snapshot(out) == before and not (out / "tuning" / "bsc").exists()
+    record_fault("late validation (reproduce)", "clean error")
