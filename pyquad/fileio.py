@@ -45,9 +45,11 @@ def atomic_write_bytes(path: PathLike, data: bytes) -> Path:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
         os.replace(tmp, p)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
+        if isinstance(exc, OSError) and exc.filename is None:
+            raise OSError(exc.errno, exc.strerror or str(exc), str(p)) from exc  # name it
         raise
     return p
 
@@ -66,7 +68,14 @@ def staged_directory(out: PathLike) -> Iterator[Path]:
     shutil.rmtree(stage, ignore_errors=True)
     try:
         stage.mkdir()
-        yield stage
+        try:
+            yield stage
+        except OSError as exc:
+            name = Path(exc.filename) if isinstance(exc.filename, str) else None
+            if name is None or not name.is_relative_to(stage):
+                raise
+            # Name the file the user asked for, not its staged copy.
+            raise OSError(exc.errno, exc.strerror, str(final / name.relative_to(stage))) from exc
         files = sorted(p for p in stage.rglob("*") if p.is_file())
         for p in files:
             (final / p.relative_to(stage)).parent.mkdir(parents=True, exist_ok=True)

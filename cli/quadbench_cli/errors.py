@@ -5,6 +5,8 @@ raised). ``quadbench --debug`` shows the traceback instead."""
 
 from __future__ import annotations
 
+import errno
+
 import click
 
 from pyquad.fileio import OutputPathError
@@ -28,18 +30,28 @@ def short(text: str, lines: int = MAX_LINES) -> str:
     return "\n".join(kept) if kept else "(no message)"
 
 
+WRITE_ERRORS = frozenset(
+    {errno.ENOSPC, errno.EROFS, errno.EDQUOT, errno.EACCES, errno.EPERM, errno.EFBIG}
+)
+
+
 def os_message(exc: OSError) -> str:
     what = exc.strerror or str(exc)
     where = f" {exc.filename}" if exc.filename else ""
-    return f"cannot write or read{where}: {what}"
+    verb = "cannot write" if exc.errno in WRITE_ERRORS else "file error on"
+    return f"{verb}{where}: {what}"
 
 
-def worker_message(exc: WorkerError) -> str:
-    msg = short(str(exc), 1)
+def with_resume_hint(msg: str, exc: Exception) -> str:
+    """``msg`` and, if the tuner attached one, the command that resumes its checkpoint."""
     again = getattr(exc, "resume_command", None)
     if again:
         msg += f"\nthe checkpoint of the last completed generation is valid; resume with: {again}"
     return msg
+
+
+def worker_message(exc: WorkerError) -> str:
+    return with_resume_hint(short(str(exc), 1), exc)
 
 
 def to_click(exc: Exception) -> click.ClickException:
@@ -51,5 +63,5 @@ def to_click(exc: Exception) -> click.ClickException:
     if isinstance(exc, WorkerError):
         return click.ClickException(worker_message(exc))
     if isinstance(exc, OSError):
-        return click.ClickException(os_message(exc))
+        return click.ClickException(with_resume_hint(os_message(exc), exc))
     return click.ClickException(f"the run failed: {type(exc).__name__}: {short(str(exc), 1)}")

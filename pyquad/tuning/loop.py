@@ -176,11 +176,8 @@ class GenerationLoop:
         except KeyboardInterrupt as exc:
             self.bar.close()
             raise self._interrupted() from exc
-        except WorkerError as exc:
-            # The checkpoint of the last completed generation stays valid: say how to go on.
+        except BaseException:
             self.bar.close()
-            exc.resume_command = o.command_line(o.out_dir) + " --resume"  # type: ignore[attr-defined]
-            exc.generations_done = len(self.state.history)  # type: ignore[attr-defined]
             raise
         self.bar.close()
         return self.wall_time()
@@ -262,9 +259,15 @@ def tune(
     state = store.start(opts.settings(opt), opt, resume=opts.resume)
     opts.run_dir.mkdir(parents=True, exist_ok=True)
     loop = GenerationLoop(opts, opt, store, state, callback)
-    wall = loop.run()
-    best_x, best_cost = np.array(opt.best_x), float(opt.best_cost)
-    write_outputs(opts, loop.settings, state, (best_x, best_cost), wall)
+    try:
+        wall = loop.run()
+        best_x, best_cost = np.array(opt.best_x), float(opt.best_cost)
+        write_outputs(opts, loop.settings, state, (best_x, best_cost), wall)
+    except (WorkerError, OSError) as exc:
+        # The checkpoint of the last completed generation stays valid: say how to go on.
+        if opt.resumable and store.holds_a_run():
+            exc.resume_command = opts.command_line(opts.out_dir) + " --resume"  # type: ignore[attr-defined]
+        raise
     return TuneResult(
         controller=opts.controller,
         scenario=opts.scenario,
