@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..engine import SCENARIOS, evaluate, param_spec
+from ..engine import CONTROLLERS, SCENARIOS, evaluate, param_spec
 from ..fileio import OutputPathError, check_output_dir
 from ..names import check_controller, controller_label
 from ..optim import OPTIMIZERS, Optimizer, make_optimizer
@@ -147,10 +147,12 @@ def _check_with_the_engine(
 ) -> None:
     """The engine's own limits (longest duration, largest step, ...) through an empty
     batch in every scenario: TuningError before anything is written or run."""
-    empty = np.empty((0, len(param_spec(controller))))
+    # The limits do not depend on the law: probe with a built-in one if this is not.
+    probe = controller if controller in CONTROLLERS else CONTROLLERS[0]
+    empty = np.empty((0, len(param_spec(probe))))
     for name in scenarios:
         try:
-            evaluate(controller, empty, name, duration, dt, seed, max_rotor_speed=limit)
+            evaluate(probe, empty, name, duration, dt, seed, max_rotor_speed=limit)
         except (TypeError, ValueError) as exc:
             raise TuningError(str(exc).splitlines()[0]) from None
 

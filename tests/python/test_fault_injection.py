@@ -376,6 +376,7 @@ def test_a_disk_that_fills_up_during_the_outputs(base, tmp_path):
         r = CliRunner().invoke(cli, [*ARGS, "--out", str(out)])
         outcome_of(r, disk)
         assert r.exit_code == 1 and "No space left on device" in r.output, r.output
+        assert "convergence.png" in r.output and "resume with: quadbench tune" in r.output
         doc, _ = read_checkpoint(out / "bsc")  # intact: the last completed generation
         assert doc["generation"] == TINY["iterations"] + 1
         assert not (out / "bsc" / "gains.json").exists()  # no half set of outputs
