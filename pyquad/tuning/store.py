@@ -12,6 +12,7 @@ checked for type, range and consistency (``validate.py``) before anything runs.
 from __future__ import annotations
 
 import contextlib
+import copy
 import hashlib
 import io
 import json
@@ -29,7 +30,7 @@ from .._core import __version__
 from ..fileio import atomic_write_bytes
 from ..optim import Optimizer
 from .errors import CheckpointError, TuningError
-from .validate import validate_checkpoint
+from .validate import check_rng_replay, replayed_rng_state, validate_checkpoint
 
 CHECKPOINT_FORMAT = "quadbench-tune-checkpoint"
 CHECKPOINT_VERSION = 1
@@ -290,6 +291,9 @@ class CheckpointStore:
         k = 1 if isinstance(settings["scenario"], str) else len(settings["scenario"])
         full_steps = int(round(settings["duration"] / settings["dt"]))
         validate_checkpoint(ckpt, doc, arrays, (opt.lower, opt.upper), k, full_steps)
+        # The RNG state is not free: it is what the seed gives after that many generations.
+        expected = replayed_rng_state(copy.deepcopy(opt), doc["generation"])
+        check_rng_replay(ckpt, doc["optimizer_state"]["rng"], expected, settings["seed"])
         try:
             opt.set_state(doc["optimizer_state"], arrays)
         except (KeyError, ValueError, TypeError) as exc:

@@ -119,6 +119,33 @@ def check_rng(refuse: _Refuse, field: str, rng: Any) -> None:
     _int(refuse, f"{field}.uinteger", rng["uinteger"], 0, 2**32 - 1)
 
 
+def replayed_rng_state(opt: Any, generations: int) -> dict[str, Any] | None:
+    """The RNG state ``opt`` (fresh, generation 0) reaches after ``generations`` asks and
+    tells, or None if it has no RNG to replay. Every optimizer draws its random numbers in
+    fixed-shape arrays, whatever the costs (docs/tuning.md), so telling zeros consumes the
+    stream exactly as the real run did; a test checks this for every resumable optimizer."""
+    rng = getattr(opt, "rng", None)
+    if not isinstance(rng, np.random.Generator) or opt.generation != 0:
+        return None
+    for _ in range(generations):
+        batch = opt.ask()
+        if batch is None:
+            break
+        opt.tell(np.zeros(len(batch)))
+    return opt.rng.bit_generator.state
+
+
+def check_rng_replay(path: Path, saved: Any, expected: dict[str, Any] | None, seed: Any) -> None:
+    """CheckpointError unless the saved RNG state is the one the seed gives after the
+    checkpoint's generations (``expected``; None: nothing to compare)."""
+    if expected is not None and saved != expected:
+        raise _Refuse(path)(
+            "optimizer_state.rng",
+            saved,
+            f"the state seed {seed} gives after the checkpoint's generations",
+        )
+
+
 def check_settings(refuse: _Refuse, settings: Any, generation: int) -> None:
     """Types and ranges of the stored settings (their values are matched against the
     run's by ``store.check_match``); ``max_rotor_speed`` may be absent (older runs)."""

@@ -239,15 +239,11 @@ def _arrays(base: dict, directory: Path) -> tuple[dict, dict]:
     return read_checkpoint(scratch)
 
 
-# Fields no check can verify without replaying the run: a re-signed change of the RNG's
-# state, or of a past history row (only the last one is checked against the arrays), is a
-# different, valid checkpoint. The digest refuses both in an edit that is not re-signed.
-UNVERIFIABLE = (
-    "optimizer_state.rng.state.state=plausible",
-    "optimizer_state.rng.has_uint32=plausible",
-    "history.0.best=plausible",
-    "history.0.median=plausible",
-)
+# Fields no check can verify without flying the run again: a re-signed change of a past
+# history row (only the last one is checked against the arrays; the RNG state is replayed
+# from the seed) is a different, valid checkpoint. The digest refuses it in an edit that
+# is not re-signed.
+UNVERIFIABLE = ("history.0.best=plausible", "history.0.median=plausible")
 
 
 def test_every_json_field_re_signed_is_validated(base, tmp_path):
@@ -259,7 +255,7 @@ def test_every_json_field_re_signed_is_validated(base, tmp_path):
         outcome = resume_outcome_or_different(base, tmp_path / "o", files)
         if outcome == "different resume":
             assert name in UNVERIFIABLE, name
-            outcome = "different resume (re-signed RNG state or past history row)"
+            outcome = "different resume (re-signed past history row)"
         record_fault("checkpoint.json field edited and re-signed", outcome)
 
 
@@ -333,6 +329,23 @@ def test_swapped_and_unsigned_checkpoints(base, tmp_path):
 
 def test_an_intact_checkpoint_resumes_identically(base, tmp_path):
     assert resume_outcome(base, tmp_path / "o", dict(base["files"])) == "identical resume"
+
+
+@pytest.mark.parametrize("optimizer", ["fpa-ga", "fpa", "ga", "random"])
+def test_the_rng_replay_accepts_every_resumable_optimizers_checkpoint(tmp_path, optimizer):
+    # The replay tells zeros: the stream must not depend on the costs, for any optimizer.
+    kw = dict(TINY, optimizer=optimizer, iterations=6)
+    ref = tune("bsc", **dict(kw, out_dir=tmp_path / "ref"))
+
+    def stop(row: dict) -> None:
+        if row["generation"] == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(TuningInterrupted):
+        tune("bsc", **dict(kw, out_dir=tmp_path / "cut", callback=stop))
+    resumed = tune("bsc", **dict(kw, out_dir=tmp_path / "cut", resume=True))
+    assert resumed.history == ref.history
+    np.testing.assert_array_equal(resumed.best_gains, ref.best_gains)
 
 
 # --------------------------------------------------------------------------- filesystems
