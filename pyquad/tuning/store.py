@@ -29,7 +29,7 @@ import numpy as np
 from .._core import __version__
 from ..fileio import atomic_write_bytes
 from ..optim import Optimizer
-from .errors import CheckpointError, TuningError
+from .errors import CheckpointError
 from .validate import check_rng_replay, replayed_rng_state, validate_checkpoint
 
 CHECKPOINT_FORMAT = "quadbench-tune-checkpoint"
@@ -49,8 +49,6 @@ MATCHED_FIELDS = (
     "population",
     "max_rotor_speed",
 )
-
-__all__ = ["atomic_write_bytes", "CheckpointStore", "RunState", "TuningError"]
 
 
 def document_digest(doc: dict[str, Any]) -> str:
@@ -210,7 +208,7 @@ def read_checkpoint(directory: Path) -> tuple[dict[str, Any], dict[str, np.ndarr
 
 
 def check_match(directory: Path, saved: dict[str, Any], wanted: dict[str, Any]) -> None:
-    """TuningError naming the first setting a resumed run does not share with its checkpoint
+    """CheckpointError naming the first setting a resumed run does not share with its checkpoint
     (``saved`` also holds ``generations_done``), or an ``iterations`` below what is done."""
     for name in MATCHED_FIELDS:
         if saved.get(name) != wanted[name]:
@@ -252,7 +250,7 @@ class CheckpointStore:
         return self.json_path.exists() or (self.run_dir / "checkpoint.npz").exists()
 
     def start(self, settings: dict[str, Any], opt: Optimizer, *, resume: bool) -> RunState:
-        """A fresh state (TuningError if a run is already here), or with ``resume`` the
+        """A fresh state (CheckpointError if a run is already here), or with ``resume`` the
         checkpoint's, loaded into ``opt``. Writes nothing."""
         if resume:
             return self.resume(settings, opt)
