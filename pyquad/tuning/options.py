@@ -221,7 +221,8 @@ class TuneOptions:
         limit = check_max_rotor_speed(max_rotor_speed)
         _check_with_the_engine(controller, scenarios, duration, dt, seed, limit)
         try:
-            check_output_dir(out_dir, "out_dir")
+            # The run's own directory: an existing one (a resume) must be writable too.
+            check_output_dir(Path(out_dir) / controller_label(controller), "out_dir")
         except OutputPathError as exc:
             raise TuningError(str(exc)) from None
         opts = cls(

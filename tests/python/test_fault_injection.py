@@ -646,3 +646,54 @@ def test_reproduce_checks_every_run_directory_before_tuning(tmp_path):
     assert r.exit_code == 1 and "already holds a tuning run" in r.output, r.output
     assert snapshot(out) == before and not (out / "tuning" / "bsc").exists()
     record_fault("late validation (reproduce)", "clean error")
+
+
+# --------------------------------------------------------------------------- the file helpers
+
+
+def test_a_failed_set_of_outputs_changes_nothing_and_leaves_no_staging(tmp_path):
+    from pyquad.fileio import atomic_write_bytes, staged_directory
+
+    (tmp_path / "a.txt").write_text("old a")
+    with pytest.raises(RuntimeError):
+        with staged_directory(tmp_path) as stage:
+            atomic_write_bytes(stage / "a.txt", b"new a")
+            (stage / "sub").mkdir()
+            atomic_write_bytes(stage / "sub" / "b.txt", b"new b")
+            raise RuntimeError("the figure could not be drawn")
+    assert snapshot(tmp_path) == {"a.txt": b"old a"} and not leftovers(tmp_path)
+    with staged_directory(tmp_path) as stage:
+        atomic_write_bytes(stage / "a.txt", b"new a")
+        (stage / "sub").mkdir()
+        atomic_write_bytes(stage / "sub" / "b.txt", b"new b")
+    assert snapshot(tmp_path) == {"a.txt": b"new a", "sub/b.txt": b"new b"}
+    assert not leftovers(tmp_path)
+    record_fault("output set interrupted", "clean error")
+
+
+def test_an_atomic_write_that_fails_leaves_the_old_file_and_no_temporary(tmp_path):
+    from pyquad.fileio import atomic_write_bytes
+
+    target = tmp_path / "f.json"
+    target.write_text("old")
+
+    with pytest.raises(TypeError):
+        atomic_write_bytes(target, "not bytes")  # type: ignore[arg-type]
+    assert target.read_text() == "old" and not leftovers(tmp_path)
+    record_fault("output set interrupted", "clean error")
+
+
+def test_resuming_a_run_on_a_filesystem_turned_read_only(tmp_path):
+    with tmpfs(tmp_path / "disk", "size=256k") as disk:
+        out = disk / "runs"
+        first = CliRunner().invoke(cli, [*ARGS, "--out", str(out), "--iterations", "1"])
+        assert first.exit_code == 0, first.output
+        before = snapshot(out)
+        done = subprocess.run(["mount", "-o", "remount,ro", str(disk)], capture_output=True)
+        if done.returncode != 0:
+            pytest.skip(f"cannot remount the tmpfs read-only: {done.stderr.decode().strip()}")
+        r = CliRunner().invoke(cli, [*ARGS, "--out", str(out), "--resume"])
+        outcome_of(r)
+        assert r.exit_code == 2 and "not writable" in r.output, r.output
+        assert snapshot(out) == before
+    record_fault("read-only output", "clean error")
