@@ -64,4 +64,5 @@ def to_click(exc: Exception) -> click.ClickException:
         return click.ClickException(worker_message(exc))
     if isinstance(exc, OSError):
         return click.ClickException(with_resume_hint(os_message(exc), exc))
-    return click.ClickException(f"the run failed: {type(exc).__name__}: {short(str(exc), 1)}")
+    what = type(exc).__name__ + (f": {short(str(exc), 1)}" if str(exc).strip() else "")
+    return click.ClickException(f"the run failed: {what}")

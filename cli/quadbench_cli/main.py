@@ -26,6 +26,11 @@ class QuadbenchGroup(click.Group):
             return super().invoke(ctx)
         except (click.exceptions.Exit, click.exceptions.Abort):
             raise
+        except KeyboardInterrupt:
+            if debug:
+                raise
+            click.echo("\ninterrupted", err=True)
+            raise click.exceptions.Exit(130) from None
         except click.ClickException as exc:
             if debug and exc.__cause__ is not None:
                 traceback.print_exception(exc.__cause__)

@@ -697,3 +697,15 @@ def test_resuming_a_run_on_a_filesystem_turned_read_only(tmp_path):
         assert r.exit_code == 2 and "not writable" in r.output, r.output
         assert snapshot(out) == before
     record_fault("read-only output", "clean error")
+
+
+def test_ctrl_c_in_any_command_exits_130_without_a_traceback(monkeypatch):
+    from quadbench_cli import table_commands
+
+    def interrupted(*args, **kw):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(table_commands, "run_scenario", interrupted)
+    r = CliRunner().invoke(cli, ["nominal", "--ctrl", "bsc", "--no-figures"])
+    assert r.exit_code == 130 and "Traceback" not in r.output, r.output
+    record_fault("run failure", "clean error")
