@@ -16,6 +16,7 @@ import copy
 import hashlib
 import io
 import json
+import math
 import re
 import signal
 import threading
@@ -287,7 +288,8 @@ class CheckpointStore:
         saved = {"max_rotor_speed": None, **doc["settings"], "generations_done": doc["generation"]}
         check_match(self.run_dir, saved, settings)
         k = 1 if isinstance(settings["scenario"], str) else len(settings["scenario"])
-        full_steps = int(round(settings["duration"] / settings["dt"]))
+        # An upper bound on the RK4 steps of one run, whatever the engine's rounding.
+        full_steps = math.ceil(settings["duration"] / settings["dt"]) + 1
         validate_checkpoint(ckpt, doc, arrays, (opt.lower, opt.upper), k, full_steps)
         # The RNG state is not free: it is what the seed gives after that many generations.
         expected = replayed_rng_state(copy.deepcopy(opt), doc["generation"])

@@ -260,7 +260,7 @@ def validate_checkpoint(
 ) -> None:
     """CheckpointError naming ``path`` and the field unless every field of ``doc`` and
     ``arrays`` has its type and range and all are consistent (``bounds`` of the gains,
-    ``scenarios`` the number of scenarios, ``full_steps`` RK4 steps of one full run)."""
+    ``scenarios`` the number of scenarios, ``full_steps`` at least the RK4 steps of one run)."""
     refuse = _Refuse(path)
     required = TOP_KEYS - {"counters", "package_version"}
     _keys(refuse, "checkpoint", doc, TOP_KEYS, required)
