@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
@@ -10,11 +9,13 @@ import click
 import numpy as np
 
 import pyquad
+from pyquad.fileio import dumps_json
 from pyquad.gains_sets import GainsError, load_one
 from pyquad.names import controller_label
 from pyquad.studies.single_run import single_run
+from pyquad.tuning.options import MAX_SEED
 
-from .options import CTRL, SCENARIO
+from .options import CTRL, ROTOR_LIMIT, SCENARIO, usable_plot
 
 
 @click.command()
@@ -29,7 +30,7 @@ def params(controller: str, as_json: bool) -> None:
             for n, lo, hi in zip(spec.names, spec.lower, spec.upper)
         ]
         click.echo(
-            json.dumps({"controller": controller_label(controller), "parameters": rows}, indent=2)
+            dumps_json({"controller": controller_label(controller), "parameters": rows}, indent=2)
         )
         return
     click.echo(f"{controller_label(controller)}: {len(spec)} parameters ({spec.description})")
@@ -65,14 +66,14 @@ def _load(controller: str, gains_file: Path | None, tuned: bool) -> np.ndarray:
 @click.option("--dt", type=float, default=0.001, show_default=True, help="Step, seconds.")
 @click.option(
     "--seed",
-    type=click.IntRange(min=0),
+    type=click.IntRange(min=0, max=MAX_SEED),
     default=0,
     show_default=True,
     help="Disturbance seed (robust scenario).",
 )
 @click.option(
     "--max-rotor-speed",
-    type=click.FloatRange(min=0, min_open=True),
+    type=ROTOR_LIMIT,
     default=None,
     metavar="W",
     help="Limit the rotors to W rad/s (not in the paper; docs/model.md). Default: none.",
@@ -81,7 +82,7 @@ def _load(controller: str, gains_file: Path | None, tuned: bool) -> np.ndarray:
 @click.option(
     "--plot",
     "plot_file",
-    type=click.Path(path_type=Path, dir_okay=False),
+    type=click.Path(path_type=Path),
     help="Save a figure of the run (PNG, PDF, ...). Default: no figure.",
 )
 def simulate(
@@ -97,6 +98,8 @@ def simulate(
     plot_file: Path | None,
 ) -> None:
     """Run one closed-loop simulation on the spiral and report its ITSE."""
+    if plot_file is not None:
+        usable_plot(plot_file)
     gains = _load(controller, gains_file, tuned)
     source = "tuned" if tuned else str(gains_file) if gains_file else "example"
     try:
@@ -118,7 +121,7 @@ def simulate(
         plot_run(res, plot_file)
         summary["plot"] = str(plot_file)
     if as_json:
-        click.echo(json.dumps(summary))
+        click.echo(dumps_json(summary))
         return
     line = f"{summary['controller']:<5} {scenario:<8} ITSE {res.itse:.6g}  status {res.status}"
     if res.status != "ok":
@@ -165,7 +168,7 @@ def bench(repeat: int, batch: int, controllers: tuple[str, ...], as_json: bool) 
 
     rows = run_bench(repeat=repeat, batch=batch, controllers=controllers or pyquad.CONTROLLERS)
     if as_json:
-        click.echo(json.dumps(rows, indent=2))
+        click.echo(dumps_json(rows, indent=2))
         return
     click.echo(f"{'ctrl':<6}{'sims/s':>10}{'ms/sim':>9}{'ns/step':>10}{'batch/single':>14}")
     for r in rows:

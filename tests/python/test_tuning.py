@@ -19,8 +19,10 @@ from pyquad.tuning import (
     TuningInterrupted,
     combined_cost,
     evaluate_generation,
+    read_checkpoint,
     tune,
     tuned_gains,
+    write_checkpoint,
 )
 
 # Tiny budgets and short flights keep the suite fast; the logic does not depend on size.
@@ -305,10 +307,10 @@ def test_limited_checkpoint_refuses_an_unlimited_resume(tmp_path):
 def test_checkpoint_without_a_rotor_limit_key_reads_as_no_limit(tmp_path):
     ref = small(tmp_path, "ref", iterations=4)
     small(tmp_path, "old", iterations=2)
-    path = tmp_path / "old" / "bsc" / "checkpoint.json"
-    doc = json.loads(path.read_text())
+    run = tmp_path / "old" / "bsc"
+    doc, arrays = read_checkpoint(run)
     del doc["settings"]["max_rotor_speed"]  # as written before the limit existed
-    path.write_text(json.dumps(doc, indent=1) + "\n")
+    write_checkpoint(run, doc, arrays)  # signed again: an edit by hand is refused
     with pytest.raises(TuningError, match="max_rotor_speed=None"):
         small(tmp_path, "old", iterations=4, resume=True, max_rotor_speed=LIMIT)
     assert_same_run(ref, small(tmp_path, "old", iterations=4, resume=True))
@@ -381,8 +383,8 @@ def test_cli_tune_with_a_rotor_limit_records_it(tmp_path):
     for bad in ("0", "-1"):
         r3 = runner.invoke(cli, [*args, "--max-rotor-speed", bad])
         assert r3.exit_code == 2 and "--max-rotor-speed" in r3.output, r3.output
-    r4 = runner.invoke(cli, [*args, "--max-rotor-speed", "nan"])
-    assert r4.exit_code == 1 and "max_rotor_speed: nan is not allowed" in r4.output
+    r4 = runner.invoke(cli, [*args, "--max-rotor-speed", "nan"])  # a usage error, status 2
+    assert r4.exit_code == 2 and "'nan' is not allowed; allowed: a finite number" in r4.output
     assert "Traceback" not in r2.output + r3.output + r4.output
 
 
@@ -531,7 +533,7 @@ def test_cli_tune_over_two_scenarios(tmp_path):
     )
     assert r2.exit_code == 0, r2.output
     r3 = runner.invoke(cli, [*args, "--scenario", "robust", "--resume"])
-    assert r3.exit_code == 1 and "given twice" in r3.output and "Traceback" not in r3.output
+    assert r3.exit_code == 2 and "given twice" in r3.output and "Traceback" not in r3.output
 
 
 def test_cli_ctrl_c_exits_130_and_says_how_to_resume(tmp_path, monkeypatch):
