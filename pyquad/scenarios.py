@@ -261,8 +261,8 @@ def scenario_path(name_or_path: PathLike) -> Path:
     if path.is_file():
         return path
     raise ScenarioError(
-        f"scenario: {text!r} is neither a built-in ({', '.join(builtin_scenarios())}) "
-        "nor a readable file"
+        f"scenario: unknown name {text!r}; allowed: a built-in "
+        f"({', '.join(builtin_scenarios())}) or the path of a scenario file"
     )
 
 

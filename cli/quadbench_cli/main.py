@@ -12,6 +12,7 @@ from pyquad import __version__
 from .engine_commands import bench, params, simulate
 from .errors import to_click
 from .reproduce_commands import reproduce
+from .scenario_commands import scenarios
 from .table_commands import montecarlo, nominal, robustness
 from .tune_commands import tune
 
@@ -56,7 +57,17 @@ def cli(debug: bool) -> None:
     """
 
 
-for _command in (params, simulate, bench, tune, nominal, robustness, montecarlo, reproduce):
+for _command in (
+    params,
+    simulate,
+    bench,
+    tune,
+    nominal,
+    robustness,
+    montecarlo,
+    reproduce,
+    scenarios,
+):
     cli.add_command(_command)
 
 if __name__ == "__main__":  # pragma: no cover

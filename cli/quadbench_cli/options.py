@@ -17,7 +17,28 @@ from pyquad.names import check_controller
 
 from .errors import BadUsage, short
 
-SCENARIO = click.Choice(list(pyquad.SCENARIOS), case_sensitive=False)
+
+class ScenarioType(click.ParamType):
+    """A built-in scenario's name or a scenario file's path, checked (file, key, value)
+    before anything runs; the value stays as given (a name, or the path)."""
+
+    name = "scenario"
+
+    def get_metavar(self, param: click.Parameter, ctx: click.Context | None = None) -> str:
+        return "[" + "|".join(pyquad.SCENARIOS) + "|FILE.toml]"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        text = str(value)
+        if text.lower() in pyquad.SCENARIOS:
+            return text.lower()
+        try:
+            pyquad.engine.resolve_scenario(text)
+        except ValueError as exc:
+            self.fail(str(exc), param, ctx)
+        return text
+
+
+SCENARIO = ScenarioType()
 
 
 class ControllerType(click.ParamType):
@@ -140,16 +161,14 @@ def duration_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     @click.option(
         "--duration",
         type=click.FloatRange(min=0, min_open=True),
-        default=20.0,
-        show_default=True,
-        help="Simulated time, s.",
+        default=None,
+        help="Simulated time, s.  [default: the scenario's; 20 for the paper's]",
     )
     @click.option(
         "--dt",
         type=click.FloatRange(min=0, min_open=True),
-        default=0.001,
-        show_default=True,
-        help="Step, s.",
+        default=None,
+        help="Step, s.  [default: the scenario's; 0.001 for the paper's]",
     )
     @functools.wraps(fn)
     def wrapper(*args: Any, **kw: Any) -> Any:

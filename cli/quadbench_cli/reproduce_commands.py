@@ -118,8 +118,8 @@ def reproduce(
             seed=seed,
             workers=workers,
             seeds=seeds,
-            duration=duration,
-            dt=dt,
+            duration=20.0 if duration is None else duration,  # the paper's scenarios'
+            dt=0.001 if dt is None else dt,
             max_rotor_speed=max_rotor_speed,
             resume=resume,
             figures=not no_figures,

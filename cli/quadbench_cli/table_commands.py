@@ -16,7 +16,24 @@ from pyquad.studies.montecarlo import DEFAULT_MC_SEEDS, monte_carlo
 from pyquad.studies.paper_tables import run_scenario
 from pyquad.tuning.options import MAX_SEED
 
-from .options import command_line, duration_options, gains_options, limit_option, usable_out
+from .options import (
+    SCENARIO,
+    command_line,
+    duration_options,
+    gains_options,
+    limit_option,
+    usable_out,
+)
+
+
+def scenario_option(default: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    return click.option(
+        "--scenario",
+        type=SCENARIO,
+        default=default,
+        show_default=True,
+        help="Scenario to fly: a built-in name or a scenario file (quadbench scenarios).",
+    )
 
 
 def output_options(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -83,10 +100,12 @@ def _scenario_command(ctx: click.Context, scenario: str, seed: int, **kw: Any) -
 @duration_options
 @output_options
 @table_limit
+@scenario_option("nominal")
 @click.pass_context
-def nominal(ctx: click.Context, **kw: Any) -> None:
-    """Table 3 and Figure 4: the nominal plant, our ITSE beside the paper's."""
-    _scenario_command(ctx, "nominal", 0, **kw)
+def nominal(ctx: click.Context, scenario: str, **kw: Any) -> None:
+    """Table 3 and Figure 4: the nominal plant, our ITSE beside the paper's (or any
+    scenario's table with --scenario)."""
+    _scenario_command(ctx, scenario, None, **kw)
 
 
 @click.command()
@@ -101,10 +120,12 @@ def nominal(ctx: click.Context, **kw: Any) -> None:
     show_default=True,
     help="Disturbance seed.",
 )
+@scenario_option("robust")
 @click.pass_context
-def robustness(ctx: click.Context, seed: int, **kw: Any) -> None:
-    """Table 4 and Figure 5: +20 % mass and random disturbance, same gains."""
-    _scenario_command(ctx, "robust", seed, **kw)
+def robustness(ctx: click.Context, seed: int, scenario: str, **kw: Any) -> None:
+    """Table 4 and Figure 5: +20 % mass and random disturbance, same gains (or any
+    scenario's table with --scenario)."""
+    _scenario_command(ctx, scenario, seed, **kw)
 
 
 @click.command()
@@ -119,8 +140,9 @@ def robustness(ctx: click.Context, seed: int, **kw: Any) -> None:
     show_default=True,
     help="Number of disturbance seeds (0..N-1).",
 )
+@scenario_option("robust")
 @click.pass_context
-def montecarlo(ctx: click.Context, seeds: int, **kw: Any) -> None:
+def montecarlo(ctx: click.Context, seeds: int, scenario: str, **kw: Any) -> None:
     """Monte Carlo robustness: the robust scenario over N disturbance seeds, per controller
     mean, std and worst ITSE and the share of unstable runs, with a box plot."""
     usable_out(kw["out_dir"])
@@ -129,6 +151,7 @@ def montecarlo(ctx: click.Context, seeds: int, **kw: Any) -> None:
         res = monte_carlo(
             gs,
             seeds,
+            scenario=scenario,
             duration=kw["duration"],
             dt=kw["dt"],
             max_rotor_speed=kw["max_rotor_speed"],

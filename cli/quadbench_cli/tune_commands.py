@@ -7,7 +7,6 @@ from pathlib import Path
 
 import click
 
-import pyquad
 from pyquad.metrics import HOVER_ROTOR_SPEED
 from pyquad.optim import OPTIMIZERS
 from pyquad.parallel import WorkerError
@@ -17,7 +16,7 @@ from pyquad.tuning.errors import CheckpointError
 from pyquad.tuning.options import MAX_SEED
 
 from .errors import BadUsage, short, worker_message
-from .options import ROTOR_LIMIT, ControllerType, usable_out
+from .options import ROTOR_LIMIT, SCENARIO, ControllerType, usable_out
 
 
 @click.command()
@@ -31,11 +30,12 @@ from .options import ROTOR_LIMIT, ControllerType, usable_out
 @click.option(
     "--scenario",
     "scenarios",
-    type=click.Choice(list(pyquad.SCENARIOS)),
+    type=SCENARIO,
     multiple=True,
     default=("nominal",),
     show_default=True,
-    help="Scenario whose ITSE is minimised; repeat it to minimise the sum over several "
+    help="Scenario (a built-in name or a scenario file) whose ITSE is minimised; repeat it to "
+    "minimise the sum over several "
     "(a diverged one counts k x the stable-ITSE bound x (2 - t_end/T), k scenarios).",
 )
 @click.option(

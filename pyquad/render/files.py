@@ -82,8 +82,8 @@ def result_stems(result: ScenarioResult) -> tuple[str, str, str]:
     """File stems of a scenario result: table, overlay figure, per-controller figures."""
     suffix = _limit_suffix(result.max_rotor_speed)
     return (
-        STEMS[result.scenario] + suffix,
-        FIGURE_STEMS[result.scenario] + suffix,
+        STEMS.get(result.scenario, f"table_{result.scenario}") + suffix,
+        FIGURE_STEMS.get(result.scenario, f"figure_{result.scenario}") + suffix,
         result.scenario + suffix,
     )
 

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ..engine import evaluate
+from ..engine import evaluate, resolve_scenario
 from ..gains_sets import GainsSet, provenance
 from ..names import check_controller
 from ..results import MonteCarloResult, MonteCarloRow
@@ -32,8 +32,8 @@ def monte_carlo(
     seeds: int | Sequence[int] = DEFAULT_MC_SEEDS,
     *,
     scenario: str = "robust",
-    duration: float = 20.0,
-    dt: float = 0.001,
+    duration: float | None = None,
+    dt: float | None = None,
     max_rotor_speed: float | None = None,
     command: str | None = None,
 ) -> MonteCarloResult:
@@ -41,6 +41,11 @@ def monte_carlo(
 
     ``max_rotor_speed`` (rad/s) limits the rotors of every run, as in ``run_scenario``.
     """
+    sc = resolve_scenario(scenario)
+    duration = sc.data["run"]["duration"] if duration is None else duration
+    dt = sc.data["run"]["dt"] if dt is None else dt
+    if max_rotor_speed is None:
+        max_rotor_speed = sc.data["plant"]["max_rotor_speed"]
     for c in gains_set:
         check_controller(c)
     seed_list = _seed_list(seeds)
@@ -50,7 +55,7 @@ def monte_carlo(
         batch = entry.gains[None, :]
         itse, status, t_end = [], [], []
         for s in seed_list:
-            r = evaluate(c, batch, scenario, duration, dt, s, max_rotor_speed=limit)
+            r = evaluate(c, batch, sc, duration, dt, s, max_rotor_speed=limit)
             itse.append(float(r.itse[0]))
             status.append(str(r.status[0]))
             t_end.append(float(r.t_end[0]))
@@ -59,10 +64,10 @@ def monte_carlo(
     prov = provenance(
         gains_set,
         command,
-        scenario=scenario,
+        scenario=sc.name,
         seeds=list(seed_list),
         duration=duration,
         dt=dt,
         **extra,
     )
-    return MonteCarloResult(scenario, float(duration), float(dt), tuple(rows), prov, limit)
+    return MonteCarloResult(sc.name, float(duration), float(dt), tuple(rows), prov, limit)

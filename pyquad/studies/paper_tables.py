@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..engine import SCENARIOS, SimResult, simulate
+from ..engine import SCENARIOS, SimResult, resolve_scenario, simulate
 from ..gains_sets import GainsSet, provenance
 from ..metrics import tracking_cost
 from ..names import check_controller
@@ -15,9 +15,9 @@ def run_scenario(
     gains_set: GainsSet,
     scenario: str = "nominal",
     *,
-    seed: int = 0,
-    duration: float = 20.0,
-    dt: float = 0.001,
+    seed: int | None = None,
+    duration: float | None = None,
+    dt: float | None = None,
     max_rotor_speed: float | None = None,
     command: str | None = None,
 ) -> ScenarioResult:
@@ -27,29 +27,33 @@ def run_scenario(
     have, for checking what its gains do on a real vehicle. The recorded runs are kept in
     ``.runs`` for the figures.
     """
-    if scenario not in SCENARIOS:
-        raise ValueError(f"scenario: unknown name {scenario!r}; allowed: {', '.join(SCENARIOS)}")
+    sc = resolve_scenario(scenario)
+    run = sc.data["run"]
+    seed = run["seed"] if seed is None else seed
+    duration = run["duration"] if duration is None else duration
+    dt = run["dt"] if dt is None else dt
+    if max_rotor_speed is None:
+        max_rotor_speed = sc.data["plant"]["max_rotor_speed"]
     for c in gains_set:
         check_controller(c)
     rows, runs = [], {}
     for c, entry in gains_set.items():
-        res = simulate(
-            c, entry.gains, scenario, duration, dt, seed, max_rotor_speed=max_rotor_speed
-        )
+        res = simulate(c, entry.gains, sc, duration, dt, seed, max_rotor_speed=max_rotor_speed)
         runs[c] = res
         rows.append(_row(res, seed, entry.source))
     limit = None if max_rotor_speed is None else float(max_rotor_speed)
     prov = provenance(
         gains_set,
         command,
-        scenario=scenario,
+        scenario=sc.name,
+        **({} if sc.name in SCENARIOS else {"scenario_file": sc.source}),
         seed=seed,
         duration=duration,
         dt=dt,
         max_rotor_speed=limit,
     )
     return ScenarioResult(
-        scenario, int(seed), float(duration), float(dt), tuple(rows), prov, runs, limit
+        sc.name, int(seed), float(duration), float(dt), tuple(rows), prov, runs, limit
     )
 
 

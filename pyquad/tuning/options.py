@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..engine import CONTROLLERS, SCENARIOS, evaluate, param_spec
+from ..engine import CONTROLLERS, SCENARIOS, evaluate, param_spec, resolve_scenario
 from ..fileio import OutputPathError, check_output_dir
 from ..names import check_controller, controller_label
 from ..optim import OPTIMIZERS, Optimizer, make_optimizer
@@ -58,7 +58,12 @@ def check_scenarios(value: Any) -> tuple[str, ...]:
     for name in names:
         if not isinstance(name, str):
             raise TuningError(f"scenario: {name!r} is not allowed; allowed: {allowed}")
-        check_choice("scenario", name, SCENARIOS)
+        if name not in SCENARIOS:  # a scenario file: checked now, kept by its full path
+            try:
+                resolve_scenario(name)
+            except ValueError as exc:
+                raise TuningError(str(exc)) from None
+            names = tuple(str(Path(n).resolve()) if n == name else n for n in names)
     for i, name in enumerate(names):
         if name in names[:i]:
             raise TuningError(f"scenario: {name!r} is given twice; allowed: {allowed}")

@@ -102,7 +102,7 @@ def test_malformed_toml_and_unreadable_files(tmp_path):
     path.write_bytes(b"\xff\xfe\x00")
     with pytest.raises(ScenarioError, match="UTF-8"):
         load_scenario(path)
-    with pytest.raises(ScenarioError, match="neither a built-in"):
+    with pytest.raises(ScenarioError, match="unknown name"):
         load_scenario(tmp_path / "missing.toml")
 
 
