@@ -11,3 +11,12 @@ out=pyquad/data/results
 "$venv/bin/quadbench" robustness --out "$out" --no-figures
 "$venv/bin/quadbench" montecarlo --out "$out" --no-figures
 "$venv/bin/python" tests/python/test_regression.py --regenerate
+"$venv/bin/python" -P - <<'PY'
+from pyquad.gains_sets import load_gains_set
+from pyquad.render.tables import write_table
+from pyquad.studies.across import across_scenarios, across_table
+
+table = across_table(across_scenarios(load_gains_set()))
+for path in write_table(table, "pyquad/data/results/scenarios"):
+    print(f"wrote {path}")
+PY
