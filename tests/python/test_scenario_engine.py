@@ -1,0 +1,136 @@
+"""Scenario features as the engine flies them, against independent truths: the sensors'
+delay, hold, noise and bias seen by a law; the paper disturbance drawn once per run
+against an independent mt19937_64; trajectories against their formulas; the paper's two
+scenarios from their files bit-identical to the engine's own definitions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scenario_laws import Spy
+
+import pyquad
+from pyquad import _core
+from pyquad.scenarios import load_scenario
+
+
+def scenario(tmp_path, text: str, name: str = "s"):
+    path = tmp_path / f"{name}.toml"
+    path.write_text(text)
+    return load_scenario(path)
+
+
+def fly_spy(sc, duration=1.0, seed=None):
+    Spy.seen = []
+    res = pyquad.simulate(Spy, Spy.defaults, sc, duration=duration, seed=seed)
+    return res, np.array(Spy.seen)
+
+
+@pytest.mark.parametrize("name", ["nominal", "robust"])
+@pytest.mark.parametrize("ctrl", ["bsc", "ismc", "geo"])
+def test_paper_scenarios_from_files_equal_the_engine_definitions(name, ctrl):
+    g = pyquad.tuned_gains(ctrl)
+    by_name = _core.simulate(ctrl, g, name, 20.0, 0.001, 3, None, None)
+    from_file = _core.simulate(ctrl, g, dict(load_scenario(name).data), 20.0, 0.001, 3, None, None)
+    assert by_name["itse"] == from_file["itse"]
+    np.testing.assert_array_equal(by_name["state"], from_file["state"])
+
+
+def test_delay_shifts_the_view_by_exactly_its_steps(tmp_path):
+    sc = scenario(tmp_path, "[sensors]\ndelay = 0.007\n")
+    res, seen = fly_spy(sc)
+    d = 7
+    np.testing.assert_array_equal(seen[d:], res.state[:-d])
+    np.testing.assert_array_equal(seen[:d], np.repeat(res.state[:1], d, axis=0))
+
+
+def test_sample_and_hold_at_the_sample_rate(tmp_path):
+    sc = scenario(tmp_path, "[sensors]\nsample_rate = 200.0\n")  # every 5 steps
+    res, seen = fly_spy(sc)
+    for k in range(len(seen)):
+        np.testing.assert_array_equal(seen[k], res.state[(k // 5) * 5])
+
+
+def test_noise_and_bias_have_their_statistics_and_follow_the_seed(tmp_path):
+    sc = scenario(
+        tmp_path,
+        "[sensors]\nposition_noise = 0.01\nrate_noise = [0.0, 0.05, 0.0]\n"
+        "velocity_bias = [0.0, 0.0, 0.2]\n",
+    )
+    res, seen = fly_spy(sc, duration=5.0)
+    err = seen - res.state
+    n = len(err)
+    for i in (0, 1, 2):  # position: std 0.01, mean 0
+        assert abs(err[:, i].mean()) < 5 * 0.01 / np.sqrt(n)
+        assert err[:, i].std() == pytest.approx(0.01, rel=5 / np.sqrt(2 * n))
+    assert err[:, 10].std() == pytest.approx(0.05, rel=5 / np.sqrt(2 * n))
+    np.testing.assert_allclose(err[:, 8], 0.2, atol=1e-12)  # bias only, no noise
+    np.testing.assert_array_equal(err[:, [3, 4, 5, 6, 7, 9, 11]], 0.0)
+    again = fly_spy(sc, duration=5.0)[1]
+    other = fly_spy(sc, duration=5.0, seed=1)[1]
+    np.testing.assert_array_equal(seen, again)
+    assert not np.array_equal(seen, other)
+
+
+class MT19937_64:
+    """The 64-bit Mersenne Twister (Matsumoto and Nishimura), written out from its
+    definition; std::mt19937_64 is fixed to it by the C++ standard."""
+
+    def __init__(self, seed: int) -> None:
+        self.mt = [seed & (2**64 - 1)]
+        for i in range(1, 312):
+            prev = self.mt[-1]
+            self.mt.append((6364136223846793005 * (prev ^ (prev >> 62)) + i) & (2**64 - 1))
+        self.i = 312
+
+    def next(self) -> int:
+        if self.i >= 312:
+            for k in range(312):
+                x = (self.mt[k] & ~((1 << 31) - 1) & (2**64 - 1)) | (
+                    self.mt[(k + 1) % 312] & ((1 << 31) - 1)
+                )
+                xa = x >> 1
+                if x & 1:
+                    xa ^= 0xB5026F5AA96619E9
+                self.mt[k] = self.mt[(k + 156) % 312] ^ xa
+            self.i = 0
+        y = self.mt[self.i]
+        self.i += 1
+        y ^= (y >> 29) & 0x5555555555555555
+        y ^= (y << 17) & 0x71D67FFFEDA60000
+        y ^= (y << 37) & 0xFFF7EEE000000000
+        y ^= y >> 43
+        return y & (2**64 - 1)
+
+
+def test_mt19937_64_transcription_matches_the_standard():
+    # The C++ standard's check: the 10000th output of a default-seeded (5489) engine.
+    g = MT19937_64(5489)
+    for _ in range(9999):
+        g.next()
+    assert g.next() == 9981545732273789042
+
+
+def test_paper_disturbance_drawn_once_equals_an_independent_computation(tmp_path):
+    sc = scenario(
+        tmp_path,
+        '[plant]\nmass = 6.24\n[[disturbance]]\nkind = "paper"\namplitude = 2.0\n'
+        'frequency = 5.0\ndraw = "once"\n',
+    )
+    seed, n = 11, 2000
+    res = pyquad.simulate("bsc", pyquad.tuned_gains("bsc"), sc, duration=n * 1e-3, seed=seed)
+    g = MT19937_64(seed)
+    r = np.array([(g.next() >> 11) * 2.0**-53 for _ in range(3)])
+    t = np.arange(n) * 1e-3
+    dist = 2.0 * np.sin(5.0 * t)[:, None] * r[None, :]
+    states = pyquad.integrate_plant(res.state[0], res.U, mass=6.24, disturbance=dist)
+    np.testing.assert_allclose(states[:n], res.state, rtol=1e-12, atol=1e-12)
+
+
+def test_figure8_reference_is_the_lemniscate():
+    res = pyquad.simulate("geo", pyquad.example_gains("geo"), "figure8", duration=2.0)
+    t = res.t
+    np.testing.assert_allclose(res.reference[:, 0], 3.0 * np.sin(0.4 * t), atol=1e-14)
+    np.testing.assert_allclose(res.reference[:, 1], 1.5 * np.sin(0.8 * t), atol=1e-14)
+    np.testing.assert_allclose(res.reference[:, 2], 1.0)
+    np.testing.assert_allclose(res.state[0], [0, 0, 1] + [0] * 9)  # at rest at its start
