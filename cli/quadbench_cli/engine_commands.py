@@ -161,12 +161,27 @@ def simulate(
     help="Controller to time (repeatable; a Python law as FILE.py:CLASS).  [default: every "
     "built-in law]",
 )
+@click.option(
+    "--scenario",
+    type=SCENARIO,
+    default="nominal",
+    show_default=True,
+    help="Scenario flown (its features' cost shows in ns/step; its run length is not used: "
+    "every run is 20 s).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
-def bench(repeat: int, batch: int, controllers: tuple[str, ...], as_json: bool) -> None:
+def bench(
+    repeat: int, batch: int, controllers: tuple[str, ...], scenario: str, as_json: bool
+) -> None:
     """Engine speed on one core: 20 s simulations per second, ns per RK4 step."""
     from pyquad.studies.bench import run_bench
 
-    rows = run_bench(repeat=repeat, batch=batch, controllers=controllers or pyquad.CONTROLLERS)
+    rows = run_bench(
+        repeat=repeat,
+        batch=batch,
+        controllers=controllers or pyquad.CONTROLLERS,
+        scenario=scenario,
+    )
     if as_json:
         click.echo(dumps_json(rows, indent=2))
         return

@@ -26,11 +26,14 @@ def run_bench(
     duration: float = 20.0,
     dt: float = 0.001,
     controllers: tuple = CONTROLLERS,
+    scenario: str = "nominal",
 ) -> list[dict]:
     """Per controller: sims/s and ns per RK4 step of ``repeat`` nominal runs of the
     example gains (best of 3 timings), and the time of one ``evaluate`` of ``batch``
     candidates over ``batch`` single-row ``evaluate`` calls (its batching overhead).
-    ``controllers`` may name Python laws (keys or classes) beside the built-in ones."""
+    ``controllers`` may name Python laws (keys or classes) beside the built-in ones;
+    ``scenario`` (a name or file) times its features: compare ns per step, since a run
+    that diverges stops early."""
     rows = []
     for ctrl in controllers:
         one = example_gains(ctrl)[None, :]
@@ -38,7 +41,7 @@ def run_bench(
         batch_rows = np.repeat(one, batch, axis=0)
 
         def run(gains: np.ndarray, ctrl: str = ctrl):
-            return evaluate(ctrl, gains, duration=duration, dt=dt)
+            return evaluate(ctrl, gains, scenario, duration=duration, dt=dt)
 
         run(one)  # warm-up
         res = run(many)
@@ -49,6 +52,7 @@ def run_bench(
         rows.append(
             {
                 "controller": controller_label(ctrl),
+                "scenario": scenario,
                 "sims_per_s": repeat / t_many,
                 "ms_per_sim": 1e3 * t_many / repeat,
                 "ns_per_step": 1e9 * t_many / steps,
