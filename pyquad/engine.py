@@ -31,9 +31,7 @@ PAPER_CONTROLLERS: tuple[str, ...] = tuple(
 )
 #: The built-in scenarios: the files shipped in pyquad/data/scenarios (the paper's
 #: nominal and robust first). Any scenario file's path is accepted too.
-SCENARIOS: tuple[str, ...] = tuple(
-    sorted(builtin_scenarios(), key=lambda n: (n not in ("nominal", "robust"), n != "nominal", n))
-)
+SCENARIOS: tuple[str, ...] = tuple(builtin_scenarios())
 STATUS_NAMES: tuple[str, ...] = ("ok", "diverged", "abandoned")
 STATE_NAMES: tuple[str, ...] = (
     "x",

@@ -38,6 +38,9 @@ from .scenario_schema import (
 PathLike = Union[str, Path]
 
 
+PAPER = ("nominal", "robust")  # the paper's two scenarios (Sec. 5)
+
+
 class ScenarioError(ValueError):
     """A scenario file that cannot be flown: the message names file, key, value and rule."""
 
@@ -243,9 +246,10 @@ def builtin_dir() -> Path:
 
 
 def builtin_scenarios() -> dict[str, str]:
-    """Built-in name -> its one-line description, in name order."""
+    """Built-in name -> its one-line description: the paper's two first, then by name."""
     out = {}
-    for path in sorted(builtin_dir().glob("*.toml")):
+    paths = sorted(builtin_dir().glob("*.toml"), key=lambda p: (p.stem not in PAPER, p.stem))
+    for path in sorted(paths, key=lambda p: p.stem != "nominal"):
         with open(path, "rb") as fh:
             out[path.stem] = tomllib.load(fh).get("description", "")
     return out

@@ -240,7 +240,7 @@ def montecarlo_table(result: MonteCarloResult) -> Table:
                 _num(s["std"]),
                 worst,
                 f"{s['n_unstable']}/{s['n_runs']} ({100 * s['unstable_share']:.0f} %)",
-                paper_verdict("robust", r.controller),
+                paper_verdict(result.scenario, r.controller),
             )
         )
         raw.append(
@@ -253,7 +253,7 @@ def montecarlo_table(result: MonteCarloResult) -> Table:
                 s["worst_seed"],
                 s["n_unstable"],
                 s["unstable_share"],
-                paper_verdict("robust", r.controller),
+                paper_verdict(result.scenario, r.controller),
             )
         )
     seeds = result.seeds
