@@ -131,3 +131,21 @@ def test_bench_prints_every_controller(run):
     rows = json.loads(r.output)
     assert [row["controller"] for row in rows] == list(pyquad.CONTROLLERS)
     assert all(row["ns_per_step"] > 0 and row["status"] == "ok" for row in rows)
+
+
+def test_a_closed_pipe_ends_the_command_quietly():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from quadbench_cli.main import cli; sys.argv = ['quadbench', 'scenarios'];"
+        " cli()"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-P", "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    proc.stdout.close()  # the reader is gone before the command writes
+    err = proc.stderr.read().decode()
+    proc.stderr.close()
+    assert proc.wait() == 141, err
+    assert err == ""
