@@ -36,7 +36,7 @@ def python_param_spec(controller: PythonController) -> dict[str, Any]: ...
 def simulate(
     controller: str | PythonController,
     gains: npt.ArrayLike,
-    scenario: str = "nominal",
+    scenario: str | dict[str, Any] = "nominal",  # a built-in name or a scenario file's data
     duration: float = 20.0,
     dt: float = 0.001,
     seed: int = 0,
@@ -46,7 +46,7 @@ def simulate(
 def evaluate(
     controller: str | PythonController,
     gains_batch: npt.ArrayLike,
-    scenario: str = "nominal",
+    scenario: str | dict[str, Any] = "nominal",  # a built-in name or a scenario file's data
     duration: float = 20.0,
     dt: float = 0.001,
     seed: int = 0,
