@@ -85,11 +85,15 @@ from .options import ROTOR_LIMIT, SCENARIO, ControllerType, usable_out
 @click.option(
     "--duration",
     type=float,
-    default=20.0,
-    show_default=True,
-    help="Simulated time per evaluation, s.",
+    default=None,
+    help="Simulated time per evaluation, s.  [default: the (first) scenario's; 20 for the paper's]",
 )
-@click.option("--dt", type=float, default=0.001, show_default=True, help="Step, s.")
+@click.option(
+    "--dt",
+    type=float,
+    default=None,
+    help="Step, s.  [default: the (first) scenario's; 0.001 for the paper's]",
+)
 @click.option(
     "--max-rotor-speed",
     type=ROTOR_LIMIT,

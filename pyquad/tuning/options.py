@@ -197,8 +197,8 @@ class TuneOptions:
         optimizer: str = "fpa-ga",
         out_dir: str | Path = "runs",
         resume: bool = False,
-        duration: float = 20.0,
-        dt: float = 0.001,
+        duration: float | None = None,
+        dt: float | None = None,
         max_rotor_speed: float | None = None,
         dask_address: str | None = None,
         early_abandon: bool = True,
@@ -217,6 +217,10 @@ class TuneOptions:
         iterations = check_int("iterations", iterations, 0)
         seed = check_int("seed", seed, 0, MAX_SEED)
         workers = check_int("workers", workers, 1)
+        if duration is None or dt is None:  # the (first) scenario file's run
+            run = resolve_scenario(scenarios[0]).data["run"]
+            duration = run["duration"] if duration is None else duration
+            dt = run["dt"] if dt is None else dt
         duration = check_positive("duration", duration)
         dt = check_positive("dt", dt)
         if dt > duration:
