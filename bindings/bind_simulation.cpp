@@ -50,6 +50,16 @@ double inf_if_none(const py::object& v) {
   return v.is_none() ? std::numeric_limits<double>::infinity() : v.cast<double>();
 }
 
+// The effort of one run as the Python layer names it; thrust_rms_deviation over the steps.
+py::dict effort_dict(const Effort& e, long steps) {
+  py::dict d;
+  d["peak_thrust"] = e.peak_thrust;
+  d["peak_rotor_speed"] = e.peak_rotor_speed;
+  d["thrust_rms_deviation"] = steps > 0 ? std::sqrt(e.thrust_dev_sq / steps) : 0.0;
+  d["rotor_energy"] = e.rotor_energy;
+  return d;
+}
+
 py::dict summary_dict(const SimSummary& s) {
   py::dict d;
   d["itse"] = s.itse;
@@ -58,6 +68,7 @@ py::dict summary_dict(const SimSummary& s) {
   d["reason"] = s.reason;
   d["t_end"] = s.t_end;
   d["steps"] = s.steps;
+  d["effort"] = effort_dict(s.effort, s.steps);
   return d;
 }
 
@@ -178,11 +189,14 @@ void bind_simulation(py::module_& m) {
         const SimConfig& base = setup.config;
 
         py::array_t<double> itse(k), cost(k), t_end(k);
+        py::array_t<double> peak_thrust(k), peak_speed(k), thrust_rms(k), energy(k);
         py::array_t<std::int8_t> status(k);
         py::array_t<long> steps(k);
         {
           // Raw pointers taken before the release; no Python object is touched inside.
           double *pi = itse.mutable_data(), *pc = cost.mutable_data(), *pt = t_end.mutable_data();
+          double *pu = peak_thrust.mutable_data(), *pw = peak_speed.mutable_data();
+          double *pr = thrust_rms.mutable_data(), *pe = energy.mutable_data();
           std::int8_t* ps = status.mutable_data();
           long* pn = steps.mutable_data();
           py::gil_scoped_release release;
@@ -196,6 +210,10 @@ void bind_simulation(py::module_& m) {
             pt[i] = s.t_end;
             ps[i] = static_cast<std::int8_t>(s.status);
             pn[i] = s.steps;
+            pu[i] = s.effort.peak_thrust;
+            pw[i] = s.effort.peak_rotor_speed;
+            pr[i] = s.steps > 0 ? std::sqrt(s.effort.thrust_dev_sq / s.steps) : 0.0;
+            pe[i] = s.effort.rotor_energy;
           }
         }
         py::dict d;
@@ -204,6 +222,10 @@ void bind_simulation(py::module_& m) {
         d["status"] = status;
         d["t_end"] = t_end;
         d["steps"] = steps;
+        d["peak_thrust"] = peak_thrust;
+        d["peak_rotor_speed"] = peak_speed;
+        d["thrust_rms_deviation"] = thrust_rms;
+        d["rotor_energy"] = energy;
         return d;
       },
       py::arg("controller"), py::arg("gains_batch"), py::arg("scenario") = "nominal",
@@ -211,7 +233,10 @@ void bind_simulation(py::module_& m) {
       py::arg("thresholds") = py::none(), py::arg("max_rotor_speed") = py::none(),
       "ITSE of a (k x p) batch of gain vectors, one C++ call, no trajectories recorded. "
       "Returns a dict of k-arrays: itse, cost, status (0 ok, 1 diverged, 2 abandoned), "
-      "t_end, steps. thresholds[i] abandons row i once its ITSE exceeds it.");
+      "t_end, steps, and the effort over the steps taken: peak_thrust (max U1, N), "
+      "peak_rotor_speed (rad/s), thrust_rms_deviation (RMS of U1 - plant mass g, N), "
+      "rotor_energy (integral of km sum w_i^3, J). thresholds[i] abandons row i once its ITSE "
+      "exceeds it.");
 
   m.def(
       "integrate_plant",

@@ -48,6 +48,15 @@ STATE_NAMES: tuple[str, ...] = (
     "dpsi",
 )
 AXES: tuple[str, ...] = ("x", "y", "z", "phi", "theta", "psi")
+#: The effort measures every run reports (engine summaries, no recording needed):
+#: peak U1 (N), peak rotor speed (rad/s), RMS of U1 minus the plant's hover thrust (N),
+#: and the rotors' aerodynamic work, the integral of km sum(w_i^3) (J).
+EFFORTS: tuple[str, ...] = (
+    "peak_thrust",
+    "peak_rotor_speed",
+    "thrust_rms_deviation",
+    "rotor_energy",
+)
 PARAMS: dict[str, float] = dict(_core.PARAMS)
 
 #: Largest recording ``simulate`` builds unless told otherwise (bytes; one control step
@@ -155,6 +164,7 @@ class SimResult:
     errors: np.ndarray  # (n, 6): e_x, e_y, e_z, e_phi, e_theta, e_psi
     rotor_speeds: np.ndarray  # (n, 4), rad/s
     gains: np.ndarray = field(default_factory=lambda: np.empty(0))
+    effort: dict[str, float] = field(default_factory=dict)  # as EvalResult.effort, one run
 
     def __repr__(self) -> str:
         extra = f", reason={self.reason!r}" if self.reason else ""
@@ -173,6 +183,9 @@ class EvalResult:
     status: np.ndarray  # str: "ok", "diverged", "abandoned"
     t_end: np.ndarray
     steps: np.ndarray  # control steps taken
+    #: Actuator effort over the steps taken: {name: k-array} with EFFORTS' names (empty
+    #: when the batch went through an executor that did not carry it).
+    effort: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __len__(self) -> int:
         return len(self.itse)
@@ -342,6 +355,7 @@ def simulate(
         errors=d["errors"],
         rotor_speeds=d["rotor_speeds"],
         gains=g,
+        effort=dict(d["effort"]),
     )
 
 
@@ -400,6 +414,7 @@ def evaluate(
         status=np.asarray(STATUS_NAMES, dtype=object)[d["status"]],
         t_end=d["t_end"],
         steps=d["steps"],
+        effort={k: d[k] for k in EFFORTS},
     )
 
 

@@ -145,6 +145,7 @@ template <bool Featured, class Start>
     xs.tail<4>().setConstant(std::sqrt(sc.plant_mass * p.g / (4.0 * p.kt)));
   }
 
+  const double hover_thrust = sc.plant_mass * p.g;
   State s = cfg.initial_state;
   double wr_prev = 0.0;  // the previous step's Wr: this step's depends on the U being computed
   SimSummary out;
@@ -209,6 +210,7 @@ template <bool Featured, class Start>
     }
 
     out.itse += itse_term(t, e, dt);
+    out.effort.add(in.U[0], rot.w.data(), hover_thrust, p.km, dt);
     out.steps = k + 1;
     if (rec) {
       rec->t.push_back(t);

@@ -30,6 +30,28 @@ struct SimConfig {
 };
 
 enum class Status { kOk = 0, kDiverged = 1, kAbandoned = 2 };
+
+// Actuator effort over a run's control steps, from the inputs applied and the rotor
+// speeds (the recording's U and rotor columns), so that a tuner can weigh tracking
+// against effort without recording a trajectory.
+struct Effort {
+  double peak_thrust = 0.0;       // max U1, N
+  double peak_rotor_speed = 0.0;  // max w_i, rad/s
+  double thrust_dev_sq = 0.0;     // sum of (U1 - plant mass g)^2 over the steps, N^2
+  double rotor_energy = 0.0;      // sum of km sum(w_i^3) dt: the rotors' aerodynamic work, J
+
+  void add(double u1, const double* w, double hover_thrust, double km, double dt) {
+    peak_thrust = u1 > peak_thrust ? u1 : peak_thrust;
+    double cubes = 0.0;
+    for (int i = 0; i < 4; ++i) {
+      peak_rotor_speed = w[i] > peak_rotor_speed ? w[i] : peak_rotor_speed;
+      cubes += w[i] * w[i] * w[i];
+    }
+    const double dev = u1 - hover_thrust;
+    thrust_dev_sq += dev * dev;
+    rotor_energy += km * cubes * dt;
+  }
+};
 const char* status_name(Status s);
 
 struct SimSummary {
@@ -40,6 +62,8 @@ struct SimSummary {
   long steps = 0;      // control steps taken (RK4 steps = steps, or steps - 1 if stopped)
   // Tuner's cost: itse if ok or abandoned, divergence_penalty() if diverged.
   double cost = 0.0;
+  // What the tracking cost in actuator effort, over the steps taken (as recorded):
+  Effort effort;
 };
 
 // Per control step k (t_k = k dt), row-major, n = steps rows.

@@ -229,3 +229,27 @@ def test_evaluate_releases_the_gil():
         sys.setswitchinterval(old)
     assert span["call"] > 0.1
     assert gap < 0.5 * span["call"], (gap, span["call"])
+
+
+@pytest.mark.parametrize(
+    "ctrl,scenario", [("bsc", "nominal"), ("ismc", "robust"), ("geo", "realistic")]
+)
+def test_effort_summaries_equal_the_recording(ctrl, scenario):
+    # The engine's running effort against the same measures computed from the recorded
+    # U and rotor speeds (NumPy): peak thrust and rotor speed, RMS of U1 minus the
+    # plant's hover thrust, and the rotors' work km sum(w^3) dt.
+    from pyquad.scenarios import load_scenario
+
+    g = pyquad.tuned_gains(ctrl)
+    res = pyquad.simulate(ctrl, g, scenario, duration=5.0)
+    ev = pyquad.evaluate(ctrl, g[None, :], scenario, duration=5.0)
+    mass = load_scenario(scenario).data["plant"]["mass"]
+    want = {
+        "peak_thrust": res.U[:, 0].max(),
+        "peak_rotor_speed": res.rotor_speeds.max(),
+        "thrust_rms_deviation": np.sqrt(np.mean((res.U[:, 0] - mass * 9.81) ** 2)),
+        "rotor_energy": np.sum(pyquad.PARAMS["km"] * (res.rotor_speeds**3).sum(axis=1)) * 1e-3,
+    }
+    for name in pyquad.engine.EFFORTS:
+        assert res.effort[name] == pytest.approx(want[name], rel=1e-9), name
+        assert ev.effort[name][0] == pytest.approx(want[name], rel=1e-9), name
