@@ -134,3 +134,70 @@ def test_figure8_reference_is_the_lemniscate():
     np.testing.assert_allclose(res.reference[:, 1], 1.5 * np.sin(0.8 * t), atol=1e-14)
     np.testing.assert_allclose(res.reference[:, 2], 1.0)
     np.testing.assert_allclose(res.state[0], [0, 0, 1] + [0] * 9)  # at rest at its start
+
+
+KINDS = {
+    "hover": '[trajectory]\nkind = "hover"\nposition = [1.0, -1.0, 2.0]\nyaw = 0.3\n',
+    "circle": '[trajectory]\nkind = "circle"\nradius = 2.0\nomega = 0.5\nheight = 1.5\n',
+    "step": '[trajectory]\nkind = "step"\nstart = [0, 0, 1]\n'
+    "steps = [{t = 0.5, position = [0.2, 0, 1]}]\n",
+    "waypoints": '[trajectory]\nkind = "waypoints"\n'
+    "points = [[0, 0, 0, 1, 0], [2, 1, 0, 1.5, 0.2], [4, 1, 1, 1, 0]]\n",
+    "impulse": '[[disturbance]]\nkind = "impulse"\nforce = [5.0, 0, 0]\nstart = 0.2\n'
+    "duration = 0.1\n",
+    "force": '[[disturbance]]\nkind = "force"\nforce = [0, 2.0, 0]\n',
+    "shared": '[[disturbance]]\nkind = "paper"\ndraw = "shared-step"\n',
+    "initial": "[initial]\nstate = [4.9, 0.1, 0, 0, 0, 0.05, 0, 0, 0, 0, 0, 0]\n",
+    "plant": "[plant]\nJxx = 0.004\nJr = 0.0\nkt = 3.0e-5\n",
+    "lag": "[plant]\nmotor_time_constant = 0.01\n",
+}
+
+
+@pytest.mark.parametrize("kind", sorted(KINDS))
+def test_every_kind_flies_through_the_engine(tmp_path, kind):
+    sc = scenario(tmp_path, KINDS[kind], kind)
+    g = pyquad.example_gains("geo")
+    res = pyquad.simulate("geo", g, sc, duration=1.0)
+    ev = pyquad.evaluate("geo", g[None, :], sc, duration=1.0)
+    assert res.status == "ok" and np.isfinite(res.itse)
+    assert ev.itse[0] == res.itse  # the batched call flies the same run
+    plain = pyquad.simulate("geo", g, "nominal", duration=1.0)
+    assert res.itse != plain.itse  # the feature did something
+
+
+def test_the_hover_starts_at_rest_at_its_set_point(tmp_path):
+    sc = scenario(tmp_path, KINDS["hover"])
+    res = pyquad.simulate("bsc", pyquad.example_gains("bsc"), sc, duration=0.5)
+    np.testing.assert_allclose(res.state[0], [1, -1, 2, 0, 0, 0.3] + [0] * 6)
+
+
+def test_corner_in_hz_equals_two_pi_times_the_corner_in_rad_s(tmp_path):
+    hz = scenario(tmp_path, '[readings]\ncorner_unit = "Hz"\n', "hz")
+    g = pyquad.example_gains("bsc").copy()
+    spec = pyquad.param_spec("bsc")
+    corners = np.array([n.endswith(".N") for n in spec.names])
+    g[corners] = 12.0  # 12 Hz = 75.4 rad/s, inside Table 2's 10..100
+    in_rad = g.copy()
+    in_rad[corners] = 2 * np.pi * 12.0
+    a = pyquad.simulate("bsc", g, hz, duration=2.0)
+    b = pyquad.simulate("bsc", in_rad, "nominal", duration=2.0)
+    np.testing.assert_allclose(a.state, b.state, rtol=1e-12, atol=1e-12)
+
+
+def test_exact_position_rates_use_the_measured_velocity(tmp_path):
+    # At the set point but moving at 0.5 m/s in x: BSC's u_x = e + a1 de + a2 (de + a1 e)
+    # is (a1 + a2) de with e = 0, and de is -0.5 exactly under the "exact" reading, 0 under
+    # the filter (at rest on its first sample); the commanded pitch is atan(u_x / g).
+    text = (
+        '[trajectory]\nkind = "hover"\nposition = [0, 0, 1]\n'
+        "[initial]\nstate = [0, 0, 1, 0, 0, 0, 0.5, 0, 0, 0, 0, 0]\n"
+    )
+    exact = scenario(tmp_path, text + '[readings]\nposition_derivative = "exact"\n', "e")
+    filtered = scenario(tmp_path, text, "f")
+    g = pyquad.example_gains("bsc")
+    spec = pyquad.param_spec("bsc")
+    a1, a2 = g[spec.names.index("x.a1")], g[spec.names.index("x.a2")]
+    a = pyquad.simulate("bsc", g, exact, duration=0.01)
+    b = pyquad.simulate("bsc", g, filtered, duration=0.01)
+    assert a.command[0, 1] == pytest.approx(np.arctan((a1 + a2) * -0.5 / 9.81), rel=1e-12)
+    assert b.command[0, 1] == 0.0
