@@ -61,6 +61,7 @@ def evaluate_chunk(
         "status": np.asarray(r.status, dtype=str),
         "t_end": r.t_end,
         "steps": r.steps,
+        **{f"effort.{k}": v for k, v in r.effort.items()},
     }
 
 
@@ -275,6 +276,11 @@ class Evaluator:
             status=np.concatenate([p["status"] for p in parts]).astype(object),
             t_end=np.concatenate([p["t_end"] for p in parts]),
             steps=np.concatenate([p["steps"] for p in parts]),
+            effort={
+                k.split(".", 1)[1]: np.concatenate([p[k] for p in parts])
+                for k in parts[0]
+                if k.startswith("effort.")
+            },
         )
 
     def batch_timeout(self, rows: int) -> float:

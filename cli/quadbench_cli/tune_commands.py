@@ -95,6 +95,14 @@ from .options import ROTOR_LIMIT, SCENARIO, ControllerType, usable_out
     help="Step, s.  [default: the (first) scenario's; 0.001 for the paper's]",
 )
 @click.option(
+    "--max-effort",
+    default=None,
+    metavar="NAME=BOUND[,...]",
+    help="Minimise ITSE subject to effort bounds: peak_tw (peak thrust over the plant's "
+    "weight), peak_rotor_speed (rad/s), thrust_rms (N), rotor_energy (J); e.g. peak_tw=3. "
+    "Default: none.",
+)
+@click.option(
     "--max-rotor-speed",
     type=ROTOR_LIMIT,
     default=None,
@@ -130,6 +138,7 @@ def tune(
     resume: bool,
     duration: float,
     dt: float,
+    max_effort: str | None,
     max_rotor_speed: float | None,
     dask_address: str | None,
     no_early_abandon: bool,
@@ -155,6 +164,7 @@ def tune(
             duration=duration,
             dt=dt,
             max_rotor_speed=max_rotor_speed,
+            max_effort=max_effort,
             dask_address=dask_address,
             early_abandon=not no_early_abandon,
             progress=not no_progress,

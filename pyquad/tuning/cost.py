@@ -13,6 +13,7 @@ from typing import Callable
 import numpy as np
 
 from ..engine import EvalResult
+from .effort import bounded_cost, excess
 
 
 def remaining_thresholds(parent: np.ndarray, acc: np.ndarray, safe: np.ndarray) -> np.ndarray:
@@ -44,6 +45,8 @@ def evaluate_generation(
     bound: float,
     full_steps: int,
     counters: dict[str, int],
+    limits: dict[str, float] | None = None,
+    masses: Sequence[float] = (),
 ) -> np.ndarray:
     """The cost of every trial (rows of ``x``), summed over ``scenarios``; updates ``counters``.
 
@@ -51,17 +54,23 @@ def evaluate_generation(
     whose accumulated cost already exceeds it, are not flown in the later ones: their cost,
     the partial sum, exceeds the parent's either way, so greedy selection is unchanged.
     A single scenario is exactly one ``evaluate`` call of the whole batch, as it always was.
+    ``limits`` (effort bounds; ``masses``: each scenario's plant mass) apply the feasibility
+    rule of ``pyquad.tuning.effort``.
     """
     k = len(scenarios)
     n = len(x)
     total = np.zeros(n)
     live = np.ones(n, dtype=bool)
+    worst = np.zeros(n)  # largest effort excess over the scenarios flown
+    diverged = np.zeros(n, dtype=bool)
+    stopped = np.zeros(n, dtype=bool)  # abandoned, or not flown in a later scenario
     # Only a parent stable in every scenario gives a safe threshold: any abandoned trial then
     # costs more than it whether it would end ok or diverged (a divergence costs > k * bound).
     safe = None if parent is None else parent <= k * bound
-    for name in scenarios:
+    for j, name in enumerate(scenarios):
         idx = np.flatnonzero(live)
         skipped = n - len(idx)
+        stopped |= ~live
         counters["abandoned"] += skipped
         counters["rk4_steps_full"] += skipped * full_steps
         if len(idx) == 0:
@@ -76,6 +85,10 @@ def evaluate_generation(
             cost = np.where(res.status == "diverged", k * res.cost, res.cost)
         total[idx] = total[idx] + cost
         abandoned = res.status == "abandoned"
+        if limits:
+            worst[idx] = np.maximum(worst[idx], excess(res, limits, masses[j]))
+            diverged[idx] |= res.status == "diverged"
+            stopped[idx] |= abandoned
         counters["rk4_steps"] += int(np.sum(res.steps))
         counters["abandoned"] += int(np.sum(abandoned))
         counters["diverged"] += int(np.sum(res.status == "diverged"))
@@ -84,6 +97,9 @@ def evaluate_generation(
             # Costs are >= 0 and float addition is monotone: a sum above the parent's stays so.
             live[idx[abandoned]] = False
             live[idx] &= ~(total[idx] > parent[idx])
+    if limits:
+        base = total if k > 1 else np.asarray(res.cost, dtype=float)
+        return bounded_cost(base, diverged, stopped, worst, k * bound)
     return total if k > 1 else res.cost
 
 

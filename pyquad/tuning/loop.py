@@ -29,7 +29,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..engine import stable_itse_bound
+from ..engine import resolve_scenario, stable_itse_bound
 from ..optim import Optimizer
 from ..parallel import Evaluator, WorkerError
 from .cost import evaluate_generation
@@ -91,6 +91,8 @@ class GenerationLoop:
         self.callback = callback
         self.settings = opts.settings(opt)
         self.bound = stable_itse_bound(opts.duration)
+        # Effort bounds are judged against each scenario's own plant (its weight).
+        self.masses = tuple(resolve_scenario(name).data["plant"]["mass"] for name in opts.scenarios)
         self.full_steps = int(round(opts.duration / opts.dt))
         self.t0 = time.perf_counter()
         self.session_evals = 0
@@ -132,6 +134,8 @@ class GenerationLoop:
             self.bound,
             self.full_steps,
             state.counters,
+            dict(self.opts.max_effort) if self.opts.max_effort else None,
+            self.masses,
         )
         opt.tell(cost)
         n = len(batch)
@@ -212,6 +216,7 @@ def tune(
     duration: float | None = None,
     dt: float | None = None,
     max_rotor_speed: float | None = None,
+    max_effort: Any = None,
     dask_address: str | None = None,
     early_abandon: bool = True,
     progress: bool = True,
@@ -229,10 +234,13 @@ def tune(
     ``early_abandon`` stops a trial once its running ITSE exceeds its parent's (it would be
     rejected anyway), which changes no result. ``max_rotor_speed`` (rad/s, None for no limit)
     limits the rotors of every evaluation and of the final check run, as in ``pyquad.evaluate``:
-    the gains are then tuned for a vehicle with bounded actuators. ``callback(row)`` is called
-    after each generation's checkpoint. Ctrl-C raises ``TuningInterrupted`` (a KeyboardInterrupt)
-    with the command that resumes. Raises ``TuningError`` for bad options and for checkpoint
-    conflicts (an existing run without ``resume``, a mismatched or corrupt checkpoint).
+    the gains are then tuned for a vehicle with bounded actuators. ``max_effort`` ({name:
+    bound} or "peak_tw=3,...", names in ``pyquad.tuning.effort.EFFORT_BOUNDS``) minimises the
+    ITSE subject to effort bounds (feasibility rule: ``pyquad.tuning.effort``).
+    ``callback(row)`` is called after each generation's checkpoint. Ctrl-C raises
+    ``TuningInterrupted`` (a KeyboardInterrupt) with the command that resumes. Raises
+    ``TuningError`` for bad options and for checkpoint conflicts (an existing run without
+    ``resume``, a mismatched or corrupt checkpoint).
     """
     opts = TuneOptions.build(
         controller,
@@ -247,6 +255,7 @@ def tune(
         duration=duration,
         dt=dt,
         max_rotor_speed=max_rotor_speed,
+        max_effort=max_effort,
         dask_address=dask_address,
         early_abandon=early_abandon,
         progress=progress,

@@ -19,6 +19,7 @@ from ..engine import CONTROLLERS, SCENARIOS, evaluate, param_spec, resolve_scena
 from ..fileio import OutputPathError, check_output_dir
 from ..names import check_controller, controller_label
 from ..optim import OPTIMIZERS, Optimizer, make_optimizer
+from .effort import parse_max_effort
 from .errors import TuningError
 
 #: The largest seed the engine takes (a signed 64-bit integer).
@@ -129,6 +130,9 @@ def resume_command(settings: dict[str, Any], out_dir: str | Path, workers: int) 
         parts.append(f"--dt {settings['dt']:g}")
     if settings.get("max_rotor_speed") is not None:
         parts.append(f"--max-rotor-speed {_number(settings['max_rotor_speed'])}")
+    if settings.get("max_effort"):
+        bounds = ",".join(f"{k}={_number(v)}" for k, v in settings["max_effort"].items())
+        parts.append(f"--max-effort {bounds}")
     parts.append(f"--workers {workers}")
     if out_dir is not None:
         parts.append(f"--out {out_dir}")
@@ -178,6 +182,7 @@ class TuneOptions:
     duration: float = 20.0  # s
     dt: float = 0.001  # s
     max_rotor_speed: float | None = None  # rad/s; None: no limit
+    max_effort: Mapping[str, float] | None = None  # effort bounds (pyquad.tuning.effort)
     dask_address: str | None = None
     early_abandon: bool = True
     progress: bool = True
@@ -200,6 +205,7 @@ class TuneOptions:
         duration: float | None = None,
         dt: float | None = None,
         max_rotor_speed: float | None = None,
+        max_effort: Any = None,
         dask_address: str | None = None,
         early_abandon: bool = True,
         progress: bool = True,
@@ -228,6 +234,7 @@ class TuneOptions:
                 f"dt: {dt!r} is not allowed; allowed: 0 < dt <= duration ({duration})"
             )
         limit = check_max_rotor_speed(max_rotor_speed)
+        effort = parse_max_effort(max_effort)
         _check_with_the_engine(controller, scenarios, duration, dt, seed, limit)
         try:
             # The run's own directory: an existing one (a resume) must be writable too.
@@ -247,6 +254,7 @@ class TuneOptions:
             duration=duration,
             dt=dt,
             max_rotor_speed=limit,
+            max_effort=effort,
             dask_address=dask_address,
             early_abandon=bool(early_abandon),
             progress=bool(progress),
@@ -298,8 +306,13 @@ class TuneOptions:
             "duration": self.duration,
             "dt": self.dt,
             "max_rotor_speed": self.max_rotor_speed,
+            **self._effort_setting(),
         }
         return resume_command(settings, out_dir, self.workers)
+
+    def _effort_setting(self) -> dict[str, Any]:
+        # Stored only when set: runs without bounds keep the settings they always had.
+        return {} if not self.max_effort else {"max_effort": dict(self.max_effort)}
 
     def settings(self, opt: Optimizer) -> dict[str, Any]:
         """The settings a checkpoint stores and a resume must match, with the optimizer's
@@ -315,4 +328,5 @@ class TuneOptions:
             "population": self.population,
             "iterations": self.iterations,
             "max_rotor_speed": self.max_rotor_speed,
+            **self._effort_setting(),
         }

@@ -48,6 +48,7 @@ SETTINGS_KEYS = frozenset(
         "population",
         "iterations",
         "max_rotor_speed",
+        "max_effort",
     }
 )
 COUNTER_KEYS = ("evaluations", "rk4_steps", "rk4_steps_full", "abandoned", "diverged")
@@ -149,7 +150,17 @@ def check_rng_replay(path: Path, saved: Any, expected: dict[str, Any] | None, se
 def check_settings(refuse: _Refuse, settings: Any, generation: int) -> None:
     """Types and ranges of the stored settings (their values are matched against the
     run's by ``store.check_match``); ``max_rotor_speed`` may be absent (older runs)."""
-    _keys(refuse, "settings", settings, SETTINGS_KEYS, SETTINGS_KEYS - {"max_rotor_speed"})
+    optional = {"max_rotor_speed", "max_effort"}
+    _keys(refuse, "settings", settings, SETTINGS_KEYS, SETTINGS_KEYS - optional)
+    if "max_effort" in settings:
+        from .effort import EFFORT_BOUNDS
+
+        bounds = settings["max_effort"]
+        if not isinstance(bounds, dict) or not bounds:
+            raise refuse("settings.max_effort", bounds, "an object of effort bounds")
+        for name, b in bounds.items():
+            if name not in EFFORT_BOUNDS or not is_number(b) or not 0 < b < math.inf:
+                raise refuse(f"settings.max_effort.{name}", b, "a known bound, a number > 0")
     for name in ("controller", "optimizer"):
         if not isinstance(settings[name], str):
             raise refuse(f"settings.{name}", settings[name], "a name")

@@ -68,7 +68,8 @@ def test_settings_hold_the_optimizers_defaults(tmp_path):
         "max_rotor_speed",
     ]
     assert s["scenario"] == "nominal" and s["optimizer_settings"]["switch_probability"] == 0.2
-    assert set(MATCHED_FIELDS) <= set(s)
+    # Every matched field is stored, but for the effort bounds, stored only when set.
+    assert set(MATCHED_FIELDS) - {"max_effort"} <= set(s)
 
 
 @pytest.mark.parametrize(
