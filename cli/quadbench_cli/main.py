@@ -11,6 +11,7 @@ from pyquad import __version__
 
 from .engine_commands import bench, params, simulate
 from .errors import to_click
+from .margin_commands import margins_command
 from .reproduce_commands import reproduce
 from .scenario_commands import scenarios
 from .table_commands import montecarlo, nominal, robustness
@@ -65,6 +66,7 @@ for _command in (
     nominal,
     robustness,
     montecarlo,
+    margins_command,
     reproduce,
     scenarios,
 ):

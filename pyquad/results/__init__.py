@@ -4,6 +4,7 @@ A study builds these; a renderer reads them. Neither imports the other through h
 this package imports nothing above the engine face.
 """
 
+from .margins import BasePoint, Margin, MarginResult
 from .montecarlo import MonteCarloResult, MonteCarloRow
 from .paper import PAPER_ITSE, PAPER_TABLE, paper_verdict
 from .reproduce import BUDGETS, Budget, ReproduceResult, TuneRecord, get_budget
@@ -11,9 +12,12 @@ from .scenario import RunRow, ScenarioResult
 
 __all__ = [
     "BUDGETS",
+    "BasePoint",
     "PAPER_ITSE",
     "PAPER_TABLE",
     "Budget",
+    "Margin",
+    "MarginResult",
     "MonteCarloResult",
     "MonteCarloRow",
     "ReproduceResult",
