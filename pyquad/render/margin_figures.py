@@ -8,9 +8,8 @@ import math
 from pathlib import Path
 from typing import Union
 
-from ..results.margins import Margin, MarginResult
+from ..results.margins import HEADINGS, Margin, MarginResult
 from .figures import COLORS, _save, plt
-from .margin_tables import HEADINGS
 
 PathLike = Union[str, Path]
 

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Union
 
 from ..fileio import atomic_write_bytes, dumps_json, moved, staged_directory
-from ..results.margins import MarginResult
+from ..results.margins import HEADINGS, MarginResult
 from .tables import Table, _beyond_note, _num, controller_cell, write_table
 
 PathLike = Union[str, Path]
@@ -16,16 +16,6 @@ PathLike = Union[str, Path]
 STEM = "margins"
 FIGURE_STEM = "margins_chart"
 
-#: Column heading of each (axis, side), unit included.
-HEADINGS = {
-    ("mass", "low"): "Mass ratio, low",
-    ("mass", "high"): "Mass ratio, high",
-    ("disturbance", "high"): "Disturbance (x)",
-    ("delay", "high"): "Input delay (ms)",
-    ("tau", "high"): "Motor tau (ms)",
-    ("cap", "low"): "Rotor cap, low (rad/s)",
-    ("noise", "high"): "Sensor noise (x)",
-}
 CSV_COLUMNS = (
     "controller",
     "axis",

@@ -7,6 +7,17 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+#: Column heading of each (axis, side), unit included.
+HEADINGS = {
+    ("mass", "low"): "Mass ratio, low",
+    ("mass", "high"): "Mass ratio, high",
+    ("disturbance", "high"): "Disturbance (x)",
+    ("delay", "high"): "Input delay (ms)",
+    ("tau", "high"): "Motor tau (ms)",
+    ("cap", "low"): "Rotor cap, low (rad/s)",
+    ("noise", "high"): "Sensor noise (x)",
+}
+
 
 def _num(v: Any) -> float | None:
     """A JSON value back to a float (the strict JSON writer stores inf as "inf")."""

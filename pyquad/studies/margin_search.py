@@ -104,7 +104,7 @@ def find_margin(
     ``first_step`` is the first value tried up from a base of 0; ``floor_unstable`` says
     that ``lo`` is known unstable without trying it (a derived bound); ``base_known`` that
     the caller has checked the base is stable. A margin near 0 is found to ``tolerance``
-    times the first step (or the base value, or 1 % of the range).
+    times 1 % of the first step (or of the base value, or of 1 % of the range).
     """
     check_search(base, lo, hi, direction, tolerance)
     up = direction == "up"
@@ -128,8 +128,8 @@ def find_margin(
             return Search(ABOVE, hi, v, points)  # unstable already at the range's top
         else:
             u = v
-    # A margin at or near 0 is found to ``tolerance`` of the first step instead.
-    scale = first_step or (abs(base) if math.isfinite(base) else 0.0) or (hi - lo) / 100.0
+    # A margin at or near 0 is found to ``tolerance`` of 1 % of the first step instead.
+    scale = 0.01 * (first_step or (abs(base) if math.isfinite(base) else 0.0) or (hi - lo) / 100.0)
     while not _close(s, u, tolerance, quantum, scale):
         m = _grid(0.5 * (s + u), quantum, not up)
         if _close(m, s, 1e-12, None) or _close(m, u, 1e-12, None):
