@@ -113,6 +113,13 @@ def quantum(axis: str, data: dict) -> float | None:
     return data["run"]["dt"] * 1000.0 if axis == "delay" else None
 
 
+def lowest(axis: str, data: dict) -> float:
+    """The smallest value above 0 the engine resolves: one step dt (ms) for the delay (whole
+    steps) and for the motor time constant (the rotor lag is integrated by RK4 at dt, which
+    is unstable for a lag under dt / 2.785 and inaccurate under about one step); 0 else."""
+    return data["run"]["dt"] * 1000.0 if axis in ("delay", "tau") else 0.0
+
+
 def parse_range(text: str) -> tuple[str, float, float]:
     """``AXIS=LO:HI`` -> (axis, lo, hi); ValueError saying what is allowed."""
     allowed = f"AXIS=LO:HI with AXIS one of {', '.join(AXES)} and numbers LO < HI"

@@ -63,13 +63,13 @@ def _grid(v: float, quantum: float | None, up: bool) -> float:
     return (math.ceil(n - 1e-9) if up else math.floor(n + 1e-9)) * quantum
 
 
-def _next(s: float, lo: float, hi: float, up: bool, factor: float, first: float | None, q):
+def _next(s: float, lo: float, hi: float, up: bool, factor: float, first: float | None, q, low):
     """The next bracketing value beyond ``s``, or None when ``s`` is the range's end."""
     if up:
         if s >= hi:
             return None
         t = s * factor if s > 0 else (first or (hi - lo) / 100.0)
-        t = _grid(max(t, s + (q or 0.0)), q, True)
+        t = _grid(max(t, s + (q or 0.0), low), q, True)
         return min(t, hi)
     if s <= lo:
         return None
@@ -97,13 +97,16 @@ def find_margin(
     quantum: float | None = None,
     floor_unstable: bool = False,
     base_known: bool = False,
+    lowest: float = 0.0,
 ) -> Search:
     """The margin of ``stable`` from ``base`` towards ``hi`` (``direction`` "up") or ``lo``
     ("down"), to ``tolerance`` (relative) or one ``quantum``.
 
     ``first_step`` is the first value tried up from a base of 0; ``floor_unstable`` says
     that ``lo`` is known unstable without trying it (a derived bound); ``base_known`` that
-    the caller has checked the base is stable. A margin near 0 is found to ``tolerance``
+    the caller has checked the base is stable; ``lowest`` is the smallest value above 0
+    the predicate can resolve (an up search flies nothing in (0, lowest) and reports
+    BELOW ``lowest`` when ``lowest`` is unstable already). A margin near 0 is found to ``tolerance``
     times 1 % of the first step (or of the base value, or of 1 % of the range).
     """
     check_search(base, lo, hi, direction, tolerance)
@@ -115,7 +118,7 @@ def find_margin(
             return Search(BASE_UNSTABLE, None, None, points)
     s, u = base, None
     while u is None:
-        v = _next(s, lo, hi, up, factor, first_step, quantum)
+        v = _next(s, lo, hi, up, factor, first_step, quantum, lowest)
         if v is None:
             return Search(ABOVE if up else BELOW, s, None, points)
         if not up and floor_unstable and v <= lo:
@@ -128,10 +131,16 @@ def find_margin(
             return Search(ABOVE, hi, v, points)  # unstable already at the range's top
         else:
             u = v
+    if up and s < lowest and u <= lowest:
+        return Search(BELOW, lowest, u, points)  # unstable already at the lowest value
     # A margin at or near 0 is found to ``tolerance`` of 1 % of the first step instead.
     scale = 0.01 * (first_step or (abs(base) if math.isfinite(base) else 0.0) or (hi - lo) / 100.0)
     while not _close(s, u, tolerance, quantum, scale):
         m = _grid(0.5 * (s + u), quantum, not up)
+        if up and m < lowest:  # below what can be resolved: try the lowest value instead
+            if u <= lowest:
+                return Search(BELOW, lowest, u, points)
+            m = lowest
         if _close(m, s, 1e-12, None) or _close(m, u, 1e-12, None):
             break
         points += 1

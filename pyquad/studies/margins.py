@@ -100,6 +100,7 @@ def margin_task(
         quantum=search["quantum"],
         floor_unstable=search["floor_unstable"],
         base_known=True,
+        lowest=search["lowest"],
     )
     unit = ax.AXES[axis].unit
     return Margin(
@@ -223,6 +224,7 @@ def plan(
             out[(a, side)] = {
                 "base": base, "lo": lo, "hi": hi, "tolerance": tol,
                 "quantum": ax.quantum(a, data), "floor_unstable": floor,
+                "lowest": ax.lowest(a, data),
             }  # fmt: skip
     return out
 
@@ -246,6 +248,13 @@ def _notes(sc: Scenario, searches: Mapping[tuple[str, str], Any], perf: float | 
             f"Rotor cap searched from {s['hi']:.0f} down to the plant's hover speed "
             f"{ax.hover_speed(data):.0f} rad/s = sqrt(m g / (4 kt)), not flown: no cap at "
             "or below it can hold the plant's weight."
+        )
+    if axes & {"delay", "tau"}:
+        step = data["run"]["dt"] * 1000.0
+        notes.append(
+            f"Input delay and motor tau are flown from one step ({step:g} ms) up: a delay is "
+            "whole steps, and the rotor lag, integrated by RK4 at dt, is not resolved below "
+            f'one step; "< {step:g}" means unstable already at one step.'
         )
     if perf is not None:
         notes.append(f"Performance margin: every seed's ITSE <= {perf:g} x the base's worst.")

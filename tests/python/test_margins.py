@@ -219,3 +219,12 @@ def test_rendering_reads_only_the_result(tmp_path):
     paths = write_margins(res, tmp_path, figures=False)
     assert sorted(p.suffix for p in paths) == [".csv", ".json", ".md", ".tex"]
     assert np.isfinite([b.worst_itse for b in res.bases]).all()
+
+
+def test_values_below_what_the_engine_resolves_are_never_flown():
+    stable, calls = _counted(lambda v: v == 0.0 or v >= 5.0)
+    r = find_margin(stable, 0.0, 0.0, 500.0, "up", first_step=2.0, lowest=1.0)
+    assert (r.status, r.value, r.unstable) == (BELOW, 1.0, 1.0)
+    assert not [v for v in calls if 0.0 < v < 1.0]
+    r = find_margin(lambda v: v <= 1.37, 0.0, 0.0, 500.0, "up", first_step=2.0, lowest=1.0)
+    assert r.status == FOUND and r.value <= 1.37 < r.unstable
