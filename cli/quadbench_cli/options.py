@@ -146,7 +146,7 @@ def gains_options(fn: Callable[..., Any]) -> Callable[..., Any]:
         "controllers",
         type=CTRL,
         multiple=True,
-        help="Controller (repeatable). Default: all five.",
+        help="Controller (repeatable). Default: all six (the paper's five and geo).",
     )
     @functools.wraps(fn)
     def wrapper(*args: Any, **kw: Any) -> Any:
