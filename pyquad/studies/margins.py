@@ -28,7 +28,7 @@ import numpy as np
 from ..engine import evaluate, resolve_scenario
 from ..gains_sets import GainsSet, provenance
 from ..names import check_controller
-from ..parallel import SerialExecutor, WorkerError
+from ..parallel import WorkerError
 from ..results.margins import BasePoint, Margin, MarginResult
 from ..scenarios import Scenario, ScenarioError
 from . import margin_axes as ax
@@ -124,8 +124,6 @@ def _executor(workers: int, dask_address: str | None) -> tuple[Executor, Any]:
                 f"dask_address: cannot connect to a Dask scheduler at {dask_address!r}: {exc}"
             ) from exc
         return client.get_executor(pure=False), client
-    if workers == 1:
-        return SerialExecutor(), None
     ctx = multiprocessing.get_context("spawn")
     return ProcessPoolExecutor(workers, mp_context=ctx, initializer=_worker_init), None
 
@@ -139,8 +137,8 @@ def run_tasks(
     desc: str = "margins",
     retries: int = 2,
 ) -> list[Any]:
-    """``fn(*args)`` of every ``(fn, *args)`` task on a process pool (one process with
-    ``workers`` 1, or Dask), in order; a pool whose worker died is replaced and its
+    """``fn(*args)`` of every ``(fn, *args)`` task on a process pool (in this process with
+    ``workers`` 1, or on Dask), in order; a pool whose worker died is replaced and its
     unfinished tasks run again, at most ``retries`` times, then ``WorkerError``."""
     from tqdm import tqdm
 
@@ -156,11 +154,15 @@ def run_tasks(
     faults = 0
     with bar:
         while len(results) < len(tasks):
+            pending = [i for i in range(len(tasks)) if i not in results]
+            if workers == 1 and dask_address is None:
+                for i in pending:  # one by one, so that the bar moves
+                    results[i] = tasks[i][0](*tasks[i][1:])
+                    bar.update(1)
+                break
             pool, client = _executor(workers, dask_address)
             try:
-                todo = {
-                    pool.submit(t[0], *t[1:]): i for i, t in enumerate(tasks) if i not in results
-                }
+                todo = {pool.submit(tasks[i][0], *tasks[i][1:]): i for i in pending}
                 for f in as_completed(todo):
                     results[todo[f]] = f.result()
                     bar.update(1)
@@ -171,10 +173,17 @@ def run_tasks(
                         f"margins: a worker died {faults} time(s) (retries allowed: {retries})"
                     ) from None
             finally:
-                pool.shutdown(wait=False, cancel_futures=True)
-                if client is not None:
-                    client.close()
+                _close(pool, client)
     return [results[i] for i in range(len(tasks))]
+
+
+def _close(pool: Executor, client: Any) -> None:
+    if isinstance(pool, ProcessPoolExecutor):
+        pool.shutdown(wait=False, cancel_futures=True)
+    else:
+        pool.shutdown(wait=False)
+    if client is not None:
+        client.close()
 
 
 def _check_options(seeds: Any, tolerance: Any, performance: Any, workers: Any) -> tuple[int, ...]:

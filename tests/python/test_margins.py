@@ -228,3 +228,18 @@ def test_values_below_what_the_engine_resolves_are_never_flown():
     assert not [v for v in calls if 0.0 < v < 1.0]
     r = find_margin(lambda v: v <= 1.37, 0.0, 0.0, 500.0, "up", first_step=2.0, lowest=1.0)
     assert r.status == FOUND and r.value <= 1.37 < r.unstable
+
+
+def test_pool_serial_and_dask_give_the_same_margins():
+    import distributed
+
+    gs = load_gains_set(controllers=["bsc", "smc"], example=True)
+    kw = dict(axes=["mass", "disturbance"], seeds=2, duration=0.5)
+    serial = margins(gs, "robust", workers=1, **kw)
+    pool = margins(gs, "robust", workers=2, **kw)
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:
+        remote = margins(gs, "robust", dask_address=cluster.scheduler_address, **kw)
+    assert serial.margins == pool.margins == remote.margins
+    assert serial.bases == pool.bases == remote.bases
