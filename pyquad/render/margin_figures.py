@@ -22,13 +22,31 @@ def _draw(axes, y: int, m: Margin, color: str) -> None:
         return
     end = m.value if m.value is not None else (m.hi if m.status == "above" else m.lo)
     start = m.base if math.isfinite(m.base) else m.hi
-    axes.plot([start, end], [y, y], "-", color=color, lw=6, alpha=0.35)
+    inward = (m.side, m.status) in (("high", "below"), ("low", "above"))
+    if not inward:  # a margin short of the base's side of its range end gets no bar
+        axes.plot([start, end], [y, y], "-", color=color, lw=6, alpha=0.35)
     if m.status == "found":
         axes.plot([end], [y], "o", color=color, ms=7)
     else:  # beyond the range's end
         axes.plot([end], [y], ">" if m.status == "above" else "<", color=color, ms=9)
     if math.isfinite(m.base):
         axes.plot([m.base], [y], "|", color="k", ms=12)
+
+
+def _limits(a, ms: list[Margin], log: bool) -> None:
+    """The panel's x range: the search range, cut to the values drawn when none reaches
+    its top (a margin of 6 on a 0..100 range would be a dot at the edge)."""
+    lo, hi = ms[0].lo, ms[0].hi
+    drawn = [v for m in ms for v in (m.value, m.base) if v is not None and math.isfinite(v)]
+    if drawn and not any(m.status == "above" for m in ms):
+        hi = min(hi, max(max(drawn) * (1.5 if log else 1.25), lo + 1e-9))
+    if log and lo > 0:
+        from matplotlib.ticker import LogFormatterSciNotation, NullFormatter
+
+        a.set_xscale("log")
+        a.xaxis.set_major_formatter(LogFormatterSciNotation(labelOnlyBase=False))
+        a.xaxis.set_minor_formatter(NullFormatter())
+    a.set_xlim(lo, hi)
 
 
 def margins_figure(result: MarginResult, stem: PathLike) -> list[Path]:
@@ -45,10 +63,7 @@ def margins_figure(result: MarginResult, stem: PathLike) -> list[Path]:
         a = grid[k // ncol][k % ncol]
         for y, c in enumerate(ctrls):
             _draw(a, y, result.margin(c, axis, side), COLORS.get(c, "tab:gray"))
-        m0 = result.margin(ctrls[0], axis, side)
-        if axis in _LOG_AXES and m0.lo > 0:
-            a.set_xscale("log")
-        a.set_xlim(m0.lo, m0.hi)
+        _limits(a, [result.margin(c, axis, side) for c in ctrls], axis in _LOG_AXES)
         a.set_yticks(range(len(ctrls)))
         a.set_yticklabels([c.upper() for c in ctrls])
         a.set_ylim(len(ctrls) - 0.5, -0.5)
@@ -58,7 +73,7 @@ def margins_figure(result: MarginResult, stem: PathLike) -> list[Path]:
         grid[k // ncol][k % ncol].set_visible(False)
     fig.suptitle(
         f"Margins from {result.scenario} ({len(result.seeds)} seeds, worst case): "
-        "bar base -> margin, | base, > beyond the range, x base unstable",
+        "bar base -> margin, | base, > or < beyond the value marked, x base unstable",
         fontsize=9,
     )
     fig.tight_layout()
