@@ -40,7 +40,7 @@ long whole_steps(double seconds, double dt, const char* key) {
   return std::lround(n);
 }
 
-void read_plant(const py::dict& plant, Scenario& sc) {
+void read_plant(const py::dict& plant, double dt, Scenario& sc) {
   sc.plant_mass = num(plant, "mass");
   sc.plant.m = sc.plant_mass;
   sc.plant.Jxx = num(plant, "Jxx");
@@ -51,6 +51,11 @@ void read_plant(const py::dict& plant, Scenario& sc) {
   sc.plant.km = num(plant, "km");
   sc.plant.Jr = num(plant, "Jr");
   sc.extras.motor_tau = num(plant, "motor_time_constant");
+  if (sc.extras.motor_tau > 0.0 && sc.extras.motor_tau < dt)
+    bad("scenario: plant.motor_time_constant = " + std::to_string(sc.extras.motor_tau) +
+        " s is not allowed at dt = " + std::to_string(dt) +
+        " s; allowed: 0 (rotors follow at once) or at least one step (RK4 does not resolve a "
+        "faster lag)");
   sc.extras.drag = vec3(plant["linear_drag"]);
 }
 
@@ -162,7 +167,7 @@ ScenarioSetup scenario_setup(const py::object& scenario, double duration, double
     const py::dict d = scenario.cast<py::dict>();
     sc.name = d.contains("name") ? d["name"].cast<std::string>() : "scenario";
     sc.seed = seed;
-    read_plant(section(d, "plant"), sc);
+    read_plant(section(d, "plant"), dt, sc);
     cfg.params.m = num(section(d, "model"), "mass");
     read_disturbances(d["disturbance"].cast<py::list>(), sc);
     read_sensors(section(d, "sensors"), dt, duration, sc.sensors);

@@ -121,6 +121,14 @@ def _check_run(where: str, data: dict[str, Any]) -> None:
     rate = sensors["sample_rate"]
     if rate is not None and (1.0 / rate < dt or not _whole_steps(1.0 / rate, dt)):
         raise _fail(where, "sensors.sample_rate", rate, f"1/rate a whole number of steps ({dt} s)")
+    tau = data["plant"]["motor_time_constant"]
+    if 0 < tau < dt:  # RK4 at dt does not resolve a faster lag (unstable below ~dt/2.8)
+        raise _fail(
+            where,
+            "plant.motor_time_constant",
+            tau,
+            f"0 (rotors follow at once) or at least one step dt ({dt} s)",
+        )
     for i, d in enumerate(data["disturbance"]):
         if d["kind"] == "gust" and not any(data["plant"]["linear_drag"]):
             raise ScenarioError(

@@ -61,6 +61,7 @@ BAD = [
     ("[plant]\nmass = -5.2", "plant.mass"),
     ('[plant]\nmass = "heavy"', "plant.mass"),
     ("[plant]\nlinear_drag = [1, 2]", "plant.linear_drag"),
+    ("[plant]\nmotor_time_constant = 0.0002", "plant.motor_time_constant"),
     ("[plant]\nmass_typo = 1", "plant.mass_typo"),
     ("[sensors]\nposition_noise = -0.1", "sensors.position_noise"),
     ("[sensors]\ndelay = 0.0015", "sensors.delay"),
