@@ -9,6 +9,9 @@ that is always valid.
 - ``check_output_dir`` and ``check_plot_path``: ``OutputPathError`` (naming the option) for
   an output that cannot be written - under a file, on a read-only filesystem, a plot
   suffix matplotlib cannot write - before any work is done.
+- ``remove_leftovers``: what a process killed mid-write (SIGKILL, power loss) left behind -
+  a ``.NAME.PID.tmp`` file or a ``.staging-PID`` directory whose PID is no running
+  process - removed at the start of the next write into the same directory.
 - ``json_safe`` and ``dumps_json``: JSON without NaN or Infinity (written as strings).
 """
 
@@ -18,6 +21,7 @@ import contextlib
 import json
 import math
 import os
+import re
 import shutil
 from collections.abc import Iterator
 from pathlib import Path
@@ -36,9 +40,71 @@ def _temporary_name(path: Path) -> Path:
     return path.with_name(f".{path.name}.{os.getpid()}.tmp")
 
 
+STAGING_PREFIX = ".staging-"
+# Exactly the names this module gives its temporary files and staging directories.
+_TEMPORARY_FILE = re.compile(r"\.(?:.+)\.([0-9]+)\.tmp")
+_STAGING_DIR = re.compile(re.escape(STAGING_PREFIX) + r"([0-9]+)")
+_MAX_PID = 2**31 - 1
+
+
+def _running(pid: int) -> bool:
+    """Whether a process ``pid`` exists (running, stopped or a zombie not yet reaped)."""
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process: it exists
+        return True
+    except OSError:  # cannot tell: keep what it may be writing
+        return True
+    return True
+
+
+def remove_leftovers(directory: PathLike) -> list[Path]:
+    """Removes from ``directory`` (not below it) the temporary files (``.NAME.PID.tmp``,
+    regular files) and staging directories (``.staging-PID``) that ``atomic_write_bytes``
+    and ``staged_directory`` name, whose PID is not a running process: what a writer killed
+    mid-write left behind. Anything else, and anything of a live process, is left alone;
+    errors (a file removed meanwhile, permissions) are ignored. Returns what was removed.
+
+    A PID is only checked on this machine: a directory shared over a network with writers
+    on other machines could lose another machine's file in progress."""
+    removed: list[Path] = []
+    try:
+        entries = list(os.scandir(directory))
+    except OSError:
+        return removed
+    for entry in entries:
+        name = entry.name
+        if not name.startswith("."):
+            continue
+        try:
+            staging = _STAGING_DIR.fullmatch(name)
+            temporary = None if staging else _TEMPORARY_FILE.fullmatch(name)
+            match = staging or temporary
+            if match is None:
+                continue
+            pid = int(match.group(1))
+            if not 0 < pid <= _MAX_PID or _running(pid):
+                continue
+            if staging is not None and entry.is_dir(follow_symlinks=False):
+                shutil.rmtree(entry.path)
+            elif temporary is not None and entry.is_file(follow_symlinks=False):
+                os.unlink(entry.path)
+            else:
+                continue
+        except OSError:
+            continue
+        removed.append(Path(entry.path))
+    return removed
+
+
 def atomic_write_bytes(path: PathLike, data: bytes) -> Path:
     """Replace ``path`` by ``data`` atomically: readers see the old file or the new one."""
     p = Path(path)
+    remove_leftovers(p.parent)
     tmp = _temporary_name(p)
     try:
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
@@ -54,9 +120,6 @@ def atomic_write_bytes(path: PathLike, data: bytes) -> Path:
     return p
 
 
-STAGING_PREFIX = ".staging-"
-
-
 @contextlib.contextmanager
 def staged_directory(out: PathLike) -> Iterator[Path]:
     """A directory to write a set of outputs into; on a clean exit each file is renamed to
@@ -64,6 +127,7 @@ def staged_directory(out: PathLike) -> Iterator[Path]:
     staging directory is removed and ``out`` keeps its earlier files."""
     final = Path(out)
     final.mkdir(parents=True, exist_ok=True)
+    remove_leftovers(final)
     stage = final / f"{STAGING_PREFIX}{os.getpid()}"
     shutil.rmtree(stage, ignore_errors=True)
     try:

@@ -13,7 +13,9 @@ import json
 import os
 import random
 import shutil
+import signal
 import subprocess
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -681,6 +683,68 @@ def test_an_atomic_write_that_fails_leaves_the_old_file_and_no_temporary(tmp_pat
         atomic_write_bytes(target, "not bytes")  # type: ignore[arg-type]
     assert target.read_text() == "old" and not leftovers(tmp_path)
     record_fault("output set interrupted", "clean error")
+
+
+def dead_pid() -> int:
+    """The PID of a process that has ended and been reaped."""
+    child = subprocess.Popen([sys.executable, "-c", "pass"])
+    child.wait()
+    return child.pid
+
+
+def test_only_leftovers_of_dead_writers_are_removed(tmp_path):
+    from pyquad.fileio import atomic_write_bytes, remove_leftovers
+
+    dead, live = dead_pid(), os.getpid()
+    for pid in (dead, live):
+        (tmp_path / f".f.json.{pid}.tmp").write_text("half")
+        (tmp_path / f".staging-{pid}").mkdir()
+        (tmp_path / f".staging-{pid}" / "a.csv").write_text("half")
+    others = [".staging-x", f".staging-{dead}x", f"f.json.{dead}.tmp", f".f.{dead}.tmpx"]
+    others += [f".{dead}.tmp", "keep.txt", f".staging-{dead}-old"]
+    for name in others:
+        (tmp_path / name).write_text("not ours")
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / f".g.{dead}.tmp").write_text("below: another directory's")
+    (tmp_path / f".link.{dead}.tmp").symlink_to(tmp_path / "keep.txt")
+    before = snapshot(tmp_path)
+    atomic_write_bytes(tmp_path / "new.json", b"{}")
+    gone = {f".f.json.{dead}.tmp", f".staging-{dead}/a.csv"}
+    assert set(before) - set(snapshot(tmp_path)) == gone
+    assert not (tmp_path / f".staging-{dead}").exists()
+    assert (tmp_path / f".staging-{live}" / "a.csv").exists()
+    assert os.path.islink(tmp_path / f".link.{dead}.tmp")
+    assert remove_leftovers(tmp_path) == []  # nothing more of ours
+    record_fault("leftovers of a killed writer", "clean error")
+
+
+KILLED_WRITER = """
+import os, signal, sys
+from pyquad import fileio
+out = sys.argv[1]
+def die(*args):
+    os.kill(os.getpid(), signal.SIGKILL)
+with fileio.staged_directory(out) as stage:
+    fileio.atomic_write_bytes(stage / "table.csv", b"a,b")
+    fileio.os.replace = die  # the next rename never happens
+    fileio.atomic_write_bytes(os.path.join(out, "report.md"), b"# half")
+"""
+
+
+def test_a_writer_killed_mid_write_leaves_what_the_next_write_removes(tmp_path):
+    from pyquad.fileio import staged_directory
+
+    out = tmp_path / "out"
+    (out / "old.md").parent.mkdir()
+    (out / "old.md").write_text("earlier")
+    killed = subprocess.Popen([sys.executable, "-c", KILLED_WRITER, str(out)], cwd=tmp_path)
+    killed.wait()
+    assert killed.returncode == -signal.SIGKILL
+    assert sorted(leftovers(out)) == [f".report.md.{killed.pid}.tmp", f".staging-{killed.pid}"]
+    with staged_directory(out) as stage:
+        (stage / "new.md").write_text("next run")
+    assert snapshot(out) == {"old.md": b"earlier", "new.md": b"next run"}
+    record_fault("leftovers of a killed writer", "clean error")
 
 
 def test_resuming_a_run_on_a_filesystem_turned_read_only(tmp_path):
