@@ -154,6 +154,7 @@ class Evaluator:
                 raise ValueError(f"{name}: {value!r} is not allowed; allowed: seconds > 0")
         self.retries, self.timeout, self.min_timeout = int(retries), timeout, float(min_timeout)
         self.restarts = 0  # fresh pools started after a worker fault, over this evaluator's life
+        self.retried = 0  # chunks submitted again after a worker fault (local pool or Dask)
         self._seconds_per_row: float | None = None
         self.controller, self.scenario = controller, scenario
         self.duration, self.dt, self.seed = float(duration), float(dt), int(seed)
@@ -180,17 +181,8 @@ class Evaluator:
         if self._executor is not None:
             return
         if self.dask_address is not None:
-            try:
-                from distributed import Client
-            except ImportError as exc:  # pragma: no cover - a declared dependency
-                raise RuntimeError("--dask needs the 'distributed' package") from exc
-            try:
-                self._client = Client(self.dask_address, timeout=30, set_as_default=False)
-            except OSError as exc:
-                raise ValueError(
-                    f"dask_address: cannot connect to a Dask scheduler at {self.dask_address!r}: "
-                    f"{exc}"
-                ) from exc
+            if self._client is None:  # one connection for the evaluator's life
+                self._client = _connect(self.dask_address)
             self._executor = self._client.get_executor(pure=False)
         elif self.workers == 1:
             self._executor = SerialExecutor()
@@ -216,7 +208,10 @@ class Evaluator:
                 pass
         if self._executor is not None:
             try:
-                self._executor.shutdown(wait=False, cancel_futures=True)
+                if isinstance(self._executor, ProcessPoolExecutor):
+                    self._executor.shutdown(wait=False, cancel_futures=True)
+                else:  # Dask: cancels what is still queued or running on the cluster
+                    self._executor.shutdown(wait=False)
             except Exception:  # a broken pool may fail to shut down cleanly; it is gone anyway
                 pass
             self._executor = None
@@ -299,8 +294,9 @@ class Evaluator:
             failed: list[int] = []
             for i, f in futures.items():
                 try:
-                    results[i] = f.result(timeout=max(0.0, deadline - time.monotonic()))
+                    results[i] = self._result(f, deadline)
                 except FutureTimeout:
+                    f.cancel()  # on Dask, the task would otherwise stay queued on the cluster
                     failed.append(i)
                     faults.append(f"a worker did not answer within {self.batch_timeout(rows):g} s")
                 except Exception as exc:
@@ -317,6 +313,7 @@ class Evaluator:
                     f"evaluation failed: {faults[-1]}, {rounds} time(s) in a row "
                     f"(retries allowed: {self.retries})"
                 )
+            self.retried += len(failed)
             if self.dask_address is None:
                 self._kill_pool()  # a local pool is broken once one worker died
                 self.restarts += 1
@@ -325,6 +322,56 @@ class Evaluator:
             per_row = (time.monotonic() - started) / rows
             self._seconds_per_row = max(per_row, self._seconds_per_row or 0.0)
         return [results[i] for i in range(len(args))]
+
+    #: seconds a Dask cluster may be without any worker before a batch gives up on it
+    NO_WORKER_GRACE = 10.0
+
+    def _result(self, f: Future, deadline: float) -> dict[str, np.ndarray]:
+        """``f``'s result by ``deadline`` (FutureTimeout after it). On Dask the wait is
+        cut short by ``WorkerError`` once the scheduler has had no worker for
+        ``NO_WORKER_GRACE`` seconds (or is gone): a task queued where nothing can run it
+        would otherwise wait out every retry's timeout."""
+        if self._client is None:
+            return f.result(timeout=max(0.0, deadline - time.monotonic()))
+        alone_since: float | None = None
+        while True:
+            try:
+                return f.result(timeout=max(0.0, min(1.0, deadline - time.monotonic())))
+            except FutureTimeout:
+                now = time.monotonic()
+                if now >= deadline:
+                    raise
+            if self._dask_workers() > 0:
+                alone_since = None
+                continue
+            alone_since = now if alone_since is None else alone_since
+            if now - alone_since >= min(self.NO_WORKER_GRACE, self.batch_timeout(0) / 2):
+                self._kill_pool()
+                raise WorkerError(
+                    f"evaluation failed: the Dask scheduler at {self.dask_address} has had no "
+                    f"worker for {now - alone_since:.0f} s (all died or were stopped); start "
+                    "workers, or evaluate on local processes"
+                )
+
+    def _dask_workers(self) -> int:
+        """The number of workers the Dask scheduler knows (0 if it does not answer)."""
+        try:
+            return len(self._client.nthreads(callback_timeout=5))
+        except Exception:  # scheduler gone or unreachable: nothing can run the batch
+            return 0
+
+
+def _connect(address: str) -> Any:
+    try:
+        from distributed import Client
+    except ImportError as exc:  # pragma: no cover - a declared dependency
+        raise RuntimeError("--dask needs the 'distributed' package") from exc
+    try:
+        return Client(address, timeout=30, set_as_default=False)
+    except OSError as exc:
+        raise ValueError(
+            f"dask_address: cannot connect to a Dask scheduler at {address!r}: {exc}"
+        ) from exc
 
 
 def _is_worker_fault(exc: BaseException) -> bool:
