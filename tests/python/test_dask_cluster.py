@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
+from quadbench_cli.main import cli
 from test_faults import alive, batch, same
 from test_tuning import assert_same_run, metadata, small
 
@@ -147,7 +149,7 @@ def test_tuning_on_a_dask_cluster_gives_the_process_pool_result(tmp_path):
     assert metadata(remote)["executor"] == "dask"
 
 
-def test_a_dask_worker_killed_mid_batch_and_then_every_worker(tmp_path):
+def test_a_dask_worker_killed_mid_batch_and_then_every_worker(tmp_path, monkeypatch):
     g = batch(3000, seed=4)  # about a second of work per worker
     want = pyquad.evaluate("bsc", g, duration=2.0)
     with dask_cluster(tmp_path) as cluster:
@@ -172,6 +174,16 @@ def test_a_dask_worker_killed_mid_batch_and_then_every_worker(tmp_path):
             with pytest.raises(WorkerError, match="no worker"):
                 ev(g[:20])
             assert time.monotonic() - started < timeout
+        # The same through the CLI, with its default timeout: a short error, exit 1.
+        monkeypatch.setattr(Evaluator, "NO_WORKER_GRACE", 2.0)
+        args = ["tune", "--ctrl", "bsc", "--population", "6", "--iterations", "1"]
+        args += ["--duration", "1", "--no-progress", "--dask", cluster.address]
+        started = time.monotonic()
+        r = CliRunner().invoke(cli, [*args, "--out", str(tmp_path / "runs")])
+        assert time.monotonic() - started < 30.0
+        assert r.exit_code == 1 and "Traceback" not in r.output, r.output
+        lines = r.output.strip().splitlines()
+        assert "has had no worker" in lines[0] and len(lines) <= 2  # and how to resume
 
 
 def test_a_task_dask_gives_up_on_is_retried_by_the_evaluator(tmp_path):
