@@ -64,6 +64,11 @@ def evaluate_chunk(
     }
 
 
+#: The most workers (chunks per batch) an Evaluator takes: a local pool starts that many
+#: processes, each with its own interpreter and engine.
+MAX_WORKERS = 256
+
+
 class WorkerError(RuntimeError):
     """Workers kept dying or hanging on a batch: the batch could not be evaluated."""
 
@@ -143,8 +148,14 @@ class Evaluator:
         timeout: float | None = None,
         min_timeout: float = 120.0,
     ) -> None:
-        if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
-            raise ValueError(f"workers: {workers!r} is not allowed; allowed: an integer >= 1")
+        if (
+            isinstance(workers, bool)
+            or not isinstance(workers, (int, np.integer))
+            or not 1 <= workers <= MAX_WORKERS
+        ):
+            raise ValueError(
+                f"workers: {workers!r} is not allowed; allowed: an integer in [1, {MAX_WORKERS}]"
+            )
         if isinstance(retries, bool) or not isinstance(retries, (int, np.integer)) or retries < 0:
             raise ValueError(f"retries: {retries!r} is not allowed; allowed: an integer >= 0")
         for name, value in (("timeout", timeout), ("min_timeout", min_timeout)):

@@ -12,6 +12,7 @@ import pyquad
 from pyquad.fileio import dumps_json
 from pyquad.gains_sets import GainsError, load_one
 from pyquad.names import controller_label
+from pyquad.studies.bench import MAX_BATCH, MAX_REPEAT
 from pyquad.studies.single_run import single_run
 from pyquad.tuning.options import MAX_SEED
 
@@ -141,17 +142,17 @@ def simulate(
 @click.command()
 @click.option(
     "--repeat",
-    type=click.IntRange(min=1),
+    type=click.IntRange(min=1, max=MAX_REPEAT),
     default=20,
     show_default=True,
-    help="Simulations timed per controller.",
+    help=f"Simulations timed per controller, at most {MAX_REPEAT}.",
 )
 @click.option(
     "--batch",
-    type=click.IntRange(min=1),
+    type=click.IntRange(min=1, max=MAX_BATCH),
     default=80,
     show_default=True,
-    help="Candidates in the evaluate() comparison.",
+    help=f"Candidates in the evaluate() comparison, at most {MAX_BATCH}.",
 )
 @click.option(
     "--ctrl",

@@ -8,12 +8,13 @@ import click
 
 from pyquad.gains_sets import GainsError
 from pyquad.metrics import HOVER_ROTOR_SPEED
+from pyquad.parallel import MAX_WORKERS
 from pyquad.results import BUDGETS, get_budget
-from pyquad.studies.montecarlo import DEFAULT_MC_SEEDS
+from pyquad.studies.montecarlo import DEFAULT_MC_SEEDS, MAX_MC_SEEDS
 from pyquad.studies.reproduction import ROTOR_LIMIT_OVER_HOVER
 from pyquad.studies.reproduction import reproduce as run_reproduce
 from pyquad.tuning.errors import CheckpointError
-from pyquad.tuning.options import MAX_SEED
+from pyquad.tuning.options import MAX_POPULATION, MAX_SEED
 
 from .errors import short
 from .options import CTRL, command_line, duration_options, limit_option, usable_out
@@ -31,9 +32,9 @@ from .options import CTRL, command_line, duration_options, limit_option, usable_
 )
 @click.option(
     "--population",
-    type=click.IntRange(min=2),
+    type=click.IntRange(min=2, max=MAX_POPULATION),
     default=None,
-    help="Override the budget's population. Default: the budget's.",
+    help=f"Override the budget's population (at most {MAX_POPULATION}). Default: the budget's.",
 )
 @click.option(
     "--iterations",
@@ -65,17 +66,17 @@ from .options import CTRL, command_line, duration_options, limit_option, usable_
 )
 @click.option(
     "--workers",
-    type=click.IntRange(min=1),
+    type=click.IntRange(min=1, max=MAX_WORKERS),
     default=2,
     show_default=True,
-    help="Tuner worker processes.",
+    help=f"Tuner worker processes, at most {MAX_WORKERS}.",
 )
 @click.option(
     "--seeds",
-    type=click.IntRange(min=1),
+    type=click.IntRange(min=1, max=MAX_MC_SEEDS),
     default=DEFAULT_MC_SEEDS,
     show_default=True,
-    help="Monte Carlo disturbance seeds (0..N-1).",
+    help=f"Monte Carlo disturbance seeds (0..N-1), at most {MAX_MC_SEEDS}.",
 )
 @duration_options
 @limit_option(

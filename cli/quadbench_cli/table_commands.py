@@ -12,7 +12,7 @@ import click
 from pyquad.gains_sets import GainsEntry, GainsError, load_gains_set
 from pyquad.render import tables
 from pyquad.render.files import write_montecarlo, write_scenario
-from pyquad.studies.montecarlo import DEFAULT_MC_SEEDS, monte_carlo
+from pyquad.studies.montecarlo import DEFAULT_MC_SEEDS, MAX_MC_SEEDS, monte_carlo
 from pyquad.studies.paper_tables import run_scenario
 from pyquad.tuning.options import MAX_SEED
 
@@ -135,10 +135,10 @@ def robustness(ctx: click.Context, seed: int, scenario: str, **kw: Any) -> None:
 @table_limit
 @click.option(
     "--seeds",
-    type=click.IntRange(min=1),
+    type=click.IntRange(min=1, max=MAX_MC_SEEDS),
     default=DEFAULT_MC_SEEDS,
     show_default=True,
-    help="Number of disturbance seeds (0..N-1).",
+    help=f"Number of disturbance seeds (0..N-1), at most {MAX_MC_SEEDS}.",
 )
 @scenario_option("robust")
 @click.pass_context

@@ -9,11 +9,11 @@ import click
 
 from pyquad.metrics import HOVER_ROTOR_SPEED
 from pyquad.optim import OPTIMIZERS
-from pyquad.parallel import WorkerError
+from pyquad.parallel import MAX_WORKERS, WorkerError
 from pyquad.tuning import TuningError, TuningInterrupted
 from pyquad.tuning import tune as run_tune
 from pyquad.tuning.errors import CheckpointError
-from pyquad.tuning.options import MAX_SEED
+from pyquad.tuning.options import MAX_POPULATION, MAX_SEED
 
 from .errors import BadUsage, short, worker_message
 from .options import ROTOR_LIMIT, SCENARIO, ControllerType, usable_out
@@ -40,10 +40,10 @@ from .options import ROTOR_LIMIT, SCENARIO, ControllerType, usable_out
 )
 @click.option(
     "--population",
-    type=click.IntRange(min=5),
+    type=click.IntRange(min=5, max=MAX_POPULATION),
     default=80,
     show_default=True,
-    help="Population size (Table 2).",
+    help=f"Population size (Table 2), at most {MAX_POPULATION}.",
 )
 @click.option(
     "--iterations",
@@ -61,10 +61,10 @@ from .options import ROTOR_LIMIT, SCENARIO, ControllerType, usable_out
 )
 @click.option(
     "--workers",
-    type=click.IntRange(min=1),
+    type=click.IntRange(min=1, max=MAX_WORKERS),
     default=2,
     show_default=True,
-    help="Worker processes (chunks per generation).",
+    help=f"Worker processes (chunks per generation), at most {MAX_WORKERS}.",
 )
 @click.option(
     "--optimizer",

@@ -10,6 +10,11 @@ from ..engine import CONTROLLERS, evaluate
 from ..gains import example_gains
 from ..names import controller_label
 
+#: The most runs ``run_bench`` times per controller (``repeat``) and compares in one batch
+#: (``batch``): both are held as arrays of gains, so a larger count would exhaust memory.
+MAX_REPEAT = 100_000
+MAX_BATCH = 100_000
+
 
 def _timed(fn, repeat: int = 3) -> float:
     best = float("inf")
@@ -34,6 +39,13 @@ def run_bench(
     ``controllers`` may name Python laws (keys or classes) beside the built-in ones;
     ``scenario`` (a name or file) times its features: compare ns per step, since a run
     that diverges stops early."""
+    for name, value, most in (("repeat", repeat, MAX_REPEAT), ("batch", batch, MAX_BATCH)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise ValueError(
+                f"{name}: {value!r} is not allowed; allowed: an integer in [1, {most}]"
+            )
+        if not 1 <= value <= most:
+            raise ValueError(f"{name}: {value} is not allowed; allowed: an integer in [1, {most}]")
     rows = []
     for ctrl in controllers:
         one = example_gains(ctrl)[None, :]

@@ -14,16 +14,30 @@ from ..results import MonteCarloResult, MonteCarloRow
 
 #: Disturbance seeds of the Monte Carlo study: 0..N-1.
 DEFAULT_MC_SEEDS = 20
+#: The most seeds a Monte Carlo study takes (about 2 h per controller of 20 s runs on one
+#: core); a larger count is refused before anything runs, not left to exhaust memory.
+MAX_MC_SEEDS = 100_000
+_MAX_SEED = 2**63 - 1  # as the tuner's seed
 
 
-def _seed_list(seeds: int | Sequence[int]) -> tuple[int, ...]:
+def seed_list(seeds: int | Sequence[int]) -> tuple[int, ...]:
+    """The seeds of a Monte Carlo study (``seeds``: N for 0..N-1, or a list), checked:
+    ValueError naming ``seeds`` for a count outside 1..MAX_MC_SEEDS, an empty or too long
+    list, or a seed outside 0..2^63-1."""
+    allowed = f"an integer in [1, {MAX_MC_SEEDS}]"
     if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
-        if seeds < 1:
-            raise ValueError(f"seeds: {seeds} is not allowed; allowed: an integer >= 1")
+        if not 1 <= seeds <= MAX_MC_SEEDS:
+            raise ValueError(f"seeds: {seeds} is not allowed; allowed: {allowed}")
         return tuple(range(int(seeds)))
+    try:
+        n = len(seeds)
+    except TypeError:
+        raise ValueError(f"seeds: {seeds!r} is not allowed; allowed: {allowed} or a list") from None
+    if n > MAX_MC_SEEDS:
+        raise ValueError(f"seeds: {n} seeds are not allowed; allowed: at most {MAX_MC_SEEDS}")
     out = tuple(int(s) for s in seeds)
-    if not out or min(out) < 0:
-        raise ValueError("seeds: need at least one seed, all >= 0")
+    if not out or min(out) < 0 or max(out) > _MAX_SEED:
+        raise ValueError(f"seeds: need at least one seed, all in [0, {_MAX_SEED}]")
     return out
 
 
@@ -37,7 +51,8 @@ def monte_carlo(
     max_rotor_speed: float | None = None,
     command: str | None = None,
 ) -> MonteCarloResult:
-    """The robust scenario over many disturbance seeds (``seeds``: N for 0..N-1, or a list).
+    """The robust scenario over many disturbance seeds (``seeds``: N for 0..N-1, or a list;
+    at most ``MAX_MC_SEEDS``, ValueError otherwise, before anything runs).
 
     ``max_rotor_speed`` (rad/s) limits the rotors of every run, as in ``run_scenario``.
     """
@@ -48,24 +63,24 @@ def monte_carlo(
         max_rotor_speed = sc.data["plant"]["max_rotor_speed"]
     for c in gains_set:
         check_controller(c)
-    seed_list = _seed_list(seeds)
+    seeds_run = seed_list(seeds)
     limit = None if max_rotor_speed is None else float(max_rotor_speed)
     rows = []
     for c, entry in gains_set.items():
         batch = entry.gains[None, :]
         itse, status, t_end = [], [], []
-        for s in seed_list:
+        for s in seeds_run:
             r = evaluate(c, batch, sc, duration, dt, s, max_rotor_speed=limit)
             itse.append(float(r.itse[0]))
             status.append(str(r.status[0]))
             t_end.append(float(r.t_end[0]))
-        rows.append(MonteCarloRow(c, seed_list, tuple(itse), tuple(status), tuple(t_end)))
+        rows.append(MonteCarloRow(c, seeds_run, tuple(itse), tuple(status), tuple(t_end)))
     extra: dict[str, Any] = {} if limit is None else {"max_rotor_speed": limit}
     prov = provenance(
         gains_set,
         command,
         scenario=sc.name,
-        seeds=list(seed_list),
+        seeds=list(seeds_run),
         duration=duration,
         dt=dt,
         **extra,

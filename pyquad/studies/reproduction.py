@@ -17,7 +17,7 @@ from ..render.report import write_report
 from ..results import Budget, ReproduceResult, ScenarioResult, TuneRecord, get_budget
 from ..shipped import shipped_gains_available
 from ..tuning import CheckpointStore, TuneOptions, check_max_rotor_speed, tune
-from .montecarlo import DEFAULT_MC_SEEDS, monte_carlo
+from .montecarlo import DEFAULT_MC_SEEDS, monte_carlo, seed_list
 from .paper_tables import nominal_table, robustness_table
 
 #: Rotor-speed limit of reproduce's actuator check (beyond the paper): twice the hover
@@ -148,6 +148,7 @@ def reproduce(
     b = get_budget(budget)
     # Checked before any tuning starts; the tuner's own check gives the same message.
     limit = check_max_rotor_speed(max_rotor_speed)
+    seeds = seed_list(seeds)  # the Monte Carlo study's, refused now rather than after tuning
     out = Path(out_dir)
     t0 = time.perf_counter()
     tune_kw = dict(seed=seed, workers=workers, optimizer=optimizer, resume=resume)

@@ -19,10 +19,14 @@ from ..engine import CONTROLLERS, SCENARIOS, evaluate, param_spec, resolve_scena
 from ..fileio import OutputPathError, check_output_dir
 from ..names import check_controller, controller_label
 from ..optim import OPTIMIZERS, Optimizer, make_optimizer
+from ..parallel import MAX_WORKERS
 from .errors import TuningError
 
 #: The largest seed the engine takes (a signed 64-bit integer).
 MAX_SEED = 2**63 - 1
+#: The largest population a run takes: each generation holds population x parameters
+#: arrays (a larger one would exhaust memory before the first evaluation).
+MAX_POPULATION = 100_000
 
 
 def check_int(name: str, value: Any, minimum: int, maximum: int | None = None) -> int:
@@ -213,10 +217,10 @@ class TuneOptions:
         controller = _check_controller(controller)
         scenarios = check_scenarios(scenario)
         check_choice("optimizer", optimizer, OPTIMIZERS)
-        population = check_int("population", population, 5)
+        population = check_int("population", population, 5, MAX_POPULATION)
         iterations = check_int("iterations", iterations, 0)
         seed = check_int("seed", seed, 0, MAX_SEED)
-        workers = check_int("workers", workers, 1)
+        workers = check_int("workers", workers, 1, MAX_WORKERS)
         duration = check_positive("duration", duration)
         dt = check_positive("dt", dt)
         if dt > duration:
