@@ -9,6 +9,9 @@ Workers are supervised: a chunk whose worker died (killed, crashed, out of memor
 past the batch's timeout is run again on a fresh worker, at most ``retries`` times, and then
 the batch fails with ``WorkerError`` - a clear message, never a raw pool traceback. Local
 workers die with their parent (a Linux parent-death signal, and a watchdog thread elsewhere).
+On Dask the scheduler itself reschedules a dead worker's task; a task it gives up on
+(``KilledWorker``) is retried here, and a cluster left without any worker ends the batch
+with ``WorkerError`` after ``Evaluator.NO_WORKER_GRACE`` seconds instead of a wait without end.
 """
 
 from __future__ import annotations
@@ -359,15 +362,17 @@ class Evaluator:
             if now - alone_since >= min(self.NO_WORKER_GRACE, self.batch_timeout(0) / 2):
                 self._kill_pool()
                 raise WorkerError(
-                    f"evaluation failed: the Dask scheduler at {self.dask_address} has had no "
-                    f"worker for {now - alone_since:.0f} s (all died or were stopped); start "
+                    f"evaluation failed: no Dask worker at {self.dask_address} for "
+                    f"{now - alone_since:.0f} s (all died, or the scheduler is gone); start "
                     "workers, or evaluate on local processes"
                 )
 
     def _dask_workers(self) -> int:
         """The number of workers the Dask scheduler knows (0 if it does not answer)."""
+        if getattr(self._client, "status", "running") != "running":
+            return 0  # lost the scheduler: reconnecting, or closed
         try:
-            return len(self._client.nthreads(callback_timeout=5))
+            return len(self._client.nthreads(callback_timeout=2))
         except Exception:  # scheduler gone or unreachable: nothing can run the batch
             return 0
 

@@ -14,8 +14,8 @@ from ..results import MonteCarloResult, MonteCarloRow
 
 #: Disturbance seeds of the Monte Carlo study: 0..N-1.
 DEFAULT_MC_SEEDS = 20
-#: The most seeds a Monte Carlo study takes (about 2 h per controller of 20 s runs on one
-#: core); a larger count is refused before anything runs, not left to exhaust memory.
+#: The most seeds a Monte Carlo study takes (some 10 minutes per controller of 20 s runs on
+#: one core); a larger count is refused before anything runs, not left to exhaust memory.
 MAX_MC_SEEDS = 100_000
 _MAX_SEED = 2**63 - 1  # as the tuner's seed
 

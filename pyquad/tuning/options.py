@@ -36,7 +36,7 @@ def check_int(name: str, value: Any, minimum: int, maximum: int | None = None) -
         or value < minimum
         or (maximum is not None and value > maximum)
     ):
-        span = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum}]"
+        span = f">= {minimum}" + ("" if maximum is None else f" and <= {maximum}")
         raise TuningError(f"{name}: {value!r} is not allowed; allowed: an integer {span}")
     return int(value)
 

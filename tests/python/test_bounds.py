@@ -71,7 +71,7 @@ def test_reproduce_refuses_too_many_seeds_before_tuning(tmp_path):
     [({"population": HUGE}, "population"), ({"workers": MAX_WORKERS + 1}, "workers")],
 )
 def test_tune_refuses_a_count_over_its_maximum(tmp_path, kwargs, name):
-    with pytest.raises(TuningError, match=f"{name}: .*allowed: an integer in"):
+    with pytest.raises(TuningError, match=f"{name}: .*allowed: an integer >= \\d+ and <= "):
         tune("bsc", out_dir=tmp_path / "runs", progress=False, **kwargs)
     assert not (tmp_path / "runs").exists()
 

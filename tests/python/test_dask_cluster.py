@@ -171,7 +171,7 @@ def test_a_dask_worker_killed_mid_batch_and_then_every_worker(tmp_path, monkeypa
             "bsc", duration=2.0, workers=2, dask_address=cluster.address, timeout=timeout
         ) as ev:
             started = time.monotonic()
-            with pytest.raises(WorkerError, match="no worker"):
+            with pytest.raises(WorkerError, match="no Dask worker at"):
                 ev(g[:20])
             assert time.monotonic() - started < timeout
         # The same through the CLI, with its default timeout: a short error, exit 1.
@@ -183,7 +183,7 @@ def test_a_dask_worker_killed_mid_batch_and_then_every_worker(tmp_path, monkeypa
         assert time.monotonic() - started < 30.0
         assert r.exit_code == 1 and "Traceback" not in r.output, r.output
         lines = r.output.strip().splitlines()
-        assert "has had no worker" in lines[0] and len(lines) <= 2  # and how to resume
+        assert "no Dask worker at" in lines[0] and len(lines) <= 2  # and how to resume
 
 
 def test_a_task_dask_gives_up_on_is_retried_by_the_evaluator(tmp_path):
@@ -197,4 +197,11 @@ def test_a_task_dask_gives_up_on_is_retried_by_the_evaluator(tmp_path):
             got = ev(g)  # KilledWorker for the victim's chunk, submitted again by us
             killer.join()
             assert ev.retried == 1
-    same(got, want)
+            same(got, want)
+            # The scheduler gone (workers still up): a WorkerError, not a wait without end.
+            ev.NO_WORKER_GRACE = 2.0
+            os.killpg(cluster.groups[0], signal.SIGKILL)
+            started = time.monotonic()
+            with pytest.raises(WorkerError, match="no Dask worker at"):
+                ev(g[:20])
+            assert time.monotonic() - started < 15.0
