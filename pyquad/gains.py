@@ -16,6 +16,7 @@ import numpy as np
 
 from .controllers import ControllerLike, controller_label, resolve_controller
 from .engine import CONTROLLERS, GainsLike, gains_vector, param_spec
+from .fileio import atomic_write_bytes
 
 PathLike = Union[str, Path]
 
@@ -107,13 +108,9 @@ def save_gains(path: PathLike, controller: ControllerLike, gains: GainsLike, **e
     except ValueError as exc:
         raise ValueError(f"{p}: {exc}") from None
     p.parent.mkdir(parents=True, exist_ok=True)
-    tmp = p.with_name(p.name + ".tmp")
-    try:
-        tmp.write_text(text + "\n")
-        tmp.replace(p)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return p
+    # A temporary name of this process's own (.NAME.PID.tmp), removed by the next write if
+    # this process is killed before the rename.
+    return atomic_write_bytes(p, (text + "\n").encode())
 
 
 def example_gains(controller: ControllerLike) -> np.ndarray:

@@ -718,6 +718,17 @@ def test_only_leftovers_of_dead_writers_are_removed(tmp_path):
     record_fault("leftovers of a killed writer", "clean error")
 
 
+def test_saving_gains_removes_a_dead_writers_temporary_file(tmp_path):
+    import pyquad
+
+    left = tmp_path / f".gains.json.{dead_pid()}.tmp"
+    left.write_text("{")
+    pyquad.save_gains(tmp_path / "gains.json", "bsc", pyquad.example_gains("bsc"))
+    assert not left.exists() and not leftovers(tmp_path)
+    assert pyquad.load_gains(tmp_path / "gains.json")[0] == "bsc"
+    record_fault("leftovers of a killed writer", "clean error")
+
+
 KILLED_WRITER = """
 import os, signal, sys
 from pyquad import fileio
