@@ -33,7 +33,7 @@ from ..results.margins import BasePoint, Margin, MarginResult
 from ..scenarios import Scenario, ScenarioError
 from . import margin_axes as ax
 from .margin_search import BASE_UNSTABLE, check_search, find_margin
-from .montecarlo import _seed_list
+from .montecarlo import seed_list as _seed_list
 
 #: Seeds 0..K-1 of every value flown.
 DEFAULT_MARGIN_SEEDS = 10
