@@ -31,26 +31,12 @@ from .._core import __version__
 from ..fileio import atomic_write_bytes
 from ..optim import Optimizer
 from .errors import CheckpointError
-from .validate import check_rng_replay, replayed_rng_state, validate_checkpoint
+from .validate import MATCHED_FIELDS, check_rng_replay, replayed_rng_state, validate_checkpoint
 
 CHECKPOINT_FORMAT = "quadbench-tune-checkpoint"
 CHECKPOINT_VERSION = 1
 DIGEST_FIELD = "digest"
 _SHA256 = re.compile(r"[0-9a-f]{64}")
-# Settings a resumed run must share with its checkpoint (iterations may grow: nothing an
-# optimizer draws depends on the target, so continuing further stays exact).
-MATCHED_FIELDS = (
-    "controller",
-    "scenario",
-    "optimizer",
-    "optimizer_settings",
-    "duration",
-    "dt",
-    "seed",
-    "population",
-    "max_rotor_speed",
-    "max_effort",
-)
 
 
 def document_digest(doc: dict[str, Any]) -> str:

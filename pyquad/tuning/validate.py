@@ -36,21 +36,21 @@ TOP_KEYS = frozenset(
         "arrays_sha256",
     }
 )
-SETTINGS_KEYS = frozenset(
-    {
-        "controller",
-        "scenario",
-        "optimizer",
-        "optimizer_settings",
-        "duration",
-        "dt",
-        "seed",
-        "population",
-        "iterations",
-        "max_rotor_speed",
-        "max_effort",
-    }
+# Settings a resumed run must share with its checkpoint (iterations may grow: nothing an
+# optimizer draws depends on the target, so continuing further stays exact).
+MATCHED_FIELDS = (
+    "controller",
+    "scenario",
+    "optimizer",
+    "optimizer_settings",
+    "duration",
+    "dt",
+    "seed",
+    "population",
+    "max_rotor_speed",
+    "max_effort",
 )
+SETTINGS_KEYS = frozenset(MATCHED_FIELDS) | {"iterations"}
 COUNTER_KEYS = ("evaluations", "rk4_steps", "rk4_steps_full", "abandoned", "diverged")
 ROW_KEYS = ("generation", "evaluations", "best", "median")
 RNG_KEYS = frozenset({"bit_generator", "state", "has_uint32", "uinteger"})
