@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
@@ -205,63 +204,31 @@ class GenerationLoop:
 def tune(
     controller: str,
     *,
-    scenario: str | Sequence[str] = "nominal",
-    population: int = 80,
-    iterations: int = 1000,
-    seed: int = 0,
-    workers: int = 2,
-    optimizer: str = "fpa-ga",
-    out_dir: str | Path = "runs",
-    resume: bool = False,
-    duration: float | None = None,
-    dt: float | None = None,
-    max_rotor_speed: float | None = None,
-    max_effort: Any = None,
-    dask_address: str | None = None,
-    early_abandon: bool = True,
-    progress: bool = True,
-    optimizer_settings: dict[str, Any] | None = None,
     callback: Callable[[dict], None] | None = None,
-    command: str | None = None,
+    **options: Any,
 ) -> TuneResult:
-    """Tune ``controller``'s gains by minimising the ITSE of ``scenario`` (Table 2 defaults).
+    """Tune ``controller``'s gains by minimising the ITSE of its scenario (Table 2 defaults).
 
-    ``scenario`` is a name or a sequence of distinct names: several are tuned at once by
-    minimising the sum of their costs, each flown with the run's seed; a diverged scenario
+    ``options`` are those of ``TuneOptions.build``, checked there, with the same names and
+    defaults: scenario, population (80), iterations (1000), seed, workers (2), optimizer
+    ("fpa-ga"), out_dir ("runs"), resume, duration and dt (the scenario's), max_rotor_speed,
+    max_effort, dask_address, early_abandon, progress, optimizer_settings, command.
+
+    ``scenario`` is a name, a file or a sequence of distinct ones: several are tuned at once
+    by minimising the sum of their costs, each flown with the run's seed; a diverged scenario
     counts ``k * stable_itse_bound(duration) * (2 - t_end / T)`` (k scenarios), so any
-    divergence costs more than every candidate stable in all of them.
-
-    ``early_abandon`` stops a trial once its running ITSE exceeds its parent's (it would be
-    rejected anyway), which changes no result. ``max_rotor_speed`` (rad/s, None for no limit)
-    limits the rotors of every evaluation and of the final check run, as in ``pyquad.evaluate``:
-    the gains are then tuned for a vehicle with bounded actuators. ``max_effort`` ({name:
-    bound} or "peak_tw=3,...", names in ``pyquad.tuning.effort.EFFORT_BOUNDS``) minimises the
-    ITSE subject to effort bounds (feasibility rule: ``pyquad.tuning.effort``).
+    divergence costs more than every candidate stable in all of them. ``early_abandon``
+    stops a trial once its running ITSE exceeds its parent's (it would be rejected anyway),
+    which changes no result. ``max_rotor_speed`` (rad/s, None for no limit) limits the rotors
+    of every evaluation and of the final check run, as in ``pyquad.evaluate``. ``max_effort``
+    ({name: bound} or "peak_tw=3,...", names in ``pyquad.tuning.effort.EFFORT_BOUNDS``)
+    minimises the ITSE subject to effort bounds (``pyquad.tuning.effort``).
     ``callback(row)`` is called after each generation's checkpoint. Ctrl-C raises
     ``TuningInterrupted`` (a KeyboardInterrupt) with the command that resumes. Raises
     ``TuningError`` for bad options and for checkpoint conflicts (an existing run without
     ``resume``, a mismatched or corrupt checkpoint).
     """
-    opts = TuneOptions.build(
-        controller,
-        scenario=scenario,
-        population=population,
-        iterations=iterations,
-        seed=seed,
-        workers=workers,
-        optimizer=optimizer,
-        out_dir=out_dir,
-        resume=resume,
-        duration=duration,
-        dt=dt,
-        max_rotor_speed=max_rotor_speed,
-        max_effort=max_effort,
-        dask_address=dask_address,
-        early_abandon=early_abandon,
-        progress=progress,
-        optimizer_settings=optimizer_settings,
-        command=command,
-    )
+    opts = TuneOptions.build(controller, **options)
     # Everything is checked (options, optimizer settings, any checkpoint) before a write.
     opt = opts.make_optimizer()
     store = CheckpointStore(opts.run_dir)
