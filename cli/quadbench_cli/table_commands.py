@@ -3,6 +3,7 @@ the Monte Carlo study, written as tables (md, csv, tex, json) and figures (png, 
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Callable
@@ -75,14 +76,14 @@ def _print_written(paths: Sequence[Path], out_dir: Path) -> None:
     click.echo(f"wrote {len(paths)} files ({', '.join(kinds)}) under {out_dir}", err=True)
 
 
-def _scenario_command(ctx: click.Context, scenario: str, seed: int, **kw: Any) -> None:
+def _study_command(ctx: click.Context, study: Callable[..., Any], write, table, **kw: Any) -> None:
+    """What every table command does: check the output, load the gains, run ``study``
+    (gains set, run settings), write its files, print its table."""
     usable_out(kw["out_dir"])
     gs = _gains(kw["gains_dir"], kw["example_gains"], kw["controllers"])
     try:
-        res = run_scenario(
+        res = study(
             gs,
-            scenario,
-            seed=seed,
             duration=kw["duration"],
             dt=kw["dt"],
             max_rotor_speed=kw["max_rotor_speed"],
@@ -90,9 +91,14 @@ def _scenario_command(ctx: click.Context, scenario: str, seed: int, **kw: Any) -
         )
     except ValueError as exc:
         raise click.UsageError(str(exc)) from exc
-    paths = write_scenario(res, kw["out_dir"], figures=not kw["no_figures"])
-    click.echo(tables.to_markdown(tables.scenario_table(res)))
+    paths = write(res, kw["out_dir"], figures=not kw["no_figures"])
+    click.echo(tables.to_markdown(table(res)))
     _print_written(paths, kw["out_dir"])
+
+
+def _scenario_command(ctx: click.Context, scenario: str, seed: int | None, **kw: Any) -> None:
+    study = functools.partial(run_scenario, scenario=scenario, seed=seed)
+    _study_command(ctx, study, write_scenario, tables.scenario_table, **kw)
 
 
 @click.command()
@@ -145,20 +151,5 @@ def robustness(ctx: click.Context, seed: int, scenario: str, **kw: Any) -> None:
 def montecarlo(ctx: click.Context, seeds: int, scenario: str, **kw: Any) -> None:
     """Monte Carlo robustness: the robust scenario over N disturbance seeds, per controller
     mean, std and worst ITSE and the share of unstable runs, with a box plot."""
-    usable_out(kw["out_dir"])
-    gs = _gains(kw["gains_dir"], kw["example_gains"], kw["controllers"])
-    try:
-        res = monte_carlo(
-            gs,
-            seeds,
-            scenario=scenario,
-            duration=kw["duration"],
-            dt=kw["dt"],
-            max_rotor_speed=kw["max_rotor_speed"],
-            command=command_line(ctx),
-        )
-    except ValueError as exc:
-        raise click.UsageError(str(exc)) from exc
-    paths = write_montecarlo(res, kw["out_dir"], figures=not kw["no_figures"])
-    click.echo(tables.to_markdown(tables.montecarlo_table(res)))
-    _print_written(paths, kw["out_dir"])
+    study = functools.partial(monte_carlo, seeds=seeds, scenario=scenario)
+    _study_command(ctx, study, write_montecarlo, tables.montecarlo_table, **kw)
