@@ -20,6 +20,14 @@ import numpy as np
 from . import _core
 from .controllers import ControllerLike, controller_label, engine_controller
 from .scenarios import Scenario, ScenarioError, builtin_scenarios, load_scenario
+from .values import (
+    MAX_RECORDING_BYTES,
+    RECORDING_BYTES_PER_STEP,
+    is_real,
+    real_array,
+    real_number,
+    seed_value,
+)
 
 GainsLike = Union[Sequence[float], np.ndarray, Mapping[str, float]]
 
@@ -58,57 +66,6 @@ EFFORTS: tuple[str, ...] = (
     "rotor_energy",
 )
 PARAMS: dict[str, float] = dict(_core.PARAMS)
-
-#: Largest recording ``simulate`` builds unless told otherwise (bytes; one control step
-#: takes RECORDING_BYTES_PER_STEP in the engine and again in the returned arrays).
-MAX_RECORDING_BYTES = 2 * 1024**3
-RECORDING_BYTES_PER_STEP = 2 * 8 * (1 + 12 + 4 + 2 + 4 + 6 + 4)
-SEED_MAX = 2**64 - 1
-
-
-def _is_real(v: object) -> bool:
-    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(
-        v, (bool, np.bool_)
-    )
-
-
-def real_number(name: str, value: object, allowed: str, *, finite: bool = True) -> float:
-    """``value`` as a float if it is a real number (not a bool, complex or string)."""
-    if not _is_real(value) or math.isnan(value) or (finite and not math.isfinite(value)):
-        raise ValueError(f"{name}: {value!r} is not allowed; allowed: {allowed}")
-    return float(value)
-
-
-def real_array(name: str, values: object, *, finite: bool = True) -> np.ndarray:
-    """A float array of real numbers: booleans, complex numbers, strings, None and other
-    objects are refused (numpy would convert "1.5" and True silently); with ``finite``,
-    NaN and infinities too (without it they pass on to a check that names them better,
-    e.g. the engine's bounds, which name the parameter)."""
-    try:
-        # Lists are read element by element: np.asarray would turn [1.0, True] into floats.
-        raw = values if isinstance(values, np.ndarray) else np.asarray(values, dtype=object)
-        if raw.dtype.kind == "O" and raw.size and all(_is_real(v) for v in raw.flat):
-            raw = np.asarray(values)
-    except (TypeError, ValueError) as exc:  # ragged nesting
-        raise ValueError(f"{name}: expected an array of numbers: {exc}") from None
-    if raw.dtype.kind == "O":
-        bad = next((v for v in raw.flat if not _is_real(v)), None)
-        if bad is not None:
-            raise ValueError(f"{name}: {bad!r} is not a real number")
-    elif raw.dtype.kind not in "iuf":
-        what = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "bytes"}
-        raise ValueError(
-            f"{name}: expected real numbers, got {what.get(raw.dtype.kind, raw.dtype.name)}"
-        )
-    arr = raw.astype(float)
-    bad_mask = ~np.isfinite(arr)
-    if finite and np.any(bad_mask):
-        where = tuple(int(i) for i in np.argwhere(bad_mask)[0])
-        raise ValueError(
-            f"{name}: entry {where if len(where) > 1 else where[0]} is {arr[where]!r}; "
-            "allowed: finite numbers"
-        )
-    return arr
 
 
 @dataclass(frozen=True)
@@ -195,12 +152,6 @@ class EvalResult:
         return f"EvalResult({len(self)} runs, {counts})"
 
 
-def _check_name(kind: str, value: object, allowed: Sequence[str]) -> str:
-    if not isinstance(value, str) or value not in allowed:
-        raise ValueError(f"{kind}: unknown name {value!r}; allowed: {', '.join(allowed)}")
-    return value
-
-
 def param_spec(controller: ControllerLike) -> ParamSpec:
     """Names and lower/upper bounds of ``controller``'s parameters, in gains order."""
     c = engine_controller(controller)
@@ -241,7 +192,7 @@ def gains_vector(controller: ControllerLike, gains: GainsLike) -> np.ndarray:
     if not isinstance(values, np.ndarray) and isinstance(values, Sequence):
         if len(values) == len(spec):  # name the parameter whose value is not a number
             for n, v in zip(spec.names, values):
-                if not _is_real(v):
+                if not is_real(v):
                     raise ValueError(f"gains: {n} = {v!r} is not allowed; allowed: real numbers")
     arr = real_array("gains", values, finite=False)  # NaN and inf: the bounds name them
     if arr.ndim != 1 or arr.size != len(spec):
@@ -292,7 +243,7 @@ def _run_settings(sc: Scenario, duration, dt, seed, max_rotor_speed):
     duration, dt = _run_length(
         run["duration"] if duration is None else duration, run["dt"] if dt is None else dt
     )
-    seed = _seed(run["seed"] if seed is None else seed)
+    seed = seed_value(run["seed"] if seed is None else seed)
     limit = plant["max_rotor_speed"] if max_rotor_speed is None else max_rotor_speed
     limit = _optional("max_rotor_speed", limit)
     return duration, dt, seed, None if limit == math.inf else limit
@@ -357,16 +308,6 @@ def simulate(
         gains=g,
         effort=dict(d["effort"]),
     )
-
-
-def _seed(seed: int) -> int:
-    if (
-        isinstance(seed, (bool, np.bool_))
-        or not isinstance(seed, (int, np.integer))
-        or not 0 <= int(seed) <= SEED_MAX
-    ):
-        raise ValueError(f"seed: {seed!r} is not allowed; allowed: an integer >= 0, < 2**64")
-    return int(seed)
 
 
 def _check_recording(duration: float, dt: float, limit: object) -> None:

@@ -30,6 +30,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "pyquad.controllers",
             "pyquad.scenarios",
             "pyquad.scenario_schema",
+            "pyquad.values",
         ),
     ),
     ("search", ("pyquad.optim", "pyquad.parallel", "pyquad.tuning")),

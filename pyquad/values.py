@@ -1,0 +1,70 @@
+"""What the engine face accepts as a number: real numbers (never booleans, complex numbers,
+strings or None), seeds in the engine's range, and the size a recording may take."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: Largest recording ``simulate`` builds unless told otherwise (bytes; one control step
+#: takes RECORDING_BYTES_PER_STEP in the engine and again in the returned arrays).
+MAX_RECORDING_BYTES = 2 * 1024**3
+RECORDING_BYTES_PER_STEP = 2 * 8 * (1 + 12 + 4 + 2 + 4 + 6 + 4)
+SEED_MAX = 2**64 - 1
+
+
+def is_real(v: object) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(
+        v, (bool, np.bool_)
+    )
+
+
+def real_number(name: str, value: object, allowed: str, *, finite: bool = True) -> float:
+    """``value`` as a float if it is a real number (not a bool, complex or string)."""
+    if not is_real(value) or math.isnan(value) or (finite and not math.isfinite(value)):
+        raise ValueError(f"{name}: {value!r} is not allowed; allowed: {allowed}")
+    return float(value)
+
+
+def real_array(name: str, values: object, *, finite: bool = True) -> np.ndarray:
+    """A float array of real numbers: booleans, complex numbers, strings, None and other
+    objects are refused (numpy would convert "1.5" and True silently); with ``finite``,
+    NaN and infinities too (without it they pass on to a check that names them better,
+    e.g. the engine's bounds, which name the parameter)."""
+    try:
+        # Lists are read element by element: np.asarray would turn [1.0, True] into floats.
+        raw = values if isinstance(values, np.ndarray) else np.asarray(values, dtype=object)
+        if raw.dtype.kind == "O" and raw.size and all(is_real(v) for v in raw.flat):
+            raw = np.asarray(values)
+    except (TypeError, ValueError) as exc:  # ragged nesting
+        raise ValueError(f"{name}: expected an array of numbers: {exc}") from None
+    if raw.dtype.kind == "O":
+        bad = next((v for v in raw.flat if not is_real(v)), None)
+        if bad is not None:
+            raise ValueError(f"{name}: {bad!r} is not a real number")
+    elif raw.dtype.kind not in "iuf":
+        what = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "bytes"}
+        raise ValueError(
+            f"{name}: expected real numbers, got {what.get(raw.dtype.kind, raw.dtype.name)}"
+        )
+    arr = raw.astype(float)
+    bad_mask = ~np.isfinite(arr)
+    if finite and np.any(bad_mask):
+        where = tuple(int(i) for i in np.argwhere(bad_mask)[0])
+        raise ValueError(
+            f"{name}: entry {where if len(where) > 1 else where[0]} is {arr[where]!r}; "
+            "allowed: finite numbers"
+        )
+    return arr
+
+
+def seed_value(seed: int) -> int:
+    """``seed`` as an int if it is an integer in 0 .. 2**64 - 1 (ValueError otherwise)."""
+    if (
+        isinstance(seed, (bool, np.bool_))
+        or not isinstance(seed, (int, np.integer))
+        or not 0 <= int(seed) <= SEED_MAX
+    ):
+        raise ValueError(f"seed: {seed!r} is not allowed; allowed: an integer >= 0, < 2**64")
+    return int(seed)
