@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cmath>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -115,6 +116,19 @@ inline ControlOutput advance(std::unique_ptr<ControlRun>& law, const ControlInpu
 // exactly as it always ran; Featured = true adds what a scenario file can ask for
 // (sensors between plant and law, the disturbance set, rotor lag and drag integrated
 // as the extended plant), compiled away from the plain loop.
+// A scenario's disturbances for the featured loop: its list, or the legacy fields as
+// the one paper disturbance (a featured run of the robust scenario, e.g. with noise).
+std::vector<DisturbanceSpec> featured_disturbances(const Scenario& sc) {
+  std::vector<DisturbanceSpec> specs = sc.disturbances;
+  if (specs.empty() && sc.dist_amplitude != 0.0) {
+    DisturbanceSpec paper;
+    paper.amplitude = sc.dist_amplitude;
+    paper.frequency = sc.dist_frequency;
+    specs.push_back(paper);
+  }
+  return specs;
+}
+
 template <bool Featured, class Start>
 [[gnu::noinline]] SimSummary run_loop(Start&& start, const Scenario& sc, const SimConfig& cfg,
                                       const Reference& ref, Recording* rec) {
@@ -125,17 +139,17 @@ template <bool Featured, class Start>
   const bool limited = std::isfinite(sc.max_rotor_speed);
   if (rec) rec->reserve(n);
 
-  Disturbance disturbance(sc);
-  [[maybe_unused]] std::vector<DisturbanceSpec> specs = sc.disturbances;
-  if (Featured && specs.empty() && sc.dist_amplitude != 0.0) {
-    DisturbanceSpec paper;  // the legacy fields, as the one paper disturbance
-    paper.amplitude = sc.dist_amplitude;
-    paper.frequency = sc.dist_frequency;
-    specs.push_back(paper);
+  // The plain loop draws the paper's disturbance; the featured one the disturbance set
+  // and the sensors. Each is built only in the loop that uses it.
+  std::optional<Disturbance> disturbance;
+  std::optional<DisturbanceSet> dset;
+  std::optional<SensorModel> sensors;
+  if constexpr (Featured) {
+    dset.emplace(featured_disturbances(sc), sc.plant_mass, dt, sc.seed);
+    sensors.emplace(sc.sensors, stream_seed(sc.seed, 1));
+  } else {
+    disturbance.emplace(sc);
   }
-  [[maybe_unused]] DisturbanceSet dset(Featured ? specs : std::vector<DisturbanceSpec>{},
-                                       sc.plant_mass, dt, sc.seed);
-  [[maybe_unused]] SensorModel sensors(sc.sensors, stream_seed(sc.seed, 1));
   [[maybe_unused]] const bool lag = sc.extras.motor_tau > 0.0;
   [[maybe_unused]] const bool extended = lag || !sc.extras.drag.isZero(0.0);
   [[maybe_unused]] ExtState xs = ExtState::Zero();
@@ -176,7 +190,7 @@ template <bool Featured, class Start>
     ControlOutput u;
     if constexpr (Featured) {
       // The law sees the sensors' view; the cost, the true state.
-      const State& seen = sensors.measure(k, s);
+      const State& seen = sensors->measure(k, s);
       if (lag) {  // the gyroscopic term's Wr from the rotors' actual speeds
         const auto w = xs.tail<4>();
         wr_prev = -w[0] + w[1] - w[2] + w[3];
@@ -199,14 +213,14 @@ template <bool Featured, class Start>
     [[maybe_unused]] DisturbanceSample ds;
     [[maybe_unused]] const Eigen::Vector4d w_cmd = rot.w;
     if constexpr (Featured) {
-      ds = dset.sample(t);
+      ds = dset->sample(t);
       in.dist = ds.accel;
       if (lag) {  // what acts at this step's start: the rotors' actual speeds
         rot.w = xs.tail<4>();
         in.U = inputs_from_speeds_squared(p, rot.w.cwiseAbs2());
       }
     } else {
-      in.dist = disturbance.sample(t);
+      in.dist = disturbance->sample(t);
     }
 
     out.itse += itse_term(t, e, dt);
