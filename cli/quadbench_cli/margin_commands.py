@@ -12,7 +12,14 @@ from pyquad.render.tables import to_markdown
 from pyquad.studies.margin_axes import AXES, parse_range
 from pyquad.studies.margins import DEFAULT_MARGIN_SEEDS, DEFAULT_TOLERANCE, margins
 
-from .options import command_line, duration_options, gains_options, usable_out
+from .options import (
+    command_line,
+    dask_option,
+    duration_options,
+    gains_options,
+    usable_out,
+    workers_option,
+)
 from .table_commands import _gains, _print_written, output_options, scenario_option
 
 _RANGES = ", ".join(f"{a.name} {a.range_text} {a.unit}" for a in AXES.values())
@@ -73,21 +80,8 @@ def _ranges(texts: tuple[str, ...]) -> dict[str, tuple[float, float]]:
     metavar="AXIS=LO:HI",
     help=f"Search range of an axis, in its unit (repeatable). Default: {_RANGES}.",
 )
-@click.option(
-    "--workers",
-    type=click.IntRange(min=1),
-    default=2,
-    show_default=True,
-    help="Worker processes (one margin search per task).",
-)
-@click.option(
-    "--dask",
-    "dask_address",
-    metavar="ADDRESS",
-    default=None,
-    help="Run the searches on a Dask cluster (scheduler address). Default: none (local "
-    "processes, see --workers).",
-)
+@workers_option("Worker processes (one margin search per task)")
+@dask_option("Run the searches")
 @click.option("--no-progress", is_flag=True, help="No progress bar on stderr. Default: shown.")
 @click.pass_context
 def margins_command(ctx: click.Context, **kw: Any) -> None:

@@ -14,6 +14,7 @@ from click.core import ParameterSource
 import pyquad
 from pyquad.fileio import OutputPathError, check_output_dir, check_plot_path
 from pyquad.names import check_controller
+from pyquad.parallel import MAX_WORKERS
 
 from .errors import BadUsage, short
 
@@ -175,6 +176,29 @@ def duration_options(fn: Callable[..., Any]) -> Callable[..., Any]:
         return fn(*args, **kw)
 
     return wrapper
+
+
+def workers_option(what: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """--workers (local processes, default 2, bounded as the Evaluator bounds them)."""
+    return click.option(
+        "--workers",
+        type=click.IntRange(min=1, max=MAX_WORKERS),
+        default=2,
+        show_default=True,
+        help=f"{what}, at most {MAX_WORKERS}.",
+    )
+
+
+def dask_option(what: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """--dask ADDRESS (default none: local processes)."""
+    return click.option(
+        "--dask",
+        "dask_address",
+        metavar="ADDRESS",
+        default=None,
+        help=f"{what} on a Dask cluster (scheduler address) instead of local processes. "
+        "Default: none (local processes, see --workers).",
+    )
 
 
 def limit_option(help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:

@@ -8,7 +8,6 @@ import click
 
 from pyquad.gains_sets import GainsError
 from pyquad.metrics import HOVER_ROTOR_SPEED
-from pyquad.parallel import MAX_WORKERS
 from pyquad.results import BUDGETS, get_budget
 from pyquad.studies.montecarlo import DEFAULT_MC_SEEDS, MAX_MC_SEEDS
 from pyquad.studies.reproduction import ROTOR_LIMIT_OVER_HOVER
@@ -17,7 +16,7 @@ from pyquad.tuning.errors import CheckpointError
 from pyquad.tuning.options import MAX_POPULATION, MAX_SEED
 
 from .errors import short
-from .options import CTRL, command_line, duration_options, limit_option, usable_out
+from .options import CTRL, command_line, duration_options, limit_option, usable_out, workers_option
 
 
 @click.command()
@@ -55,7 +54,7 @@ from .options import CTRL, command_line, duration_options, limit_option, usable_
     "controllers",
     type=CTRL,
     multiple=True,
-    help="Controller (repeatable). Default: all five.",
+    help="Controller (repeatable). Default: all six.",
 )
 @click.option(
     "--seed",
@@ -64,13 +63,7 @@ from .options import CTRL, command_line, duration_options, limit_option, usable_
     show_default=True,
     help="Tuner seed.",
 )
-@click.option(
-    "--workers",
-    type=click.IntRange(min=1, max=MAX_WORKERS),
-    default=2,
-    show_default=True,
-    help=f"Tuner worker processes, at most {MAX_WORKERS}.",
-)
+@workers_option("Tuner worker processes")
 @click.option(
     "--seeds",
     type=click.IntRange(min=1, max=MAX_MC_SEEDS),

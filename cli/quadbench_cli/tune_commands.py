@@ -9,14 +9,14 @@ import click
 
 from pyquad.metrics import HOVER_ROTOR_SPEED
 from pyquad.optim import OPTIMIZERS
-from pyquad.parallel import MAX_WORKERS, WorkerError
+from pyquad.parallel import WorkerError
 from pyquad.tuning import TuningError, TuningInterrupted
 from pyquad.tuning import tune as run_tune
 from pyquad.tuning.errors import CheckpointError
 from pyquad.tuning.options import MAX_POPULATION, MAX_SEED
 
 from .errors import BadUsage, short, worker_message
-from .options import ROTOR_LIMIT, SCENARIO, ControllerType, usable_out
+from .options import ROTOR_LIMIT, SCENARIO, ControllerType, dask_option, usable_out, workers_option
 
 
 @click.command()
@@ -59,13 +59,7 @@ from .options import ROTOR_LIMIT, SCENARIO, ControllerType, usable_out
     show_default=True,
     help="Seed of the optimizer (and of the robust scenario's disturbance).",
 )
-@click.option(
-    "--workers",
-    type=click.IntRange(min=1, max=MAX_WORKERS),
-    default=2,
-    show_default=True,
-    help=f"Worker processes (chunks per generation), at most {MAX_WORKERS}.",
-)
+@workers_option("Worker processes (chunks per generation)")
 @click.option(
     "--optimizer",
     type=click.Choice(list(OPTIMIZERS)),
@@ -111,14 +105,7 @@ from .options import ROTOR_LIMIT, SCENARIO, ControllerType, usable_out
     f"Default: none, the paper's unlimited actuators. Hover takes about "
     f"{HOVER_ROTOR_SPEED:.0f} rad/s at the nominal 5.2 kg (pyquad.metrics.HOVER_ROTOR_SPEED).",
 )
-@click.option(
-    "--dask",
-    "dask_address",
-    metavar="ADDRESS",
-    default=None,
-    help="Evaluate on a Dask cluster (scheduler address) instead of local processes. "
-    "Default: none (local processes, see --workers).",
-)
+@dask_option("Evaluate")
 @click.option(
     "--no-early-abandon",
     "no_early_abandon",
