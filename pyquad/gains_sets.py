@@ -46,12 +46,19 @@ GainsSet = Mapping[str, GainsEntry]
 _PROVENANCE_SKIP = ("controller", "gains")
 
 
-def _entry_from_file(path: Path, controller: str, source: str) -> GainsEntry:
+def _file_gains(path: Path, controller: str) -> tuple[str, np.ndarray]:
+    """(the file's controller label, its gains); GainsError if it cannot be read. A built-in
+    law's file is read on its own (the caller names a mismatch); a Python law's file names
+    only a label, so it is read with the law itself (pyquad.gains.parse_gains)."""
     try:
-        file_ctrl, gains = load_gains(path)
+        return load_gains(path, None if controller in CONTROLLERS else controller)
     except ValueError as exc:
         raise GainsError(str(exc)) from exc
-    if file_ctrl != controller:
+
+
+def _entry_from_file(path: Path, controller: str, source: str) -> GainsEntry:
+    file_ctrl, gains = _file_gains(path, controller)
+    if file_ctrl != controller_label(controller):
         raise GainsError(f"{source}: holds gains for {file_ctrl!r}, expected {controller!r}")
     doc = json.loads(path.read_text())
     prov = {k: v for k, v in doc.items() if k not in _PROVENANCE_SKIP}
@@ -143,11 +150,8 @@ def load_one(
         return tuned_gains(controller)
     if gains_file is None:
         return example_gains(controller)
-    try:
-        file_ctrl, gains = load_gains(gains_file)
-    except ValueError as exc:
-        raise GainsError(str(exc)) from exc
-    if file_ctrl != controller:
+    file_ctrl, gains = _file_gains(Path(gains_file), controller)
+    if file_ctrl != controller_label(controller):
         raise GainsError(f"{gains_file} holds gains for {file_ctrl}, not {controller}")
     return gains
 

@@ -58,3 +58,17 @@ def test_a_law_that_raises_mid_tune_is_reported_and_keeps_its_checkpoint(tmp_pat
     assert "fails_stiff" in r.output and "the stiff branch is broken" in r.output
     assert "Traceback" not in r.output
     assert (out / "fails_stiff" / "checkpoint.json").is_file()
+
+
+def test_simulate_a_python_law_with_its_tuned_gains_file(tmp_path):
+    r = run(
+        ["tune", "--ctrl", PD, "--population", "6", "--iterations", "1", "--duration", "1"]
+        + ["--workers", "1", "--out", str(tmp_path)]
+    )
+    assert r.exit_code == 0, r.output
+    gains = tmp_path / "pd" / "gains.json"
+    r = run(["simulate", "--ctrl", PD, "--gains", str(gains), "--duration", "1", "--json"])
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.output)["controller"] == "pd"
+    r = run(["simulate", "--ctrl", "bsc", "--gains", str(gains), "--duration", "1"])
+    assert r.exit_code == 2 and "pd" in r.output
