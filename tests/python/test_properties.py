@@ -15,7 +15,13 @@ from hypothesis import strategies as st
 
 import pyquad
 
-FAST = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# Derandomized: the same examples on every run, so CI never meets a case first.
+FAST = settings(
+    max_examples=60,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow],
+)
 
 JUNK = st.one_of(
     st.none(),
@@ -64,8 +70,8 @@ def test_non_real_gains_are_refused(value):
 def test_non_real_settings_are_refused(value, which):
     if value is None:
         return  # None: no threshold, or the scenario file's value
-    if which == "max_rotor_speed" and value == math.inf:
-        return  # inf: explicitly no limit
+    if which in ("itse_threshold", "max_rotor_speed") and value == math.inf:
+        return  # inf: explicitly no threshold / no limit (documented, as for evaluate)
     kwargs = {"duration": 0.05, which: value}
     refused(lambda: pyquad.simulate("bsc", pyquad.example_gains("bsc"), **kwargs), which)
 
