@@ -17,10 +17,34 @@ if(SKBUILD)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# xsimd (header-only) by its header: its CMake package drags in an optional xtl link.
+find_path(XSIMD_INCLUDE_DIR xsimd/xsimd.hpp REQUIRED)
+
+# The batched engine's kernels, one per instruction set, each compiled for its own
+# target and chosen at run time (cpp/batch/batch.cpp), so that one build runs on any
+# x86-64 or ARM CPU and uses what it has; the rest of the build keeps the compiler's
+# baseline. The baseline kernel comes first: where the linker keeps one copy of an
+# inline function, it is the baseline's. No fused multiply-add contraction in them:
+# they keep the scalar engine's roundings.
+set(QUADBENCH_KERNELS "")
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  set(QUADBENCH_KERNELS cpp/batch/kernel_sse2.cpp cpp/batch/kernel_avx2.cpp
+                        cpp/batch/kernel_avx512.cpp)
+  set_source_files_properties(cpp/batch/kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+  set_source_files_properties(cpp/batch/kernel_avx512.cpp PROPERTIES
+                              COMPILE_OPTIONS "-mavx512f;-mavx2;-mfma;-Wno-uninitialized;-Wno-maybe-uninitialized")
+  set(QUADBENCH_SIMD_DEFINE QUADBENCH_SIMD_X86)
+elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64|ARM64)$")
+  set(QUADBENCH_KERNELS cpp/batch/kernel_neon.cpp)
+  set(QUADBENCH_SIMD_DEFINE QUADBENCH_SIMD_NEON)
+endif()
+set_source_files_properties(${QUADBENCH_KERNELS} PROPERTIES COMPILE_FLAGS "-ffp-contract=off")
 
 # Three layers, each using only the ones above it: model (physics), control (laws),
 # sim (scenarios, references, the loop, cost).
 add_library(quadbench STATIC
+  ${QUADBENCH_KERNELS}
+  cpp/batch/batch.cpp
   cpp/model/mixing.cpp
   cpp/control/param_spec.cpp
   cpp/control/outer_loop.cpp
@@ -43,6 +67,11 @@ add_library(quadbench STATIC
 add_library(quadbench::quadbench ALIAS quadbench)
 target_include_directories(quadbench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp)
 target_link_libraries(quadbench PUBLIC Eigen3::Eigen)
+target_include_directories(quadbench SYSTEM PRIVATE ${XSIMD_INCLUDE_DIR})
+if(QUADBENCH_SIMD_DEFINE)
+  set_source_files_properties(cpp/batch/batch.cpp PROPERTIES COMPILE_DEFINITIONS
+                              ${QUADBENCH_SIMD_DEFINE})
+endif()
 target_compile_options(quadbench PRIVATE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
 

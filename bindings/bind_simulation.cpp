@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "batch/batch.hpp"
 #include "control/registry.hpp"
 #include "sim/cost.hpp"
 #include "model/mixing.hpp"
@@ -148,7 +149,9 @@ void bind_simulation(py::module_& m) {
       "evaluate",
       [](const py::object& controller, const Array& batch, const py::object& scenario,
          double duration, double dt, std::uint64_t seed, const py::object& thresholds,
-         const py::object& max_rotor_speed) {
+         const py::object& max_rotor_speed, const std::string& engine) {
+        if (engine != "auto" && engine != "scalar" && engine != "batched")
+          bad("engine: '" + engine + "' is not allowed; allowed: auto, scalar, batched");
         const ControllerArg c(controller);
         const ParamSpec& spec = *c.spec;
         const ScenarioSetup setup =
@@ -187,6 +190,13 @@ void bind_simulation(py::module_& m) {
           }
         }
         const SimConfig& base = setup.config;
+        // The batched engine flies every built-in law; Python laws keep the scalar path.
+        const bool batched = engine != "scalar" && !c.python && batch_supported(c.name) &&
+                             simd_target() != "scalar";
+        if (engine == "batched" && !batched)
+          bad("engine: 'batched' is not available for " + c.name + " (target " + simd_target() +
+              "); allowed: auto, scalar");
+        const double* rows = batch.data();
 
         py::array_t<double> itse(k), cost(k), t_end(k);
         py::array_t<double> peak_thrust(k), peak_speed(k), thrust_rms(k), energy(k);
@@ -201,10 +211,14 @@ void bind_simulation(py::module_& m) {
           long* pn = steps.mutable_data();
           py::gil_scoped_release release;
           const Reference& ref = *setup.reference;
+          std::vector<SimSummary> runs;
+          if (batched)
+            runs = simulate_batch(c.name, rows, static_cast<std::size_t>(k), sc, base,
+                                  ref, limit.data());
           for (py::ssize_t i = 0; i < k; ++i) {
             SimConfig cfg = base;
             cfg.itse_threshold = limit[i];
-            const SimSummary s = simulate(*ctrls[i], sc, cfg, ref);
+            const SimSummary s = batched ? runs[i] : simulate(*ctrls[i], sc, cfg, ref);
             pi[i] = s.itse;
             pc[i] = s.cost;
             pt[i] = s.t_end;
@@ -231,12 +245,21 @@ void bind_simulation(py::module_& m) {
       py::arg("controller"), py::arg("gains_batch"), py::arg("scenario") = "nominal",
       py::arg("duration") = 20.0, py::arg("dt") = 0.001, py::arg("seed") = 0,
       py::arg("thresholds") = py::none(), py::arg("max_rotor_speed") = py::none(),
+      py::arg("engine") = "auto",
       "ITSE of a (k x p) batch of gain vectors, one C++ call, no trajectories recorded. "
       "Returns a dict of k-arrays: itse, cost, status (0 ok, 1 diverged, 2 abandoned), "
       "t_end, steps, and the effort over the steps taken: peak_thrust (max U1, N), "
       "peak_rotor_speed (rad/s), thrust_rms_deviation (RMS of U1 - plant mass g, N), "
       "rotor_energy (integral of km sum w_i^3, J). thresholds[i] abandons row i once its ITSE "
-      "exceeds it.");
+      "exceeds it. engine: 'auto' (the batched SIMD engine for built-in laws, else scalar), "
+      "'scalar' (the reference engine) or 'batched' (an error if unavailable).");
+
+  m.def("simd_targets", &simd_targets,
+        "The batched engine's instruction sets this build and CPU have, best first.");
+  m.def("simd_target", &simd_target, "The instruction set the batched engine uses ('scalar': off).");
+  m.def("simd_lanes", &simd_lanes, "Candidates per vector of the target in use.");
+  m.def("set_simd_target", &set_simd_target, py::arg("name"),
+        "Use this instruction set: 'auto', 'scalar' or one of simd_targets().");
 
   m.def(
       "integrate_plant",

@@ -334,12 +334,16 @@ def evaluate(
     thresholds: np.ndarray | Sequence[float] | None = None,
     *,
     max_rotor_speed: float | None = None,
+    engine: str = "auto",
 ) -> EvalResult:
     """ITSE and status of every row of a (k x p) batch, in one engine call.
 
     No trajectory is recorded. ``thresholds`` (k values, ``inf`` for none) abandons a row
     once its running ITSE exceeds its threshold - a losing candidate stops early.
     ``controller`` is as for ``simulate``: a Python law runs one instance per row.
+    ``engine``: "auto" flies built-in laws in the batched SIMD engine (docs/performance.md)
+    and Python laws in the scalar one; "scalar" forces the reference engine; "batched"
+    insists on the SIMD one.
     """
     ctrl = engine_controller(controller)
     sc = resolve_scenario(scenario)
@@ -348,7 +352,7 @@ def evaluate(
         batch = batch.reshape(0, len(param_spec(controller)))
     th = None if thresholds is None else real_array("thresholds", thresholds, finite=False)
     duration, dt, seed, limit = _run_settings(sc, duration, dt, seed, max_rotor_speed)
-    d = _core.evaluate(ctrl, batch, _engine_scenario(sc), duration, dt, seed, th, limit)
+    d = _core.evaluate(ctrl, batch, _engine_scenario(sc), duration, dt, seed, th, limit, engine)
     return EvalResult(
         itse=d["itse"],
         cost=d["cost"],

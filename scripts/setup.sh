@@ -9,7 +9,7 @@ sudo_cmd=()
 [[ $(id -u) -eq 0 ]] || sudo_cmd=(sudo)
 
 missing=()
-for pkg in libeigen3-dev libgtest-dev cmake g++; do
+for pkg in libeigen3-dev libxsimd-dev libgtest-dev cmake g++; do
   dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
 python3 -c 'import ensurepip, venv' >/dev/null 2>&1 || missing+=(python3-venv)

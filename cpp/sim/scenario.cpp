@@ -34,4 +34,15 @@ Scenario make_scenario(std::string_view name, std::uint64_t seed) {
                               "'; allowed: nominal, robust");
 }
 
+std::vector<DisturbanceSpec> featured_disturbances(const Scenario& sc) {
+  std::vector<DisturbanceSpec> specs = sc.disturbances;
+  if (specs.empty() && sc.dist_amplitude != 0.0) {
+    DisturbanceSpec paper;
+    paper.amplitude = sc.dist_amplitude;
+    paper.frequency = sc.dist_frequency;
+    specs.push_back(paper);
+  }
+  return specs;
+}
+
 }  // namespace quadbench

@@ -38,6 +38,10 @@ struct Scenario {
 // "nominal": no disturbance, 5.2 kg. "robust": 6.24 kg (+20 %) and
 // d = 2 sin(5 t) r on each translational axis. Throws std::invalid_argument for
 // an unknown name, listing the allowed ones.
+// A scenario's disturbances for the featured loop: its list, or the legacy fields as
+// the one paper disturbance (a featured run of the robust scenario, e.g. with noise).
+std::vector<DisturbanceSpec> featured_disturbances(const Scenario& sc);
+
 Scenario make_scenario(std::string_view name, std::uint64_t seed = 0);
 const std::vector<std::string>& scenario_names();
 

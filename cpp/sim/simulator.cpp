@@ -116,19 +116,6 @@ inline ControlOutput advance(std::unique_ptr<ControlRun>& law, const ControlInpu
 // exactly as it always ran; Featured = true adds what a scenario file can ask for
 // (sensors between plant and law, the disturbance set, rotor lag and drag integrated
 // as the extended plant), compiled away from the plain loop.
-// A scenario's disturbances for the featured loop: its list, or the legacy fields as
-// the one paper disturbance (a featured run of the robust scenario, e.g. with noise).
-std::vector<DisturbanceSpec> featured_disturbances(const Scenario& sc) {
-  std::vector<DisturbanceSpec> specs = sc.disturbances;
-  if (specs.empty() && sc.dist_amplitude != 0.0) {
-    DisturbanceSpec paper;
-    paper.amplitude = sc.dist_amplitude;
-    paper.frequency = sc.dist_frequency;
-    specs.push_back(paper);
-  }
-  return specs;
-}
-
 template <bool Featured, class Start>
 [[gnu::noinline]] SimSummary run_loop(Start&& start, const Scenario& sc, const SimConfig& cfg,
                                       const Reference& ref, Recording* rec) {

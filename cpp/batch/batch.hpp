@@ -1,0 +1,37 @@
+// The batched engine: many candidates' runs of one law on one scenario, stepped in
+// SIMD lanes (kernel.hpp), with the scalar engine's results to the last bits of
+// sin, cos, atan and tanh. The scalar simulate() stays the reference implementation,
+// the only one that records, and the one Python laws and run-time registered laws use.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "sim/simulator.hpp"
+
+namespace quadbench {
+
+// The instruction sets this build has kernels for and this CPU runs, best first
+// ("avx512", "avx2", "sse2", "neon"); "scalar" means the batched engine is off.
+std::vector<std::string> simd_targets();
+// The one in use: the best, unless set_simd_target() or the environment variable
+// QUADBENCH_SIMD (read once, at first use) chose another.
+std::string simd_target();
+// "auto" (the best), "scalar" or one of simd_targets(); anything else throws
+// std::invalid_argument naming what is allowed.
+void set_simd_target(const std::string& name);
+// Lanes per vector of the target in use (1 for "scalar").
+int simd_lanes();
+
+// Whether the built-in law `name` has a batched kernel (all six built-in laws do).
+bool batch_supported(const std::string& name);
+
+// simulate() of law `name` with each row of gains (count x spec size, row-major,
+// already validated), row i abandoned once its ITSE exceeds thresholds[i]. Throws
+// std::invalid_argument if the law has no kernel or the target is "scalar".
+std::vector<SimSummary> simulate_batch(const std::string& name, const double* gains,
+                                       std::size_t count, const Scenario& sc,
+                                       const SimConfig& cfg, const Reference& ref,
+                                       const double* thresholds);
+
+}  // namespace quadbench

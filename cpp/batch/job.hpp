@@ -1,0 +1,86 @@
+// What the batched engine's kernels read and write: plain numbers and pointers only,
+// so that the per-instruction-set kernels (kernel_*.cpp, each compiled for its own
+// target) share no inline code with the rest of the engine (docs/performance.md).
+#pragma once
+
+#include <cstddef>
+
+namespace quadbench::batch {
+
+enum class Law : int { kPid = 0, kBsc, kIbsc, kSmc, kIsmc, kGeo };
+
+// Why a lane's run stopped (the scalar engine's reasons, in its order of checks).
+enum Reason : int {
+  kNone = 0,
+  kNotFinite,
+  kPhi,
+  kTheta,
+  kPosition,
+  kYaw,
+  kThreshold,
+};
+
+// The model constants of QuadParams that the loop uses.
+struct Consts {
+  double g, m, Jxx, Jyy, Jzz, Jr, kt, km, l;
+};
+
+struct LaneResult {
+  double itse = 0.0;
+  int status = 0;  // 0 ok, 1 diverged, 2 abandoned (Status)
+  int reason = kNone;
+  double t_end = 0.0;
+  long steps = 0;
+  double peak_thrust = 0.0, peak_rotor_speed = 0.0, thrust_dev_sq = 0.0, rotor_energy = 0.0;
+};
+
+// Columns of the reference table, one row per control step k = 0..n (t = k dt).
+enum RefCol : int { kPos = 0, kVel = 3, kAcc = 6, kPsi = 9, kDpsi, kDdpsi, kSinPsi, kCosPsi, kRefCols };
+
+struct Job {
+  // The candidates: count rows of n_params gains, and each one's ITSE threshold.
+  Law law = Law::kBsc;
+  std::size_t per_axis = 0, n_params = 0;
+  long count = 0;
+  const double* gains = nullptr;
+  const double* thresholds = nullptr;
+  LaneResult* out = nullptr;
+
+  // The run.
+  long n = 0;           // control steps
+  double dt = 0.001;
+  double mass = 5.2;    // the plant's mass
+  Consts plant{}, model{};  // the plant's constants, and those the laws assume
+  double tilt_limit = 0.0, tan_tilt = 0.0, thrust_floor = 0.0;
+  double corner_scale = 1.0;
+  bool exact_rates = false;
+  bool limited = false;
+  double max_rotor_speed = 0.0;
+  double pos_bound = 0.0, yaw_bound = 0.0;
+  double s0[12] = {};
+  const double* ref = nullptr;   // (n + 1) x kRefCols
+  const double* dist = nullptr;  // n x 6 (acceleration m/s^2, wind m/s), or null: none
+
+  // Scenario features (the scalar engine's featured loop).
+  bool featured = false;
+  bool lag = false, extended = false;
+  double motor_tau = 0.0;
+  double drag[3] = {};
+  double w0 = 0.0;  // rotors' initial speed (hover of the plant)
+  // Sensors: at step k with event[k], the view becomes true state(k - delay) + bias
+  // (+ noise[k]); held in between.
+  bool sensing = false;
+  long delay = 0;
+  double bias[12] = {};
+  double noise_std[12] = {};
+  const unsigned char* event = nullptr;  // n
+  const double* noise = nullptr;         // n x 12: noise_std * N(0, 1) at event steps
+};
+
+// One kernel per instruction set compiled into this build (batch.cpp picks one).
+void run_sse2(const Job& job);
+void run_avx2(const Job& job);
+void run_avx512(const Job& job);
+void run_neon(const Job& job);
+
+}  // namespace quadbench::batch
