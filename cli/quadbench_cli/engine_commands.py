@@ -143,16 +143,16 @@ def simulate(
 @click.option(
     "--repeat",
     type=click.IntRange(min=1, max=MAX_REPEAT),
-    default=20,
+    default=32,
     show_default=True,
-    help=f"Simulations timed per controller, at most {MAX_REPEAT}.",
+    help=f"Simulations timed per controller and engine, at most {MAX_REPEAT}.",
 )
 @click.option(
     "--batch",
     type=click.IntRange(min=1, max=MAX_BATCH),
     default=80,
     show_default=True,
-    help=f"Candidates in the evaluate() comparison, at most {MAX_BATCH}.",
+    help=f"Kept for scripts; the batched engine's batch is --repeat (at most {MAX_BATCH}).",
 )
 @click.option(
     "--ctrl",
@@ -170,11 +170,22 @@ def simulate(
     help="Scenario flown (its features' cost shows in ns/step; its run length is not used: "
     "every run is 20 s).",
 )
+@click.option(
+    "--simd",
+    default="auto",
+    show_default=True,
+    help="Instruction set of the batched engine: auto (the CPU's best) or one this CPU has "
+    "(avx512, avx2, sse2, neon), to measure a narrower machine.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 def bench(
-    repeat: int, batch: int, controllers: tuple[str, ...], scenario: str, as_json: bool
+    repeat: int, batch: int, controllers: tuple[str, ...], scenario: str, simd: str, as_json: bool
 ) -> None:
-    """Engine speed on one core: 20 s simulations per second, ns per RK4 step."""
+    """Engine speed on one core: 20 s runs per second in the scalar and the batched engine.
+
+    Every run flies the example gains the whole 20 s (no early abandon); the speed-up is
+    the batched engine's runs per second over the scalar engine's.
+    """
     from pyquad.studies.bench import run_bench
 
     rows = run_bench(
@@ -182,18 +193,24 @@ def bench(
         batch=batch,
         controllers=controllers or pyquad.CONTROLLERS,
         scenario=scenario,
+        simd=simd,
     )
     if as_json:
         click.echo(dumps_json(rows, indent=2))
         return
-    click.echo(f"{'ctrl':<6}{'sims/s':>10}{'ms/sim':>9}{'ns/step':>10}{'batch/single':>14}")
-    for r in rows:
-        click.echo(
-            f"{r['controller']:<6}{r['sims_per_s']:>10.1f}{r['ms_per_sim']:>9.3f}"
-            f"{r['ns_per_step']:>10.1f}{r['batch_over_single']:>14.3f}"
-        )
+    fast = next((r for r in rows if r["batched_sims_per_s"]), None)
+    target = f"{fast['simd']}, {fast['lanes']} lanes" if fast else "none"
+    click.echo(f"batched engine: {target}; {rows[0]['scenario']}; runs per second on one core")
     click.echo(
-        "(batch/single: time of one evaluate() of the batch over the same runs one by one)",
-        err=True,
+        f"{'ctrl':<8}{'scalar/s':>10}{'batched/s':>11}{'speed-up':>10}"
+        f"{'scalar ns/step':>16}{'batched ns/step':>17}"
     )
+    for r in rows:
+        b = r["batched_sims_per_s"]
+        click.echo(
+            f"{r['controller']:<8}{r['sims_per_s']:>10.1f}"
+            + (f"{b:>11.1f}{r['speedup']:>9.2f}x" if b else f"{'-':>11}{'-':>10}")
+            + f"{r['ns_per_step']:>16.1f}"
+            + (f"{r['batched_ns_per_step']:>17.1f}" if b else f"{'-':>17}")
+        )
     sys.stdout.flush()

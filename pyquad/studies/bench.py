@@ -1,4 +1,5 @@
-"""Engine speed: whole 20 s simulations on one core, per controller."""
+"""Engine speed: whole 20 s simulations on one core, per controller, in the scalar
+reference engine and the batched SIMD engine side by side."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import time
 
 import numpy as np
 
+from .. import _core
 from ..engine import CONTROLLERS, evaluate
 from ..gains import example_gains
 from ..names import controller_label
@@ -25,20 +27,43 @@ def _timed(fn, repeat: int = 3) -> float:
     return best
 
 
+def _engine_row(ctrl, scenario, duration, dt, repeat: int, engine: str) -> dict | None:
+    """Runs per second of ``repeat`` identical runs (no early abandon) in one engine."""
+    many = np.repeat(example_gains(ctrl)[None, :], repeat, axis=0)
+
+    def run(gains: np.ndarray):
+        return evaluate(ctrl, gains, scenario, duration=duration, dt=dt, engine=engine)
+
+    try:
+        run(many[:1])  # warm-up (and: is this engine available for this law?)
+    except ValueError:
+        return None
+    res = run(many)
+    seconds = _timed(lambda: run(many))
+    return {
+        "sims_per_s": repeat / seconds,
+        "ms_per_sim": 1e3 * seconds / repeat,
+        "ns_per_step": 1e9 * seconds / int(res.steps.sum()),
+        "status": str(res.status[0]),
+    }
+
+
 def run_bench(
-    repeat: int = 20,
+    repeat: int = 32,
     batch: int = 80,
     duration: float = 20.0,
     dt: float = 0.001,
     controllers: tuple = CONTROLLERS,
     scenario: str = "nominal",
+    simd: str = "auto",
 ) -> list[dict]:
-    """Per controller: sims/s and ns per RK4 step of ``repeat`` nominal runs of the
-    example gains (best of 3 timings), and the time of one ``evaluate`` of ``batch``
-    candidates over ``batch`` single-row ``evaluate`` calls (its batching overhead).
-    ``controllers`` may name Python laws (keys or classes) beside the built-in ones;
-    ``scenario`` (a name or file) times its features: compare ns per step, since a run
-    that diverges stops early."""
+    """Per controller, on one core: 20 s runs per second of the example gains (``repeat``
+    runs, no early abandon, best of 3 timings) in the scalar engine and in the batched
+    SIMD one (``simd``: "auto", the CPU's best, or a narrower target such as "avx2"), and
+    the speed-up. A Python law has no batched kernel (its batched columns are None).
+    ``batch`` is kept for the command line's sake: the batched engine's own batch is
+    ``repeat``. ``scenario`` (a name or file) times its features: compare ns per step,
+    since a run that diverges stops early."""
     for name, value, most in (("repeat", repeat, MAX_REPEAT), ("batch", batch, MAX_BATCH)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
             raise ValueError(
@@ -46,30 +71,27 @@ def run_bench(
             )
         if not 1 <= value <= most:
             raise ValueError(f"{name}: {value} is not allowed; allowed: an integer in [1, {most}]")
-    rows = []
-    for ctrl in controllers:
-        one = example_gains(ctrl)[None, :]
-        many = np.repeat(one, repeat, axis=0)
-        batch_rows = np.repeat(one, batch, axis=0)
-
-        def run(gains: np.ndarray, ctrl: str = ctrl):
-            return evaluate(ctrl, gains, scenario, duration=duration, dt=dt)
-
-        run(one)  # warm-up
-        res = run(many)
-        steps = int(res.steps.sum())
-        t_many = _timed(lambda many=many: run(many))
-        t_batch = _timed(lambda b=batch_rows: run(b), 2)
-        t_single = _timed(lambda one=one: [run(one) for _ in range(batch)], 2)
-        rows.append(
-            {
-                "controller": controller_label(ctrl),
-                "scenario": scenario,
-                "sims_per_s": repeat / t_many,
-                "ms_per_sim": 1e3 * t_many / repeat,
-                "ns_per_step": 1e9 * t_many / steps,
-                "batch_over_single": t_batch / t_single,
-                "status": str(res.status[0]),
-            }
-        )
+    before = _core.simd_target()
+    _core.set_simd_target(simd)
+    try:
+        target, lanes = _core.simd_target(), _core.simd_lanes()
+        rows = []
+        for ctrl in controllers:
+            scalar = _engine_row(ctrl, scenario, duration, dt, repeat, "scalar")
+            fast = _engine_row(ctrl, scenario, duration, dt, repeat, "batched")
+            assert scalar is not None
+            rows.append(
+                {
+                    "controller": controller_label(ctrl),
+                    "scenario": scenario,
+                    "simd": target if fast else "scalar",
+                    "lanes": lanes if fast else 1,
+                    **scalar,
+                    "batched_sims_per_s": fast["sims_per_s"] if fast else None,
+                    "batched_ns_per_step": fast["ns_per_step"] if fast else None,
+                    "speedup": fast["sims_per_s"] / scalar["sims_per_s"] if fast else None,
+                }
+            )
+    finally:
+        _core.set_simd_target(before)
     return rows

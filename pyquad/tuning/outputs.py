@@ -71,7 +71,7 @@ def check_runs(opts: TuneOptions, best_x: np.ndarray) -> tuple[dict[str, Any], d
         for name in opts.scenarios
     }
     check = checks[opts.scenarios[0]]
-    check_doc: dict[str, Any] = {"itse": check.itse, "status": check.status}
+    check_doc: dict[str, Any] = {"itse": check.itse, "cost": check.cost, "status": check.status}
     by_scenario: dict[str, Any] = {}
     if len(opts.scenarios) > 1:
         statuses = [c.status for c in checks.values()]
@@ -148,8 +148,12 @@ def write_outputs(
     checked = check_runs(opts, best_x)
     check_doc, by_scenario = checked
     meta = metadata(opts, settings, state, best_cost, checked, wall)
+    # The gains file records what the scalar reference engine gives these gains (as every
+    # table and `simulate` will); the search's own value, from the batched engine, is
+    # metadata's best_itse. They differ only where the run amplifies last-bit differences.
+    shipped = (best_x, check_doc.get("cost", best_cost))
     with staged_directory(opts.run_dir) as stage:
-        _write_all(stage, opts, state, best, check_doc["status"], by_scenario, meta, wall)
+        _write_all(stage, opts, state, shipped, check_doc["status"], by_scenario, meta, wall)
 
 
 def _write_all(

@@ -95,6 +95,8 @@ def test_spiral_reference_is_eq_67():
 
 
 def test_evaluate_equals_one_by_one_simulate():
+    """The scalar engine's evaluate is simulate, bit for bit (the batched engine is held
+    to it in test_batched.py)."""
     ctrl = "ismc"
     spec = pyquad.param_spec(ctrl)
     rng = np.random.default_rng(0)
@@ -108,7 +110,9 @@ def test_evaluate_equals_one_by_one_simulate():
     thresholds = np.full(len(batch), np.inf)
     thresholds[1] = 1e-3
     for scenario in ("nominal", "robust"):
-        ev = pyquad.evaluate(ctrl, batch, scenario, duration=3.0, seed=4, thresholds=thresholds)
+        ev = pyquad.evaluate(
+            ctrl, batch, scenario, duration=3.0, seed=4, thresholds=thresholds, engine="scalar"
+        )
         for i, g in enumerate(batch):
             th = None if np.isinf(thresholds[i]) else thresholds[i]
             one = pyquad.simulate(ctrl, g, scenario, duration=3.0, seed=4, itse_threshold=th)

@@ -96,10 +96,12 @@ def test_evaluate_equals_simulate():
     spec = pyquad.param_spec("geo")
     rng = np.random.default_rng(3)
     batch = np.array([pyquad.example_gains("geo"), rng.uniform(spec.lower, spec.upper)])
-    ev = pyquad.evaluate("geo", batch, "robust", duration=2.0, seed=1)
-    for i, g in enumerate(batch):
-        one = pyquad.simulate("geo", g, "robust", duration=2.0, seed=1)
-        assert (ev.itse[i], ev.status[i], ev.t_end[i]) == (one.itse, one.status, one.t_end)
+    for engine in ("scalar", "batched"):  # bit for bit; to 1e-9 (tests/python/test_batched.py)
+        ev = pyquad.evaluate("geo", batch, "robust", duration=2.0, seed=1, engine=engine)
+        for i, g in enumerate(batch):
+            one = pyquad.simulate("geo", g, "robust", duration=2.0, seed=1)
+            assert (ev.status[i], ev.t_end[i]) == (one.status, one.t_end)
+            assert ev.itse[i] == pytest.approx(one.itse, rel=0 if engine == "scalar" else 1e-9)
 
 
 @pytest.mark.parametrize("which", ["example", "tuned", "stiff"])

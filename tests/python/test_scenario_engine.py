@@ -158,9 +158,12 @@ def test_every_kind_flies_through_the_engine(tmp_path, kind):
     sc = scenario(tmp_path, KINDS[kind], kind)
     g = pyquad.example_gains("geo")
     res = pyquad.simulate("geo", g, sc, duration=1.0)
-    ev = pyquad.evaluate("geo", g[None, :], sc, duration=1.0)
+    ev = pyquad.evaluate("geo", g[None, :], sc, duration=1.0, engine="scalar")
+    fast = pyquad.evaluate("geo", g[None, :], sc, duration=1.0, engine="batched")
     assert res.status == "ok" and np.isfinite(res.itse)
-    assert ev.itse[0] == res.itse  # the batched call flies the same run
+    assert ev.itse[0] == res.itse  # evaluate flies the same run
+    assert fast.itse[0] == pytest.approx(res.itse, rel=1e-9)  # and so does the SIMD engine
+    assert fast.status[0] == "ok"
     plain = pyquad.simulate("geo", g, "nominal", duration=1.0)
     assert res.itse != plain.itse  # the feature did something
 

@@ -271,16 +271,17 @@ def test_evaluator_passes_the_rotor_limit_to_its_workers():
 
 def test_tuning_with_a_rotor_limit(tmp_path):
     res = small(tmp_path, "limited", max_rotor_speed=LIMIT)
-    # The engine's own limited run of the best gains is the reported best ITSE.
+    # The engine's own limited run of the best gains is the reported best ITSE (the search
+    # flew the batched engine: to rounding, here a well-conditioned run).
     sim = pyquad.simulate("bsc", res.best_gains, duration=1.0, max_rotor_speed=LIMIT)
     assert sim.status == "ok"
-    assert sim.itse == pytest.approx(res.best_itse, rel=1e-12)
+    assert sim.itse == pytest.approx(res.best_itse, rel=1e-9)
     assert np.max(sim.rotor_speeds) <= LIMIT * (1 + 1e-12)
     meta = metadata(res)
     assert meta["max_rotor_speed"] == LIMIT
-    assert meta["check"] == {"itse": sim.itse, "status": "ok"}
+    assert meta["check"] == {"itse": sim.itse, "cost": sim.cost, "status": "ok"}
     doc = json.loads((res.out_dir / "gains.json").read_text())
-    assert doc["max_rotor_speed"] == LIMIT
+    assert doc["max_rotor_speed"] == LIMIT and doc["itse"] == sim.cost
     assert "--max-rotor-speed 1277 " in doc["command"]
     ckpt = json.loads((res.out_dir / "checkpoint.json").read_text())
     assert ckpt["settings"]["max_rotor_speed"] == LIMIT
@@ -409,13 +410,15 @@ def test_two_scenarios_cost_the_sum_of_their_runs(tmp_path):
     sims = scenario_costs(res.best_gains)
     assert [s.status for s in sims] == ["ok", "ok"]
     assert res.best_itse == pytest.approx(sims[0].cost + sims[1].cost, rel=1e-12)
-    assert res.best_itse == combined_cost([s.cost for s in sims], [False, False])
+    # The search flew the batched engine, the check the scalar one: equal to rounding.
+    assert res.best_itse == pytest.approx(combined_cost([s.cost for s in sims], [False] * 2))
     meta = metadata(res)
     assert meta["scenario"] == "nominal+robust" and meta["scenarios"] == list(BOTH)
     assert meta["itse_by_scenario"] == {"nominal": sims[0].itse, "robust": sims[1].itse}
-    assert meta["check"]["cost"] == res.best_itse and meta["check"]["status"] == "ok"
+    assert meta["check"]["cost"] == pytest.approx(res.best_itse, rel=1e-9)
+    assert meta["check"]["status"] == "ok"
     doc = json.loads((res.out_dir / "gains.json").read_text())
-    assert doc["scenarios"] == list(BOTH) and doc["itse"] == res.best_itse
+    assert doc["scenarios"] == list(BOTH) and doc["itse"] == meta["check"]["cost"]
     assert doc["itse_by_scenario"] == meta["itse_by_scenario"]
     assert "--scenario nominal --scenario robust " in doc["command"]
     ckpt = json.loads((res.out_dir / "checkpoint.json").read_text())
