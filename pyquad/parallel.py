@@ -68,6 +68,17 @@ def evaluate_chunk(
     }
 
 
+def evaluate_calls(controller: str, calls: list[tuple], duration: float, dt: float, limit=None):
+    """Worker entry point: one-row engine calls ``(gains row, scenario, seed, threshold)``,
+    each with its own scenario and seed; their results as plain arrays, in order."""
+    parts = [
+        evaluate_chunk(controller, np.asarray(g, float)[None, :], sc, duration, dt, int(seed),
+                       None if th is None else np.array([th], float), limit)
+        for g, sc, seed, th in calls
+    ]  # fmt: skip
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
 #: The most workers (chunks per batch) an Evaluator takes: a local pool starts that many
 #: processes, each with its own interpreter and engine.
 MAX_WORKERS = 256
@@ -292,6 +303,35 @@ class Evaluator:
             },
         )
 
+    def each(self, gains: np.ndarray, scenarios: list, seeds: list, thresholds=None) -> EvalResult:
+        """Row i of ``gains`` flown on ``scenarios[i]`` (a name or a ``Scenario``) with
+        ``seeds[i]`` and threshold i (None: none), as ``pyquad.evaluate`` flies it alone: runs
+        that differ in scenario or seed, which one engine call cannot hold. Rows are dealt
+        out in turn (row i to chunk i mod workers), so neighbours of similar cost spread
+        evenly; results come back in row order, whatever the worker count."""
+        x = np.ascontiguousarray(gains, dtype=float)
+        th = [None] * len(x) if thresholds is None else list(thresholds)
+        if not (len(x) >= 1 and len(scenarios) == len(seeds) == len(th) == len(x)):
+            raise ValueError(
+                f"each: {len(x)} gains rows (at least 1) need as many scenarios, seeds and "
+                f"thresholds; got {len(scenarios)}, {len(seeds)}, {len(th)}"
+            )
+        k = min(self.workers, len(x))
+        deal = [range(j, len(x), k) for j in range(k)]
+        args = [
+            (self.controller, [(x[i], scenarios[i], seeds[i], th[i]) for i in rows],
+             self.duration, self.dt, self.max_rotor_speed)
+            for rows in deal
+        ]  # fmt: skip
+        parts = self._run_supervised(args, rows=len(deal[0]), fn=evaluate_calls)
+        where = np.argsort(np.concatenate([list(r) for r in deal]), kind="stable")
+        cat = {key: np.concatenate([p[key] for p in parts])[where] for key in parts[0]}
+        return EvalResult(
+            itse=cat["itse"], cost=cat["cost"], status=cat["status"].astype(object),
+            t_end=cat["t_end"], steps=cat["steps"],
+            effort={k.split(".", 1)[1]: v for k, v in cat.items() if k.startswith("effort.")},
+        )  # fmt: skip
+
     def batch_timeout(self, rows: int) -> float:
         """Seconds a chunk of ``rows`` runs may take before its worker counts as hung."""
         if self.timeout is not None:
@@ -301,7 +341,7 @@ class Evaluator:
             per_row = self.FIRST_GUESS_PER_STEP * self.duration / self.dt
         return max(self.min_timeout, 20.0 * rows * per_row)
 
-    def _run_supervised(self, args: list[tuple], rows: int) -> list[dict[str, np.ndarray]]:
+    def _run_supervised(self, args: list[tuple], rows: int, fn=evaluate_chunk) -> list[dict]:
         results: dict[int, dict[str, np.ndarray]] = {}
         pending = list(range(len(args)))
         faults: list[str] = []
@@ -309,7 +349,7 @@ class Evaluator:
         started = time.monotonic()
         while pending:
             self.open()
-            futures = {i: self._executor.submit(evaluate_chunk, *args[i]) for i in pending}
+            futures = {i: self._executor.submit(fn, *args[i]) for i in pending}
             deadline = time.monotonic() + self.batch_timeout(rows)
             failed: list[int] = []
             for i, f in futures.items():

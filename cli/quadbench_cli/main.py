@@ -13,6 +13,7 @@ from pyquad import __version__
 
 from .engine_commands import bench, params, simulate
 from .errors import to_click
+from .map_commands import map_command
 from .margin_commands import margins_command
 from .reproduce_commands import reproduce
 from .scenario_commands import scenarios
@@ -73,6 +74,7 @@ for _command in (
     robustness,
     montecarlo,
     margins_command,
+    map_command,
     reproduce,
     scenarios,
 ):

@@ -25,18 +25,23 @@ from typing import Any
 
 import numpy as np
 
-from ..engine import evaluate, resolve_scenario
+from ..engine import evaluate
 from ..gains_sets import GainsSet, provenance
 from ..names import check_controller
 from ..parallel import WorkerError
 from ..results.margins import BasePoint, Margin, MarginResult
-from ..scenarios import Scenario, ScenarioError
+from ..scenarios import Scenario
 from . import margin_axes as ax
+from .margin_common import (
+    DEFAULT_MARGIN_SEEDS,
+    base_scenario,
+    check_axis_range,
+    check_seeds,
+    check_workers,
+    worst_over_seeds,
+)
 from .margin_search import BASE_UNSTABLE, check_search, find_margin
-from .montecarlo import seed_list as _seed_list
 
-#: Seeds 0..K-1 of every value flown.
-DEFAULT_MARGIN_SEEDS = 10
 #: Relative tolerance of a margin (of its value).
 DEFAULT_TOLERANCE = 0.005
 #: Margins, in the order of the table: (axis, side).
@@ -56,15 +61,15 @@ def fly(
     when it ends "ok" (not diverged, and within ``threshold`` if given). Stops at the first
     failure unless ``every_seed``."""
     th = None if threshold is None else [threshold]
-    worst, failed = 0.0, []
+    flown, statuses, itses = [], [], []
     for s in seeds:
         r = evaluate(controller, gains[None, :], scenario, seed=int(s), thresholds=th)
-        worst = max(worst, float(r.itse[0]))
-        if r.status[0] != "ok":
-            failed.append(int(s))
-            if not every_seed:
-                break
-    return not failed, worst, tuple(failed)
+        flown.append(s)
+        statuses.append(r.status[0])
+        itses.append(float(r.itse[0]))
+        if r.status[0] != "ok" and not every_seed:
+            break
+    return worst_over_seeds(flown, statuses, itses)
 
 
 def base_task(controller: str, gains: np.ndarray, scenario: Scenario, seeds: Sequence[int]):
@@ -187,7 +192,7 @@ def _close(pool: Executor, client: Any) -> None:
 
 
 def _check_options(seeds: Any, tolerance: Any, performance: Any, workers: Any) -> tuple[int, ...]:
-    seed_list = _seed_list(seeds)
+    seed_list = check_seeds(seeds)
     if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)):
         raise ValueError(f"tolerance: {tolerance!r} is not allowed; allowed: 0 < tolerance < 1")
     if not 0 < tolerance < 1:
@@ -202,8 +207,7 @@ def _check_options(seeds: Any, tolerance: Any, performance: Any, workers: Any) -
             f"performance: {performance!r} is not allowed; allowed: a number >= 1 (times the "
             "base ITSE), or None"
         )
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"workers: {workers!r} is not allowed; allowed: an integer >= 1")
+    check_workers(workers)
     return seed_list
 
 
@@ -224,11 +228,7 @@ def plan(
             lo = max(lo, ax.hover_speed(data))
         for side in ax.AXES[a].sides:
             check_search(base, lo, hi, "down" if side == "low" else "up", tol)
-        for v in (lo, hi):
-            try:
-                ax.with_value(sc, a, v)
-            except ScenarioError as exc:
-                raise ValueError(f"range: {a} = {v:g}: {exc}") from None
+        check_axis_range(sc, a, lo, hi)
         for side in ax.AXES[a].sides:
             out[(a, side)] = {
                 "base": base, "lo": lo, "hi": hi, "tolerance": tol,
@@ -293,10 +293,7 @@ def margins(
     seed_list = _check_options(seeds, tolerance, performance, workers)
     for c in gains_set:
         check_controller(c)
-    try:
-        sc = ax.with_run(resolve_scenario(scenario), duration, dt)
-    except ScenarioError as exc:
-        raise ValueError(str(exc)) from None
+    sc = base_scenario(scenario, duration, dt)
     searches = plan(sc, axes or (), dict(ranges or {}), float(tolerance))
     entries = list(gains_set.items())
     base_tasks = [(base_task, c, e.gains, sc, seed_list) for c, e in entries]

@@ -1,0 +1,215 @@
+"""The robustness map (beyond the paper): per controller, stability and worst ITSE on a 2-D
+grid of two uncertainties (the margins' axes, every other value the base scenario's).
+
+A cell is stable when every seed's run ends "ok" and its ITSE is the worst over the seeds
+(``margin_common.worst_over_seeds``, the margins' predicate). A row of the grid (one value
+of y, every value of x) is flown through the ``Evaluator`` in two batches: the first seed
+of every cell, then the other seeds of the cells that survived it, so that an unstable
+cell costs one run, not K. Every run carries the ITSE threshold no stable run can exceed
+(``stable_itse_bound``), so a diverging run stops early without changing any verdict.
+After every row the checkpoint is saved (``map_store``); ``resume`` continues after the
+last saved row.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..engine import stable_itse_bound
+from ..gains_sets import GainsSet, provenance
+from ..names import check_controller, controller_label
+from ..parallel import Evaluator
+from ..results.maps import ControllerMap, MapAxis, MapResult
+from ..scenarios import Scenario
+from . import map_grid as mg
+from .map_store import MapStore
+from .margin_common import (
+    DEFAULT_MARGIN_SEEDS,
+    base_scenario,
+    check_seeds,
+    check_workers,
+    worst_over_seeds,
+)
+
+
+def fly_row(
+    ev: Evaluator, gains: np.ndarray, cells: Sequence[Scenario | None], seeds: Sequence[int]
+) -> dict[str, Any]:
+    """One row: ``stable`` and worst ``itse`` (None where unstable) of every cell, and the
+    engine ``runs`` flown; a cell of None is known unstable and not flown."""
+    th = stable_itse_bound(ev.duration)
+    statuses: list[list[str]] = [[] for _ in cells]
+    itses: list[list[float]] = [[] for _ in cells]
+    alive = [i for i, c in enumerate(cells) if c is not None]
+    runs = 0
+    for batch in (seeds[:1], seeds[1:]):
+        todo = [(i, s) for i in alive for s in batch]
+        if not todo:
+            continue
+        r = ev.each(
+            np.repeat(gains[None, :], len(todo), axis=0),
+            [cells[i] for i, _ in todo],
+            [int(s) for _, s in todo],
+            [th] * len(todo),
+        )
+        runs += len(todo)
+        for (i, _), st, v in zip(todo, r.status, r.itse):
+            statuses[i].append(str(st))
+            itses[i].append(float(v))
+        alive = [i for i in alive if all(st == "ok" for st in statuses[i])]
+    stable, itse = [], []
+    for i, c in enumerate(cells):
+        ok, worst, _ = worst_over_seeds(seeds, statuses[i], itses[i])
+        ok = ok and c is not None
+        stable.append(ok)
+        itse.append(worst if ok else None)
+    return {"stable": stable, "itse": itse, "runs": runs}
+
+
+def _row_cells(sc: Scenario, x: MapAxis, y: MapAxis, j: int) -> list[Scenario | None]:
+    cells = [mg.cell_scenario(sc, x.name, xv, y.name, y.values[j]) for xv in x.values]
+    return [None if mg.derived_unstable(c) else c for c in cells]
+
+
+def _settings(entries, sc: Scenario, x: MapAxis, y: MapAxis, seeds, run) -> dict[str, Any]:
+    return {
+        "controllers": [controller_label(c) for c, _ in entries],
+        "gains": {controller_label(c): [float(v) for v in e.gains] for c, e in entries},
+        "scenario": sc.name,
+        "scenario_data": _plain(sc.data),
+        "x": {"name": x.name, "values": list(x.values)},
+        "y": {"name": y.name, "values": list(y.values)},
+        "seeds": list(seeds),
+        "duration": float(run["duration"]),
+        "dt": float(run["dt"]),
+    }
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, Mapping):
+        return {str(k): _plain(w) for k, w in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(w) for w in v]
+    return v
+
+
+def _progress(total: int, initial: int, enabled: bool):
+    from tqdm import tqdm
+
+    return tqdm(
+        total=total,
+        initial=initial,
+        desc="map",
+        unit="row",
+        file=sys.stderr,
+        disable=not (enabled and sys.stderr.isatty()),
+        dynamic_ncols=True,
+    )
+
+
+def _notes(sc: Scenario, x: MapAxis, y: MapAxis) -> tuple[str, ...]:
+    notes = [
+        f"Stable: every seed's run ends without divergence (worst case); ITSE: the worst "
+        f"over the seeds. Axes as in the margins (base {sc.name}).",
+    ]
+    if x.paper is not None and y.paper is not None:
+        notes.append(
+            f"Paper's operating point ({mg.PAPER_SCENARIO}: +20 % mass, the paper "
+            f"disturbance): {x.name} = {x.paper:g}, {y.name} = {y.paper:g}."
+        )
+    if "cap" in (x.name, y.name):
+        notes.append("A rotor cap at or below the cell plant's hover speed is unstable, not flown.")
+    return tuple(notes)
+
+
+def robustness_map(
+    gains_set: GainsSet,
+    scenario: Any = "robust",
+    *,
+    x: str = mg.DEFAULT_X,
+    y: str = mg.DEFAULT_Y,
+    x_range: tuple[float, float] | None = None,
+    y_range: tuple[float, float] | None = None,
+    points: int = mg.DEFAULT_POINTS,
+    seeds: int | Sequence[int] = DEFAULT_MARGIN_SEEDS,
+    duration: float | None = None,
+    dt: float | None = None,
+    workers: int = 2,
+    dask_address: str | None = None,
+    checkpoint_dir: Path | str | None = None,
+    resume: bool = False,
+    progress: bool = False,
+    command: str | None = None,
+    on_row: Callable[[str, int], None] | None = None,
+) -> MapResult:
+    """Every controller's map over ``x`` x ``y`` (names of ``margin_axes.AXES``, two
+    different ones) from the base ``scenario``; ranges default to ``map_grid.MAP_RANGES``.
+    Every option is checked before anything runs (ValueError naming it). With
+    ``checkpoint_dir`` the map is checkpointed there after every row (and resumed from it
+    with ``resume``); ``on_row(controller, row)`` is called after each saved row."""
+    seed_list = check_seeds(seeds)
+    check_workers(workers)
+    n = mg.check_points(points)
+    if x == y:
+        raise ValueError(f"y: {y!r} is the x axis too; allowed: two different axes")
+    for c in gains_set:
+        check_controller(c)
+    sc = base_scenario(scenario, duration, dt)
+    xa = mg.plan_axis(sc, x, x_range, n, "x_range")
+    ya = mg.plan_axis(sc, y, y_range, n, "y_range")
+    run = sc.data["run"]
+    entries = list(gains_set.items())
+    store = None
+    if checkpoint_dir is not None:
+        store = MapStore(checkpoint_dir, _settings(entries, sc, xa, ya, seed_list, run))
+    rows = store.start(resume) if store is not None else {}
+    rows = {controller_label(c): list(rows.get(controller_label(c), [])) for c, _ in entries}
+    total = len(entries) * len(ya.values)
+    with _progress(total, sum(len(v) for v in rows.values()), progress) as bar:
+        for c, e in entries:
+            done = rows[controller_label(c)]
+            if len(done) == len(ya.values):
+                continue
+            with Evaluator(
+                c, sc, float(run["duration"]), float(run["dt"]), workers=workers,
+                dask_address=dask_address,
+            ) as ev:  # fmt: skip
+                for j in range(len(done), len(ya.values)):
+                    done.append(
+                        fly_row(
+                            ev, np.asarray(e.gains, float), _row_cells(sc, xa, ya, j), seed_list
+                        )
+                    )
+                    if store is not None:
+                        store.save(rows)
+                    bar.update(1)
+                    if on_row is not None:
+                        on_row(controller_label(c), j)
+    maps = tuple(
+        _controller_map(controller_label(c), rows[controller_label(c)]) for c, _ in entries
+    )
+    prov = provenance(
+        gains_set, command, scenario=sc.name, seeds=list(seed_list), duration=run["duration"],
+        dt=run["dt"], x=xa.name, y=ya.name, x_range=[xa.values[0], xa.values[-1]],
+        y_range=[ya.values[0], ya.values[-1]], points=n,
+        itse_threshold=stable_itse_bound(float(run["duration"])),
+        base_mass=float(sc.data["plant"]["mass"]),
+    )  # fmt: skip
+    return MapResult(
+        sc.name, float(run["duration"]), float(run["dt"]), seed_list, xa, ya, maps,
+        _notes(sc, xa, ya), prov,
+    )  # fmt: skip
+
+
+def _controller_map(label: str, rows: list[dict]) -> ControllerMap:
+    stable = np.array([r["stable"] for r in rows], dtype=bool)
+    itse = np.array([[math.nan if v is None else float(v) for v in r["itse"]] for r in rows])
+    return ControllerMap(
+        label, stable, itse.reshape(stable.shape), sum(int(r["runs"]) for r in rows)
+    )
