@@ -79,8 +79,7 @@ def heatmap_figure(result: MapResult, controller: str, stem: PathLike) -> list[P
 
     m = result.map(controller)
     fig, axes = plt.subplots(figsize=(6.4, 5.0))
-    cmap = plt.get_cmap("viridis").copy()
-    cmap.set_bad("0.8")
+    cmap = plt.get_cmap("viridis").with_extremes(bad="0.8")
     data = np.ma.masked_invalid(np.where(m.stable, m.itse, np.nan))
     lo, hi = _itse_limits(result)
     mesh = axes.pcolormesh(_edges(result.x), _edges(result.y), data, cmap=cmap,

@@ -58,16 +58,16 @@ def parse_span(text: str, option: str) -> tuple[float, float]:
     return lo, hi
 
 
-def check_points(points: Any) -> int:
-    if isinstance(points, bool) or not isinstance(points, (int, np.integer)):
-        raise ValueError(
-            f"points: {points!r} is not allowed; allowed: an integer in [2, {MAX_POINTS}]"
-        )
-    if not 2 <= points <= MAX_POINTS:
-        raise ValueError(
-            f"points: {points} is not allowed; allowed: an integer in [2, {MAX_POINTS}]"
-        )
-    return int(points)
+def check_points(points: Any) -> tuple[int, int]:
+    """(nx, ny) from ``points`` N (both axes) or a pair; ValueError outside [2, MAX_POINTS]."""
+    pair = tuple(points) if isinstance(points, (tuple, list)) else (points, points)
+    allowed = f"an integer in [2, {MAX_POINTS}], or a pair of them (x, y)"
+    for p in pair:
+        if isinstance(p, bool) or not isinstance(p, (int, np.integer)) or not 2 <= p <= MAX_POINTS:
+            raise ValueError(f"points: {points!r} is not allowed; allowed: {allowed}")
+    if len(pair) != 2:
+        raise ValueError(f"points: {points!r} is not allowed; allowed: {allowed}")
+    return int(pair[0]), int(pair[1])
 
 
 def _snap(values: np.ndarray, targets: list[float]) -> np.ndarray:

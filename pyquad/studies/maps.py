@@ -136,7 +136,7 @@ def robustness_map(
     y: str = mg.DEFAULT_Y,
     x_range: tuple[float, float] | None = None,
     y_range: tuple[float, float] | None = None,
-    points: int = mg.DEFAULT_POINTS,
+    points: int | tuple[int, int] = mg.DEFAULT_POINTS,
     seeds: int | Sequence[int] = DEFAULT_MARGIN_SEEDS,
     duration: float | None = None,
     dt: float | None = None,
@@ -147,22 +147,24 @@ def robustness_map(
     progress: bool = False,
     command: str | None = None,
     on_row: Callable[[str, int], None] | None = None,
+    make_evaluator: Callable[..., Evaluator] = Evaluator,
 ) -> MapResult:
     """Every controller's map over ``x`` x ``y`` (names of ``margin_axes.AXES``, two
     different ones) from the base ``scenario``; ranges default to ``map_grid.MAP_RANGES``.
     Every option is checked before anything runs (ValueError naming it). With
     ``checkpoint_dir`` the map is checkpointed there after every row (and resumed from it
-    with ``resume``); ``on_row(controller, row)`` is called after each saved row."""
+    with ``resume``); ``on_row(controller, row)`` is called after each saved row;
+    ``make_evaluator`` (``Evaluator``'s arguments) builds what flies the runs."""
     seed_list = check_seeds(seeds)
     check_workers(workers)
-    n = mg.check_points(points)
+    nx, ny = mg.check_points(points)
     if x == y:
         raise ValueError(f"y: {y!r} is the x axis too; allowed: two different axes")
     for c in gains_set:
         check_controller(c)
     sc = base_scenario(scenario, duration, dt)
-    xa = mg.plan_axis(sc, x, x_range, n, "x_range")
-    ya = mg.plan_axis(sc, y, y_range, n, "y_range")
+    xa = mg.plan_axis(sc, x, x_range, nx, "x_range")
+    ya = mg.plan_axis(sc, y, y_range, ny, "y_range")
     run = sc.data["run"]
     entries = list(gains_set.items())
     store = None
@@ -176,7 +178,7 @@ def robustness_map(
             done = rows[controller_label(c)]
             if len(done) == len(ya.values):
                 continue
-            with Evaluator(
+            with make_evaluator(
                 c, sc, float(run["duration"]), float(run["dt"]), workers=workers,
                 dask_address=dask_address,
             ) as ev:  # fmt: skip
@@ -197,7 +199,7 @@ def robustness_map(
     prov = provenance(
         gains_set, command, scenario=sc.name, seeds=list(seed_list), duration=run["duration"],
         dt=run["dt"], x=xa.name, y=ya.name, x_range=[xa.values[0], xa.values[-1]],
-        y_range=[ya.values[0], ya.values[-1]], points=n,
+        y_range=[ya.values[0], ya.values[-1]], points=[nx, ny],
         itse_threshold=stable_itse_bound(float(run["duration"])),
         base_mass=float(sc.data["plant"]["mass"]),
     )  # fmt: skip
