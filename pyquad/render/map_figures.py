@@ -34,9 +34,14 @@ def _axis_label(a: MapAxis, result: MapResult) -> str:
 
 
 def _frame(axes, result: MapResult) -> None:
-    for a, set_scale in ((result.x, axes.set_xscale), (result.y, axes.set_yscale)):
+    from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
+
+    for a, which in ((result.x, axes.xaxis), (result.y, axes.yaxis)):
         if a.log:
-            set_scale("log")
+            (axes.set_xscale if which is axes.xaxis else axes.set_yscale)("log")
+            which.set_major_locator(LogLocator(base=2.0))  # 0.25, 0.5, 1, 2, 4: ratios
+            which.set_major_formatter(FormatStrFormatter("%g"))
+            which.set_minor_formatter(NullFormatter())
     e_x, e_y = _edges(result.x), _edges(result.y)
     axes.set_xlim(e_x[0], e_x[-1])
     axes.set_ylim(e_y[0], e_y[-1])
@@ -78,7 +83,7 @@ def heatmap_figure(result: MapResult, controller: str, stem: PathLike) -> list[P
     from matplotlib.lines import Line2D
 
     m = result.map(controller)
-    fig, axes = plt.subplots(figsize=(6.4, 5.0))
+    fig, axes = plt.subplots(figsize=(6.4, 5.6))
     cmap = plt.get_cmap("viridis").with_extremes(bad="0.8")
     data = np.ma.masked_invalid(np.where(m.stable, m.itse, np.nan))
     lo, hi = _itse_limits(result)
@@ -93,8 +98,9 @@ def heatmap_figure(result: MapResult, controller: str, stem: PathLike) -> list[P
         Line2D([], [], color="0.8", lw=8, label="unstable (some seed diverges)"),
     ]
     h, _ = axes.get_legend_handles_labels()
-    leg = axes.legend(handles=h + handles, loc="upper right", fontsize=8, framealpha=0.8)
-    leg.get_frame().set_facecolor("0.5")
+    leg = axes.legend(handles=h + handles, loc="upper center", bbox_to_anchor=(0.5, -0.13),
+                      ncol=3, fontsize=8, frameon=True)  # fmt: skip
+    leg.get_frame().set_facecolor("0.6")
     axes.set_title(
         f"{controller.upper()}: {result.x.name} x {result.y.name} from {result.scenario} "
         f"({100 * m.stable_fraction:.0f} % of cells stable)",
@@ -109,7 +115,7 @@ def overlay_figure(result: MapResult, stem: PathLike) -> list[Path]:
     stable on the side of the base scenario)."""
     from matplotlib.lines import Line2D
 
-    fig, axes = plt.subplots(figsize=(6.4, 5.0))
+    fig, axes = plt.subplots(figsize=(8.0, 5.0))
     handles = []
     for m in result.maps:
         color = COLORS.get(m.controller, "tab:gray")
@@ -121,11 +127,11 @@ def overlay_figure(result: MapResult, stem: PathLike) -> list[Path]:
     _frame(axes, result)
     _marks(axes, result)
     h, _ = axes.get_legend_handles_labels()
-    axes.legend(handles=handles + h, loc="upper right", fontsize=8)
+    axes.legend(handles=handles + h, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
     axes.grid(True, alpha=0.3, which="both")
     axes.set_title(
-        f"Stability boundaries, {result.x.name} x {result.y.name} from {result.scenario} "
-        f"({len(result.seeds)} seeds, worst case)",
+        f"Stability boundaries from {result.scenario} ({len(result.seeds)} seeds, worst "
+        "case)\neach law stable on the side of the paper's point",
         fontsize=10,
     )
     fig.tight_layout()
