@@ -102,7 +102,10 @@ def _span(text: str | None, option: str) -> tuple[float, float] | None:
     help="Continue the map checkpointed in --out (same settings). Default: start "
     "a new map (refused if --out holds one).",
 )
-@workers_option("Worker processes (the cells and seeds of a row are split over them)")
+@workers_option(
+    "Worker processes the runs of a row are dealt out to (with --dask: chunks per batch, "
+    "set it to the cluster's worker count)"
+)
 @dask_option("Fly the rows")
 @click.option("--no-progress", is_flag=True, help="No progress bar on stderr. Default: shown.")
 @click.pass_context

@@ -299,3 +299,15 @@ def test_quadbench_map_writes_its_files_and_resumes_a_finished_map(tmp_path):
     assert resumed.exit_code == 0, resumed.output
     a, b = json.loads(before), json.loads((out / "map_bsc.json").read_text())
     assert a["maps"] == b["maps"]
+
+
+def test_ctrl_c_names_the_command_that_resumes(tmp_path, monkeypatch):
+    import quadbench_cli.map_commands as mc
+
+    def interrupted(*a, **kw):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(mc, "robustness_map", interrupted)
+    r = CliRunner().invoke(cli, ["map", "--ctrl", "pid", "--seeds", "3", "--out", str(tmp_path)])
+    assert r.exit_code == 130
+    assert f"resume with: quadbench map --ctrl pid --out {tmp_path} --seeds 3 --resume" in r.output
