@@ -14,7 +14,7 @@ from typing import Union
 
 from ..fileio import atomic_write_bytes, dumps_json, moved, staged_directory
 from ..results.maps import MapResult
-from .tables import Table, _num, controller_cell, write_table
+from .tables import Table, _beyond_note, _num, controller_cell, write_table
 
 PathLike = Union[str, Path]
 
@@ -65,7 +65,7 @@ def summary_table(result: MapResult) -> Table:
         tuple(rows),
         SUMMARY_CSV,
         tuple(raw),
-        result.notes,
+        result.notes + _beyond_note(result.controllers),
         label="tab:map",
     )
 
