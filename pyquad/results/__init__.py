@@ -4,6 +4,7 @@ A study builds these; a renderer reads them. Neither imports the other through h
 this package imports nothing above the engine face.
 """
 
+from .maps import ControllerMap, MapAxis, MapResult
 from .margins import BasePoint, Margin, MarginResult
 from .montecarlo import MonteCarloResult, MonteCarloRow
 from .paper import PAPER_ITSE, PAPER_TABLE, paper_verdict
@@ -16,6 +17,9 @@ __all__ = [
     "PAPER_ITSE",
     "PAPER_TABLE",
     "Budget",
+    "ControllerMap",
+    "MapAxis",
+    "MapResult",
     "Margin",
     "MarginResult",
     "MonteCarloResult",

@@ -1,10 +1,11 @@
 """The studies: each experiment in its own module, each returning a result of
 ``pyquad.results``. ``paper_tables`` (Tables 3 and 4), ``montecarlo`` (the robust scenario
 over many disturbance seeds), ``margins`` (robustness margins along uncertainty axes),
-``reproduction`` (everything, tuning included, into one report), ``single_run`` (one
-simulation and what it cost) and ``bench`` (engine speed).
+``maps`` (a grid of two of them), ``reproduction`` (everything, tuning included, into one
+report), ``single_run`` (one simulation and what it cost) and ``bench`` (engine speed).
 """
 
+from .maps import robustness_map
 from .margins import DEFAULT_MARGIN_SEEDS, margins
 from .montecarlo import DEFAULT_MC_SEEDS, monte_carlo
 from .paper_tables import nominal_table, robustness_table, run_scenario
@@ -18,6 +19,7 @@ __all__ = [
     "monte_carlo",
     "nominal_table",
     "reproduce",
+    "robustness_map",
     "robustness_table",
     "run_scenario",
 ]
