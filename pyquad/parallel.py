@@ -43,10 +43,12 @@ def evaluate_chunk(
     seed: int,
     thresholds: np.ndarray | None,
     max_rotor_speed: float | None = None,
+    engine: str = "auto",
 ) -> dict[str, np.ndarray]:
     """Worker entry point: one engine call, the result as plain arrays.
 
-    ``max_rotor_speed`` (rad/s, None for no limit) limits the rotors as in ``pyquad.evaluate``.
+    ``max_rotor_speed`` (rad/s, None for no limit) limits the rotors and ``engine`` picks
+    the engine, as in ``pyquad.evaluate``.
     """
     r = evaluate(
         controller,
@@ -57,6 +59,7 @@ def evaluate_chunk(
         seed,
         thresholds,
         max_rotor_speed=max_rotor_speed,
+        engine=engine,
     )
     return {
         "itse": r.itse,
@@ -70,10 +73,11 @@ def evaluate_chunk(
 
 def evaluate_calls(controller: str, calls: list[tuple], duration: float, dt: float, limit=None):
     """Worker entry point: one-row engine calls ``(gains row, scenario, seed, threshold)``,
-    each with its own scenario and seed; their results as plain arrays, in order."""
+    each with its own scenario and seed; their results as plain arrays, in order. One row
+    per call is the scalar engine's case (the batched one would fly it alone in its lanes)."""
     parts = [
         evaluate_chunk(controller, np.asarray(g, float)[None, :], sc, duration, dt, int(seed),
-                       None if th is None else np.array([th], float), limit)
+                       None if th is None else np.array([th], float), limit, "scalar")
         for g, sc, seed, th in calls
     ]  # fmt: skip
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}

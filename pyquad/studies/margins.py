@@ -63,7 +63,9 @@ def fly(
     th = None if threshold is None else [threshold]
     flown, statuses, itses = [], [], []
     for s in seeds:
-        r = evaluate(controller, gains[None, :], scenario, seed=int(s), thresholds=th)
+        # One row per call: the scalar engine's case (the batched one would fly it alone).
+        r = evaluate(controller, gains[None, :], scenario, seed=int(s), thresholds=th,
+                     engine="scalar")  # fmt: skip
         flown.append(s)
         statuses.append(r.status[0])
         itses.append(float(r.itse[0]))
