@@ -172,10 +172,11 @@ def simulate(
 )
 @click.option(
     "--simd",
+    type=click.Choice(["auto", *pyquad._core.simd_targets()]),
     default="auto",
     show_default=True,
-    help="Instruction set of the batched engine: auto (the CPU's best) or one this CPU has "
-    "(avx512, avx2, sse2, neon), to measure a narrower machine.",
+    help="Instruction set of the batched engine: auto (the CPU's best) or one this CPU "
+    "has, to measure a narrower machine.",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 def bench(

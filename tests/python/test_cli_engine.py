@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
@@ -131,6 +132,18 @@ def test_bench_prints_every_controller(run):
     rows = json.loads(r.output)
     assert [row["controller"] for row in rows] == list(pyquad.CONTROLLERS)
     assert all(row["ns_per_step"] > 0 and row["status"] == "ok" for row in rows)
+    # The batched engine beside the scalar one, for every built-in law.
+    assert all(row["batched_sims_per_s"] > 0 and row["speedup"] > 0 for row in rows)
+    assert {row["simd"] for row in rows} == {pyquad._core.simd_target()}
+
+
+def test_bench_python_law_has_no_batched_column(run):
+    pd = Path(__file__).resolve().parents[2] / "examples" / "pd.py"
+    r = run("bench", "--repeat", "1", "--ctrl", f"{pd}:PD", "--json")
+    (row,) = json.loads(r.output)
+    assert row["batched_sims_per_s"] is None and row["simd"] == "scalar"
+    r = run("bench", "--repeat", "1", "--ctrl", "bsc", "--simd", "mmx")
+    assert r.exit_code == 2 and "'mmx' is not one of 'auto'" in r.output
 
 
 def test_a_closed_pipe_ends_the_command_quietly():
