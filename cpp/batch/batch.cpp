@@ -2,7 +2,10 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <algorithm>
 #include <map>
+#include <memory>
+#include <optional>
 #include <stdexcept>
 
 #include "batch/job.hpp"
@@ -100,19 +103,54 @@ const char* reason_text(int r) {
 
 // Everything of a run that does not depend on the candidate, step by step: the
 // reference, the disturbance and the sensors' noise, drawn exactly as the scalar
-// loop draws them (their streams depend only on the scenario's seed).
-struct Tables {
-  std::vector<double> ref, dist, noise;
-  std::vector<unsigned char> event;
-};
+// loop draws them (their streams depend only on the scenario's seed), in order and
+// only as far as some lane has got (Job::extend).
+class Tables {
+ public:
+  Tables(Job& job, const Scenario& sc, const SimConfig& cfg, const Reference& ref)
+      : n_(job.n), dt_(cfg.dt), sc_(sc), ref_(ref), noise_stream_(stream_seed(sc.seed, 1)) {
+    ref_rows_.reset(new double[static_cast<std::size_t>(n_ + 1) * batch::kRefCols]);
+    job.ref = ref_rows_.get();
+    if (job.featured) {
+      dset_.emplace(featured_disturbances(sc), sc.plant_mass, cfg.dt, sc.seed);
+      if (dset_->empty()) dset_.reset();
+    } else if (sc.dist_amplitude != 0.0) {
+      paper_.emplace(sc);
+    }
+    if (dset_ || paper_) {
+      dist_.reset(new double[static_cast<std::size_t>(n_) * 6]);
+      job.dist = dist_.get();
+    }
+    if (job.sensing) {
+      event_.reset(new unsigned char[static_cast<std::size_t>(n_)]);
+      noise_.reset(new double[static_cast<std::size_t>(n_) * 12]);
+      job.event = event_.get();
+      job.noise = noise_.get();
+    }
+    sensing_ = job.sensing;
+    job.extend = [](void* self, long k) { return static_cast<Tables*>(self)->extend(k); };
+    job.tables = this;
+  }
 
-void fill_tables(Job& job, Tables& tb, const Scenario& sc, const SimConfig& cfg,
-                 const Reference& ref) {
-  const long n = job.n;
-  tb.ref.resize(static_cast<std::size_t>(n + 1) * batch::kRefCols);
-  for (long k = 0; k <= n; ++k) {
-    const ReferenceSample r = ref.at(static_cast<double>(k) * cfg.dt);
-    double* row = tb.ref.data() + k * batch::kRefCols;
+  // Rows up to step k (at least), in blocks; returns the first step not drawn.
+  long extend(long k) {
+    const long upto = std::min(n_, std::max(k, done_ + kBlock - 1));
+    for (long i = done_; i <= upto; ++i) {
+      reference_row(i);
+      if (i == n_) continue;  // the last reference row, at t = duration, is the end check's
+      if (dist_) disturbance_row(i);
+      if (sensing_) sensor_row(i);
+    }
+    done_ = std::max(done_, upto + 1);
+    return done_;
+  }
+
+ private:
+  static constexpr long kBlock = 512;
+
+  void reference_row(long k) {
+    const ReferenceSample r = ref_.at(static_cast<double>(k) * dt_);
+    double* row = ref_rows_.get() + k * batch::kRefCols;
     for (int i = 0; i < 3; ++i) {
       row[batch::kPos + i] = r.pos[i];
       row[batch::kVel + i] = r.vel[i];
@@ -124,46 +162,48 @@ void fill_tables(Job& job, Tables& tb, const Scenario& sc, const SimConfig& cfg,
     row[batch::kSinPsi] = std::sin(r.psi);
     row[batch::kCosPsi] = std::cos(r.psi);
   }
-  job.ref = tb.ref.data();
 
-  if (job.featured) {
-    DisturbanceSet dset(featured_disturbances(sc), sc.plant_mass, cfg.dt, sc.seed);
-    if (!dset.empty()) {
-      tb.dist.resize(static_cast<std::size_t>(n) * 6);
-      for (long k = 0; k < n; ++k) {
-        const DisturbanceSample d = dset.sample(static_cast<double>(k) * cfg.dt);
-        for (int i = 0; i < 3; ++i) {
-          tb.dist[k * 6 + i] = d.accel[i];
-          tb.dist[k * 6 + 3 + i] = d.wind[i];
-        }
+  void disturbance_row(long k) {
+    double* row = dist_.get() + k * 6;
+    const double t = static_cast<double>(k) * dt_;
+    if (dset_) {
+      const DisturbanceSample d = dset_->sample(t);
+      for (int i = 0; i < 3; ++i) {
+        row[i] = d.accel[i];
+        row[3 + i] = d.wind[i];
+      }
+    } else {
+      const Eigen::Vector3d d = paper_->sample(t);
+      for (int i = 0; i < 3; ++i) {
+        row[i] = d[i];
+        row[3 + i] = 0.0;
       }
     }
-  } else if (sc.dist_amplitude != 0.0) {
-    Disturbance dist(sc);
-    tb.dist.assign(static_cast<std::size_t>(n) * 6, 0.0);
-    for (long k = 0; k < n; ++k) {
-      const Eigen::Vector3d d = dist.sample(static_cast<double>(k) * cfg.dt);
-      for (int i = 0; i < 3; ++i) tb.dist[k * 6 + i] = d[i];
-    }
   }
-  job.dist = tb.dist.empty() ? nullptr : tb.dist.data();
 
-  if (job.sensing) {  // SensorModel's draws: one sample at k = 0 and at each arrival
-    const SensorConfig& c = sc.sensors;
-    Stream noise(stream_seed(sc.seed, 1));
-    tb.event.assign(static_cast<std::size_t>(n), 0);
-    tb.noise.assign(static_cast<std::size_t>(n) * 12, 0.0);
-    for (long k = 0; k < n; ++k) {
-      const long j = k - c.delay_steps;
-      if (!(k == 0 || (j > 0 && j % c.sample_steps == 0))) continue;
-      tb.event[k] = 1;
-      for (int i = 0; i < 12; ++i)
-        if (c.noise_std[i] > 0.0) tb.noise[k * 12 + i] = c.noise_std[i] * noise.normal();
-    }
-    job.event = tb.event.data();
-    job.noise = tb.noise.data();
+  // SensorModel's draws: one sample at k = 0 and at each arrival.
+  void sensor_row(long k) {
+    const SensorConfig& c = sc_.sensors;
+    const long j = k - c.delay_steps;
+    const bool event = k == 0 || (j > 0 && j % c.sample_steps == 0);
+    event_[k] = event ? 1 : 0;
+    for (int i = 0; i < 12; ++i)
+      noise_[k * 12 + i] = event && c.noise_std[i] > 0.0 ? c.noise_std[i] * noise_stream_.normal()
+                                                         : 0.0;
   }
-}
+
+  const long n_;
+  const double dt_;
+  const Scenario& sc_;
+  const Reference& ref_;
+  std::optional<DisturbanceSet> dset_;
+  std::optional<Disturbance> paper_;
+  Stream noise_stream_;
+  bool sensing_ = false;
+  long done_ = 0;
+  std::unique_ptr<double[]> ref_rows_, dist_, noise_;
+  std::unique_ptr<unsigned char[]> event_;
+};
 
 }  // namespace
 
@@ -235,8 +275,7 @@ std::vector<SimSummary> simulate_batch(const std::string& name, const double* ga
       job.noise_std[i] = sc.sensors.noise_std[i];
     }
   }
-  Tables tables;
-  fill_tables(job, tables, sc, cfg, ref);
+  Tables tables(job, sc, cfg, ref);
 
   target->run(job);
 

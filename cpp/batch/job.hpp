@@ -75,6 +75,12 @@ struct Job {
   double noise_std[12] = {};
   const unsigned char* event = nullptr;  // n
   const double* noise = nullptr;         // n x 12: noise_std * N(0, 1) at event steps
+
+  // The tables' rows are drawn on demand (a run that stops early never pays for the
+  // rest): extend(tables, k) makes every row up to step k available and returns the
+  // first step not yet drawn. Drawn in order, so each row is what a full draw gives.
+  long (*extend)(void* tables, long k) = nullptr;
+  void* tables = nullptr;
 };
 
 // One kernel per instruction set compiled into this build (batch.cpp picks one).

@@ -589,6 +589,10 @@ class Lanes {
 
   template <Law L>
   void step_law() {
+    // The tables' rows up to every lane's step (the end check reads row n).
+    long need = 0;
+    for (int l = 0; l < W; ++l) need = k_[l] > need ? k_[l] : need;
+    if (need >= ready_) ready_ = j_.extend(j_.tables, need);
     // Lanes whose run reached t = duration: the last state must be a valid flight too.
     for (int l = 0; l < W; ++l) {
       if (k_[l] < j_.n) continue;
@@ -744,6 +748,7 @@ class Lanes {
   long cand_[W] = {};
   long k_[W] = {};
   long next_ = 0;
+  long ready_ = 0;  // the first step whose table rows are not drawn yet
   bool synced_ = false;  // every lane at the same step: the tables' rows are broadcast
   alignas(64) std::int64_t ref_row_[W] = {}, dist_row_[W] = {};  // else gathered from these
   long ring_size_ = 0;
