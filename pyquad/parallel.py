@@ -253,14 +253,17 @@ class Evaluator:
         gains: np.ndarray,
         thresholds: np.ndarray | None = None,
         scenario: str | None = None,
+        seed: int | None = None,
     ) -> EvalResult:
         """ITSE, cost, status, t_end and steps of every row, as ``pyquad.evaluate`` would.
 
         ``scenario`` (a name; default the evaluator's own) lets one pool serve several
-        scenarios, as multi-scenario tuning needs.
+        scenarios, as multi-scenario tuning needs; ``seed`` (default the evaluator's own)
+        several disturbance seeds, as ``quadbench readings`` needs.
         """
         self.open()
         scenario = self.scenario if scenario is None else scenario
+        seed = self.seed if seed is None else int(seed)
         x = np.ascontiguousarray(gains, dtype=float)
         th = None if thresholds is None else np.asarray(thresholds, dtype=float)
         bounds = np.linspace(0, len(x), min(self.workers, max(len(x), 1)) + 1).astype(int)
@@ -272,7 +275,7 @@ class Evaluator:
                 scenario,
                 self.duration,
                 self.dt,
-                self.seed,
+                seed,
                 None if th is None else th[a:b],
                 self.max_rotor_speed,
             )

@@ -14,6 +14,7 @@ from pyquad import __version__
 from .engine_commands import bench, params, simulate
 from .errors import to_click
 from .margin_commands import margins_command
+from .readings_commands import readings
 from .reproduce_commands import reproduce
 from .scenario_commands import scenarios
 from .table_commands import montecarlo, nominal, robustness
@@ -75,6 +76,7 @@ for _command in (
     margins_command,
     reproduce,
     scenarios,
+    readings,
 ):
     cli.add_command(_command)
 
