@@ -23,6 +23,8 @@ from ..results import PAPER_ITSE
 from .readings import Reading
 
 STABLE, UNSTABLE = "stable", "unstable"
+#: Where a law whose tuned gains diverge on the nominal plant ranks: behind any ITSE.
+DIVERGED_RANK = 1e300
 
 
 def paper_nominal() -> dict[str, float]:
@@ -118,6 +120,11 @@ class LawReading:
     gains_file: str  # relative to the study's folder
 
     @property
+    def rank_itse(self) -> float:
+        """The tuned ITSE as it ranks: DIVERGED_RANK if the tuned gains diverge."""
+        return self.tuned_itse if self.tuned_status == "ok" else DIVERGED_RANK
+
+    @property
     def unstable_seeds(self) -> int:
         return sum(1 for s in self.robust_status if s != "ok")
 
@@ -171,8 +178,10 @@ class ReadingResult:
 
     @property
     def agreement(self) -> Agreement:
+        """Against the paper; a law whose tuned gains diverge nominally ranks behind every
+        stable one and ties with the other diverged ones (their penalties are no ITSE)."""
         return agreement(
-            {x.controller: x.tuned_itse for x in self.laws},
+            {x.controller: x.rank_itse for x in self.laws},
             {x.controller: x.verdict for x in self.laws},
         )
 
@@ -182,7 +191,7 @@ class ReadingResult:
 
     def ranking(self, paper_only: bool = True) -> str:
         laws = [x for x in self.laws if x.controller in PAPER_CONTROLLERS or not paper_only]
-        return " < ".join(x.controller.upper() for x in sorted(laws, key=lambda x: x.tuned_itse))
+        return " < ".join(x.controller.upper() for x in sorted(laws, key=lambda x: x.rank_itse))
 
     def as_dict(self) -> dict[str, Any]:
         return {

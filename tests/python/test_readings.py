@@ -26,6 +26,8 @@ from pyquad.studies.readings import (
     tuning_owner,
 )
 from pyquad.studies.readings_agreement import (
+    LawReading,
+    ReadingResult,
     agreement,
     majority_verdict,
     paper_nominal,
@@ -84,6 +86,18 @@ def test_only_the_laws_given_count_and_geo_never():
         agreement(TABLE3, {"bsc": "maybe"})
     with pytest.raises(ValueError, match="nominal ITSE of bsc"):
         agreement(dict(TABLE3, bsc=math.nan), TABLE4)
+
+
+def test_laws_that_diverge_nominally_rank_last_and_tie():
+    def law(c, itse, status):
+        return LawReading(c, itse, status, (0,), (1.0,), ("ok",), 0.0, "")
+
+    laws = (law("bsc", 5e6, "diverged"), law("ibsc", 3e6, "diverged"), law("pid", 9.0, "ok"))
+    r = ReadingResult(get_reading("baseline"), laws, "readings/baseline", 0.0)
+    # Table 3 orders BSC < IBSC < PID: only the two diverged laws could be ordered, and
+    # their penalties are no ITSE, so no pair is reproduced.
+    assert r.agreement.pairs == 0 and r.agreement.pairs_total == 3
+    assert r.ranking().startswith("PID <")
 
 
 def test_majority_verdict():
@@ -188,13 +202,16 @@ def test_two_readings_end_to_end_then_skipped_on_rerun(tmp_path):
         assert len(law["robust_status"]) == 2
     # the table's counts are the agreement of the numbers it holds
     for d in doc["readings"]:
-        laws = {x["controller"]: x for x in d["laws"]}
-        want = agreement(
-            {c: x["tuned_itse"] for c, x in laws.items()},
-            {c: majority_verdict(x["robust_status"]) for c, x in laws.items()},
-        )
-        assert d["agreement"]["table3_pairs"] == want.pairs
-        assert d["agreement"]["table4_verdicts"] == want.verdicts
+        laws = {x["controller"]: x for x in d["laws"] if x["controller"] in TABLE3}
+        assert set(laws) == {"pid", "bsc"}  # geo is not counted
+        bad = {c: sum(s != "ok" for s in x["robust_status"]) for c, x in laws.items()}
+        verdicts = sum((2 * bad[c] >= 2) == (TABLE4[c] == "unstable") for c in laws)
+        assert d["agreement"]["table4_verdicts"] == verdicts
+        ok = {c: x["tuned_status"] == "ok" for c, x in laws.items()}
+        # BSC is ahead of PID in Table 3: reproduced if ours is ahead, or only PID diverged
+        itse = {c: x["tuned_itse"] for c, x in laws.items()}
+        ahead = ok["bsc"] and (not ok["pid"] or itse["bsc"] < itse["pid"])
+        assert d["agreement"]["table3_pairs"] == int(ahead)
     for ext in ("md", "csv", "tex"):
         assert (out / f"readings.{ext}").is_file() and (out / f"readings_detail.{ext}").is_file()
     before = _mtimes(out / "readings")
