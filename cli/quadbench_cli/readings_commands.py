@@ -31,6 +31,7 @@ from .options import CTRL, command_line, dask_option, usable_out, workers_option
     "--reading",
     "readings",
     type=click.Choice(READING_NAMES),
+    metavar="NAME",
     multiple=True,
     help="Reading to run (repeatable; `--list` shows them). Default: all.",
 )
@@ -85,7 +86,7 @@ from .options import CTRL, command_line, dask_option, usable_out, workers_option
     show_default=True,
     help="Directory of the tuning runs (OUT/readings/NAME/) and the tables.",
 )
-@workers_option("Worker processes (tuning and robust runs)")
+@workers_option("Tuner worker processes (the robust runs take one)")
 @dask_option("Evaluate")
 @click.option(
     "--resume",
