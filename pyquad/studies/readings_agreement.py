@@ -106,6 +106,16 @@ def agreement(
     return Agreement(pairs, len(laws) * (len(laws) - 1) // 2, tau, same, len(judged))
 
 
+def itse_ratio(
+    nominal: Mapping[str, float], paper_itse: Mapping[str, float] | None = None
+) -> float:
+    """How far our nominal ITSE is from Table 3's in size: the geometric mean of ours over
+    the paper's, over the paper's laws given (nan if none): 1 the paper's magnitudes."""
+    paper_itse = paper_nominal() if paper_itse is None else paper_itse
+    logs = [math.log(nominal[c] / paper_itse[c]) for c in paper_itse if c in nominal]
+    return math.exp(sum(logs) / len(logs)) if logs else math.nan
+
+
 @dataclass(frozen=True)
 class LawReading:
     """One law under one reading: its tuning and its robust runs over the seeds."""
@@ -184,6 +194,12 @@ class ReadingResult:
             {x.controller: x.rank_itse for x in self.laws},
             {x.controller: x.verdict for x in self.laws},
         )
+
+    @property
+    def itse_ratio(self) -> float:
+        """Our tuned nominal ITSE over Table 3's, geometric mean over the paper's laws whose
+        tuned gains are stable (nan if none is)."""
+        return itse_ratio({x.controller: x.tuned_itse for x in self.laws if x.tuned_status == "ok"})
 
     @property
     def tune_wall_time(self) -> float:

@@ -68,6 +68,7 @@ def summary_table(result: ReadingsResult) -> Table:
                 f"{a.verdicts}/{a.verdicts_total}",
                 f"{a.pairs}/{a.pairs_total}",
                 _tau(a.tau),
+                _num(r.itse_ratio, 2),
                 r.ranking(),
                 _unstable_cell(r),
                 f"{r.tune_wall_time:.0f}",
@@ -82,6 +83,7 @@ def summary_table(result: ReadingsResult) -> Table:
                 a.pairs,
                 a.pairs_total,
                 None if math.isnan(a.tau) else a.tau,
+                None if math.isnan(r.itse_ratio) else r.itse_ratio,
                 a.score,
                 r.ranking(),
                 r.tuned_in,
@@ -99,6 +101,7 @@ def summary_table(result: ReadingsResult) -> Table:
             "Table 4 verdicts",
             "Table 3 pairs",
             "Kendall tau",
+            "ITSE / paper",
             "Nominal ranking (ours)",
             "Unstable robust seeds",
             "Tuning (s)",
@@ -112,6 +115,7 @@ def summary_table(result: ReadingsResult) -> Table:
             "table3_pairs",
             "table3_pairs_total",
             "kendall_tau",
+            "itse_over_paper",
             "score",
             "ranking",
             "tuned_in",
@@ -121,7 +125,9 @@ def summary_table(result: ReadingsResult) -> Table:
         (
             "Paper: Table 3 ranking BSC < IBSC < PID < ISMC < SMC; Table 4: BSC and SMC "
             "stable, PID, IBSC and ISMC unstable. A verdict of ours is unstable when at "
-            "least half of the seeds diverge. Laws beyond the paper are not counted.",
+            "least half of the seeds diverge. ITSE / paper: our tuned nominal ITSE over Table 3's, "
+            "geometric mean over the paper's laws (1: the paper's magnitudes). Laws beyond "
+            "the paper are not counted.",
         ),
         label="tab:readings",
     )

@@ -29,6 +29,7 @@ from pyquad.studies.readings_agreement import (
     LawReading,
     ReadingResult,
     agreement,
+    itse_ratio,
     majority_verdict,
     paper_nominal,
     paper_verdicts,
@@ -98,6 +99,14 @@ def test_laws_that_diverge_nominally_rank_last_and_tie():
     # their penalties are no ITSE, so no pair is reproduced.
     assert r.agreement.pairs == 0 and r.agreement.pairs_total == 3
     assert r.ranking().startswith("PID <")
+
+
+def test_itse_ratio_is_the_geometric_mean_over_the_paper():
+    assert itse_ratio(TABLE3) == pytest.approx(1.0)
+    assert itse_ratio({c: 2 * v for c, v in TABLE3.items()}) == pytest.approx(2.0)
+    # 4x and 1/4x cancel; geo is not the paper's
+    assert itse_ratio({"bsc": 4 * 0.1253, "smc": 0.6579 / 4, "geo": 1.0}) == pytest.approx(1.0)
+    assert math.isnan(itse_ratio({"geo": 1.0}))
 
 
 def test_majority_verdict():
