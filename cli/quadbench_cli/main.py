@@ -15,6 +15,7 @@ from .engine_commands import bench, params, simulate
 from .errors import to_click
 from .map_commands import map_command
 from .margin_commands import margins_command
+from .readings_commands import readings
 from .reproduce_commands import reproduce
 from .scenario_commands import scenarios
 from .table_commands import montecarlo, nominal, robustness
@@ -77,6 +78,7 @@ for _command in (
     map_command,
     reproduce,
     scenarios,
+    readings,
 ):
     cli.add_command(_command)
 
