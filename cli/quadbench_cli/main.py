@@ -14,6 +14,7 @@ from pyquad import __version__
 from .engine_commands import bench, params, simulate
 from .errors import to_click
 from .margin_commands import margins_command
+from .pareto_commands import pareto_command
 from .reproduce_commands import reproduce
 from .scenario_commands import scenarios
 from .table_commands import montecarlo, nominal, robustness
@@ -73,6 +74,7 @@ for _command in (
     robustness,
     montecarlo,
     margins_command,
+    pareto_command,
     reproduce,
     scenarios,
 ):

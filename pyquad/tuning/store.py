@@ -120,15 +120,17 @@ def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
     return out
 
 
-def _read_document(jpath: Path) -> dict[str, Any]:
-    """The checkpoint's JSON, its format, version and digest checked (in that order), the
-    digest removed. CheckpointError for anything else."""
+def _read_document(
+    jpath: Path, fmt: str = CHECKPOINT_FORMAT, what: str = "quadbench tuning checkpoint"
+) -> dict[str, Any]:
+    """The checkpoint's JSON, its format (``fmt``), version and digest checked (in that
+    order), the digest removed. CheckpointError for anything else."""
     try:
         doc = json.loads(jpath.read_bytes().decode("utf-8"), object_pairs_hook=_no_duplicates)
     except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise CheckpointError(f"{jpath}: corrupt checkpoint ({exc}); {_HINT}") from exc
-    if not isinstance(doc, dict) or doc.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(f"{jpath}: not a quadbench tuning checkpoint; {_HINT}")
+    if not isinstance(doc, dict) or doc.get("format") != fmt:
+        raise CheckpointError(f"{jpath}: not a {what}; {_HINT}")
     if doc.get("version") != CHECKPOINT_VERSION:
         raise CheckpointError(
             f"{jpath}: checkpoint version {doc.get('version')!r} is not supported "
@@ -188,10 +190,13 @@ def _read_arrays(directory: Path, sha256: str) -> dict[str, np.ndarray]:
         raise CheckpointError(f"{npath}: corrupt checkpoint arrays ({exc}); {_HINT}") from exc
 
 
-def read_checkpoint(directory: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+def read_checkpoint(
+    directory: Path, fmt: str = CHECKPOINT_FORMAT, what: str = "quadbench tuning checkpoint"
+) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """The checkpoint's JSON document (without its digest) and arrays; CheckpointError if
-    either is corrupt, edited or unsigned."""
-    doc = _read_document(directory / "checkpoint.json")
+    either is corrupt, edited or unsigned. ``fmt`` and ``what``: another command's
+    checkpoint written by ``write_checkpoint`` (``quadbench pareto``'s)."""
+    doc = _read_document(directory / "checkpoint.json", fmt, what)
     return doc, _read_arrays(directory, doc["arrays_sha256"])
 
 
