@@ -136,6 +136,7 @@ def _print_front(front: ParetoFront, out: Path) -> None:
     default=None,
     help="Step, s.  [default: the scenario's; 0.001 for the paper's]",
 )
+@click.option("--no-figures", is_flag=True, help="Write no figure. Default: off.")
 @click.option("--no-progress", is_flag=True, help="No progress bar. Default: off.")
 def pareto_command(
     controllers: tuple[str, ...],
@@ -152,6 +153,7 @@ def pareto_command(
     resume: bool,
     duration: float | None,
     dt: float | None,
+    no_figures: bool,
     no_progress: bool,
 ) -> None:
     """Pareto fronts of ITSE against an effort measure (NSGA-II, pymoo).
@@ -175,6 +177,7 @@ def pareto_command(
         duration=duration,
         dt=dt,
         progress=not no_progress,
+        figures=not no_figures,
     )
     try:
         if len(ctrls) == 1 and budgets is None:

@@ -1,5 +1,6 @@
 """Pareto figures (PNG and PDF): one controller's front with its knee, and every
-controller's front overlaid, log ITSE against the effort measure."""
+controller's front overlaid, log ITSE against the effort measure (log scale too: the
+budgets 1.5-4 sit at its low end)."""
 
 from __future__ import annotations
 
@@ -18,6 +19,16 @@ def _axis_label(effort_name: str) -> str:
     return label + ("" if unit == "-" else f" ({unit})")
 
 
+def _log_axes(ax) -> None:
+    """Both axes logarithmic, the effort's ticks as plain numbers (1.5, 2, 3, 4 readable)."""
+    from matplotlib.ticker import LogFormatter
+
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.xaxis.set_major_formatter(LogFormatter(labelOnlyBase=False))
+    ax.xaxis.set_minor_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(2, 0.5)))
+
+
 def _draw(ax, front: ParetoFront, color: str, label: str) -> None:
     if not len(front):
         return
@@ -31,7 +42,7 @@ def front_figure(front: ParetoFront, stem: PathLike) -> list[Path]:
     """``stem``.png and .pdf: the front (dots, a staircase through them) and its knee (star)."""
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     _draw(ax, front, COLORS.get(front.controller, "tab:blue"), front.controller.upper())
-    ax.set_yscale("log")
+    _log_axes(ax)
     ax.set_xlabel(_axis_label(front.effort_name))
     ax.set_ylabel("ITSE")
     ax.grid(True, which="both", alpha=0.3)
@@ -58,7 +69,7 @@ def fronts_figure(result: FrontsResult, stem: PathLike) -> list[Path]:
         for b in result.budgets:
             if math.isfinite(b):
                 ax.axvline(b, color="k", ls=":", lw=0.8, alpha=0.5)
-    ax.set_yscale("log")
+    _log_axes(ax)
     ax.set_xlabel(_axis_label(result.effort_name))
     ax.set_ylabel("ITSE")
     ax.grid(True, which="both", alpha=0.3)

@@ -62,9 +62,11 @@ def front_json(front: ParetoFront, controller: Any) -> dict[str, Any]:
     return d
 
 
-def write_front(front: ParetoFront, controller: Any, out_dir: PathLike) -> list[Path]:
-    """front.csv, front.json, points/point_NNN.json, knee.json (gains files) and
-    front.png/.pdf into ``out_dir``, renamed into place together."""
+def write_front(
+    front: ParetoFront, controller: Any, out_dir: PathLike, *, figures: bool = True
+) -> list[Path]:
+    """front.csv, front.json, points/point_NNN.json, knee.json (gains files) and, with
+    ``figures``, front.png/.pdf into ``out_dir``, renamed into place together."""
     out = Path(out_dir)
     with staged_directory(out) as stage:
         paths = [
@@ -82,9 +84,10 @@ def write_front(front: ParetoFront, controller: Any, out_dir: PathLike) -> list[
             paths.append(
                 save_gains(stage / "knee.json", controller, front.gains[k], **_provenance(front, k))
             )
-        from .pareto_figures import front_figure  # matplotlib only when drawn
+        if figures:
+            from .pareto_figures import front_figure  # matplotlib only when drawn
 
-        paths += front_figure(front, stage / FRONT_STEM)
+            paths += front_figure(front, stage / FRONT_STEM)
     return moved(paths, stage, out)
 
 
@@ -124,14 +127,16 @@ def budget_table(result: FrontsResult) -> Table:
     )
 
 
-def write_fronts(result: FrontsResult, out_dir: PathLike) -> list[Path]:
-    """fronts_budgets.md/.csv/.tex/.json and the overlay fronts.png/.pdf into ``out_dir``."""
+def write_fronts(result: FrontsResult, out_dir: PathLike, *, figures: bool = True) -> list[Path]:
+    """fronts_budgets.md/.csv/.tex/.json and, with ``figures``, the overlay fronts.png/.pdf
+    into ``out_dir``."""
     out = Path(out_dir)
     with staged_directory(out) as stage:
         paths = write_table(budget_table(result), stage / BUDGET_STEM)
         text = dumps_json(result.as_dict(), indent=1) + "\n"
         paths.append(atomic_write_bytes(stage / f"{BUDGET_STEM}.json", text.encode()))
-        from .pareto_figures import fronts_figure
+        if figures:
+            from .pareto_figures import fronts_figure
 
-        paths += fronts_figure(result, stage / FRONTS_STEM)
+            paths += fronts_figure(result, stage / FRONTS_STEM)
     return moved(paths, stage, out)

@@ -288,9 +288,12 @@ def scenario_label(scenario: str) -> str:
     return scenario if "/" not in scenario and "." not in scenario else Path(scenario).stem
 
 
-def pareto(controller: Any, *, write: bool = True, **options: Any) -> ParetoFront:
+def pareto(
+    controller: Any, *, write: bool = True, figures: bool = True, **options: Any
+) -> ParetoFront:
     """One controller's front (``ParetoOptions.build``'s options, checked there); with
-    ``write`` its files in ``out_dir/<label>`` (docs/pareto.md). TuningError for bad options,
+    ``write`` its files in ``out_dir/<scenario>/<label>`` (docs/pareto.md), the figure
+    only with ``figures``. TuningError for bad options,
     CheckpointError for a refused checkpoint, TuningInterrupted on Ctrl-C."""
     opts = ParetoOptions.build(controller, **options)
     spec = param_spec(opts.controller)
@@ -336,5 +339,5 @@ def pareto(controller: Any, *, write: bool = True, **options: Any) -> ParetoFron
     if write:
         from ..render.pareto_tables import write_front
 
-        write_front(front, opts.controller, run_dir)
+        write_front(front, opts.controller, run_dir, figures=figures)
     return front

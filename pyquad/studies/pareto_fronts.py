@@ -33,6 +33,7 @@ def fronts(
     out_dir: str | Path = "runs/pareto",
     resume: bool = False,
     write: bool = True,
+    figures: bool = True,
     on_front: Callable[[ParetoFront], None] | None = None,
     **options: Any,
 ) -> FrontsResult:
@@ -58,7 +59,7 @@ def fronts(
         )
     result = []
     for c, again in zip(ctrls, started):
-        front = pareto(c, out_dir=out_dir, resume=again, write=write, **options)
+        front = pareto(c, out_dir=out_dir, resume=again, write=write, figures=figures, **options)
         if on_front is not None:
             on_front(front)
         result.append(front)
@@ -66,5 +67,5 @@ def fronts(
     if write:
         from ..render.pareto_tables import write_fronts
 
-        write_fronts(out, Path(out_dir) / scenario_label(opts[0].scenario))
+        write_fronts(out, Path(out_dir) / scenario_label(opts[0].scenario), figures=figures)
     return out

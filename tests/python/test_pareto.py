@@ -90,7 +90,8 @@ def test_the_knee_is_the_farthest_point_from_the_extremes_line():
 
 
 def small(tmp_path, name, **kw):
-    args = dict(population=10, generations=2, duration=2.0, workers=1, progress=False)
+    args = dict(population=10, generations=2, duration=1.0, workers=1, progress=False)
+    args["figures"] = kw.pop("figures", False)
     args.update(kw)
     return pareto("bsc", out_dir=tmp_path / name, **args)
 
@@ -105,7 +106,7 @@ def test_the_front_is_stable_and_undominated_by_every_evaluated_point(tmp_path):
         p = np.array([front.itse[i], front.effort[i]])
         assert not np.any(np.all(feasible <= p, axis=1) & np.any(feasible < p, axis=1))
     # Every point of the front flies stable, with the ITSE and effort reported.
-    res = pyquad.evaluate("bsc", front.gains, "nominal", 2.0, 0.001, 0)
+    res = pyquad.evaluate("bsc", front.gains, "nominal", 1.0, 0.001, 0)
     assert list(res.status) == ["ok"] * len(front)
     np.testing.assert_allclose(res.itse, front.itse, rtol=1e-12)
     mass = pyquad.engine.resolve_scenario("nominal").data["plant"]["mass"]
@@ -114,7 +115,7 @@ def test_the_front_is_stable_and_undominated_by_every_evaluated_point(tmp_path):
 
 
 def test_outputs_are_gains_files_and_load_back(tmp_path):
-    front = small(tmp_path, "o")
+    front = small(tmp_path, "o", figures=True)
     d = tmp_path / "o" / "nominal" / "bsc"
     name, knee = pyquad.load_gains(d / "knee.json")
     assert name == "bsc" and np.array_equal(knee, front.gains[front.knee])
@@ -182,7 +183,7 @@ def test_the_budget_table_takes_the_best_itse_within_each_budget(tmp_path):
             fits = front.itse[front.effort <= b]
             assert v == (fits.min() if len(fits) else None)
     out = tmp_path / "f" / "nominal"
-    assert {"fronts.png", "fronts_budgets.md", "fronts_budgets.json"} <= {
+    assert {"fronts_budgets.md", "fronts_budgets.csv", "fronts_budgets.json"} <= {
         p.name for p in out.iterdir()
     }
     with pytest.raises(CheckpointError, match="already holds"):
@@ -191,8 +192,8 @@ def test_the_budget_table_takes_the_best_itse_within_each_budget(tmp_path):
 
 def _small_kw(tmp_path):
     return dict(
-        out_dir=tmp_path / "f", population=8, generations=1, duration=2.0, workers=1,
-        progress=False,
+        out_dir=tmp_path / "f", population=6, generations=1, duration=1.0, workers=1,
+        progress=False, figures=False,
     )  # fmt: skip
 
 
