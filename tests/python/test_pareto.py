@@ -199,3 +199,38 @@ def _small_kw(tmp_path):
 
 def test_effort_names_are_those_of_tune():
     assert tuple(EFFORT_LABELS) == tuple(EFFORT_BOUNDS)
+
+
+def test_a_python_law_gets_a_front(tmp_path):
+    from pathlib import Path
+
+    law = f"{Path(__file__).with_name('python_laws.py')}:Hover"
+    front = pareto(law, out_dir=tmp_path, population=6, generations=1, duration=0.2,
+                   workers=1, progress=False, figures=False)  # fmt: skip
+    assert front.controller == "hover" and len(front) >= 1
+    label, gains = pyquad.load_gains(tmp_path / "nominal" / "hover" / "knee.json", law)
+    assert label == "hover" and np.array_equal(gains, front.gains[front.knee])
+
+
+def test_ctrl_c_leaves_a_checkpoint_that_resumes_to_the_uninterrupted_front(tmp_path, monkeypatch):
+    from pyquad.studies import pareto as study
+    from pyquad.tuning import TuningInterrupted
+
+    whole = small(tmp_path, "whole", generations=3)
+    calls = {"n": 0}
+    real = study.ControllerObjectives.__call__
+
+    def interrupted(self, x):
+        calls["n"] += 1
+        if calls["n"] == 3:  # during generation 2
+            raise KeyboardInterrupt
+        return real(self, x)
+
+    monkeypatch.setattr(study.ControllerObjectives, "__call__", interrupted)
+    with pytest.raises(TuningInterrupted, match="--resume") as exc:
+        small(tmp_path, "cut", generations=3)
+    assert exc.value.generation == 2 and "quadbench pareto --ctrl bsc" in exc.value.resume_command
+    monkeypatch.setattr(study.ControllerObjectives, "__call__", real)
+    resumed = small(tmp_path, "cut", generations=3, resume=True)
+    assert np.array_equal(resumed.gains, whole.gains) and np.array_equal(resumed.itse, whole.itse)
+    assert resumed.evaluations == whole.evaluations
