@@ -13,6 +13,9 @@ from .figures import COLORS, _save, plt
 
 PathLike = Union[str, Path]
 
+#: The overlay's ITSE axis ends here (the fronts' files hold every point).
+ITSE_SHOWN = 100.0
+
 
 def _axis_label(effort_name: str) -> str:
     label, unit = EFFORT_LABELS[effort_name]
@@ -74,9 +77,13 @@ def fronts_figure(result: FrontsResult, stem: PathLike) -> list[Path]:
     ax.set_ylabel("ITSE")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
+    top = max((float(f.itse.max()) for f in result.fronts if len(f)), default=1.0)
+    cut = top > ITSE_SHOWN
+    if cut:  # the lowest-effort ends climb to ITSE 1e4: they would squash the rest
+        ax.set_ylim(top=ITSE_SHOWN)
     ax.set_title(
         f"Pareto fronts on {result.scenario}: ITSE against {EFFORT_LABELS[result.effort_name][0]}"
-        " (star: knee)",
+        " (star: knee" + (f"; ITSE above {ITSE_SHOWN:g} not shown)" if cut else ")"),
         fontsize=9,
     )
     fig.tight_layout()
