@@ -36,6 +36,7 @@ def _provenance(front: ParetoFront, i: int) -> dict[str, Any]:
         "knee": i == front.knee,
         "seed": front.seed,
         "command": front.settings.get("command"),
+        "version": front.settings.get("version"),
     }
 
 

@@ -279,8 +279,16 @@ def make_front(
         population=opts.population,
         seed=opts.seed,
         wall_time=wall,
-        settings={**settings, "command": opts.command_line()},
+        settings={**settings, "command": opts.command_line(), **_versions()},
     )
+
+
+def _versions() -> dict[str, str]:
+    from importlib.metadata import version
+
+    from .._core import __version__
+
+    return {"version": __version__, "pymoo": version("pymoo")}
 
 
 def scenario_label(scenario: str) -> str:

@@ -101,10 +101,14 @@ def test_the_front_is_stable_and_undominated_by_every_evaluated_point(tmp_path):
     doc, arrays = store.read_checkpoint(tmp_path / "a" / "nominal" / "bsc", store.FORMAT)
     F, cv = arrays["archive_f"], arrays["archive_cv"]
     assert len(front) >= 1 and len(F) == 30
-    feasible = F[cv == 0]
-    for i in range(len(front)):
+    for i in range(len(front)):  # by no evaluated point, stable or not
         p = np.array([front.itse[i], front.effort[i]])
-        assert not np.any(np.all(feasible <= p, axis=1) & np.any(feasible < p, axis=1))
+        assert not np.any(np.all(F <= p, axis=1) & np.any(F < p, axis=1))
+        row = np.flatnonzero(np.all(arrays["archive_x"] == front.gains[i], axis=1))
+        assert len(row) >= 1 and np.all(cv[row] == 0)  # archived as stable
+        for j in range(len(front)):  # nor by another point of the front
+            q = np.array([front.itse[j], front.effort[j]])
+            assert not (np.all(q <= p) and np.any(q < p))
     # Every point of the front flies stable, with the ITSE and effort reported.
     res = pyquad.evaluate("bsc", front.gains, "nominal", 1.0, 0.001, 0)
     assert list(res.status) == ["ok"] * len(front)
