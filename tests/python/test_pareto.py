@@ -238,3 +238,12 @@ def test_ctrl_c_leaves_a_checkpoint_that_resumes_to_the_uninterrupted_front(tmp_
     resumed = small(tmp_path, "cut", generations=3, resume=True)
     assert np.array_equal(resumed.gains, whole.gains) and np.array_equal(resumed.itse, whole.itse)
     assert resumed.evaluations == whole.evaluations
+
+
+def test_another_effort_measure_is_the_engines_own(tmp_path):
+    front = small(tmp_path, "e", effort="thrust_rms", generations=1)
+    assert front.effort_name == "thrust_rms" and len(front) >= 1
+    res = pyquad.evaluate("bsc", front.gains, "nominal", 1.0, 0.001, 0)
+    np.testing.assert_array_equal(res.effort["thrust_rms_deviation"], front.effort)
+    res = fronts(["bsc"], **{**_small_kw(tmp_path), "out_dir": tmp_path / "g"}, effort="thrust_rms")
+    assert res.budgets == (math.inf,) and res.table()[0][1] == [float(res.fronts[0].itse.min())]
