@@ -16,6 +16,7 @@ from .errors import to_click
 from .map_commands import map_command
 from .margin_commands import margins_command
 from .readings_commands import readings
+from .pareto_commands import pareto_command
 from .reproduce_commands import reproduce
 from .scenario_commands import scenarios
 from .table_commands import montecarlo, nominal, robustness
@@ -76,6 +77,7 @@ for _command in (
     montecarlo,
     margins_command,
     map_command,
+    pareto_command,
     reproduce,
     scenarios,
     readings,
