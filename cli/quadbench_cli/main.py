@@ -16,6 +16,7 @@ from .errors import to_click
 from .margin_commands import margins_command
 from .reproduce_commands import reproduce
 from .scenario_commands import scenarios
+from .study_commands import study
 from .table_commands import montecarlo, nominal, robustness
 from .tune_commands import tune
 
@@ -75,6 +76,7 @@ for _command in (
     margins_command,
     reproduce,
     scenarios,
+    study,
 ):
     cli.add_command(_command)
 

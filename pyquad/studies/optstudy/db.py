@@ -1,0 +1,298 @@
+"""The optimizer study's record: one SQLite database (standard library ``sqlite3``, WAL mode).
+
+Schema (version 1; docs/optimizers.md):
+
+- ``meta(key, value)``: ``format`` = ``quadbench-optimizer-study``, ``schema`` = 1,
+  ``created_version`` (the package version that created the file);
+- ``study(setting, value)``: the study definition, one JSON value per setting (scenario,
+  budget, population, duration, dt, max_rotor_speed, cma_restart, incpopsize); every run of
+  the file was made under it, and opening the file with another definition is refused;
+- ``controllers(controller, lower, upper)``: each controller's search bounds (JSON lists);
+- ``runs(controller, optimizer, seed, best_cost, best_gains, evaluations, generations,
+  restarts, diverged, abandoned, wall_time, settings, package_version, finished)``: one row
+  per finished run, primary key (controller, optimizer, seed);
+- ``history(controller, optimizer, seed, generation, evaluations, best, median)``: the run's
+  per-generation history (best so far and the population's median after selection).
+
+A run's row and its history are written in one transaction, so the file never holds half a
+run. Only the study's parent process writes.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Union
+
+from ... import __version__
+
+PathLike = Union[str, Path]
+
+FORMAT = "quadbench-optimizer-study"
+SCHEMA = 1
+
+_SCHEMA_SQL = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS study (setting TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS controllers (
+    controller TEXT PRIMARY KEY, lower TEXT NOT NULL, upper TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS runs (
+    controller TEXT NOT NULL, optimizer TEXT NOT NULL, seed INTEGER NOT NULL,
+    best_cost REAL NOT NULL, best_gains TEXT NOT NULL, evaluations INTEGER NOT NULL,
+    generations INTEGER NOT NULL, restarts INTEGER NOT NULL, diverged INTEGER NOT NULL,
+    abandoned INTEGER NOT NULL, wall_time REAL NOT NULL, settings TEXT NOT NULL,
+    package_version TEXT NOT NULL, finished TEXT NOT NULL,
+    PRIMARY KEY (controller, optimizer, seed));
+CREATE TABLE IF NOT EXISTS history (
+    controller TEXT NOT NULL, optimizer TEXT NOT NULL, seed INTEGER NOT NULL,
+    generation INTEGER NOT NULL, evaluations INTEGER NOT NULL,
+    best REAL NOT NULL, median REAL NOT NULL,
+    PRIMARY KEY (controller, optimizer, seed, generation),
+    FOREIGN KEY (controller, optimizer, seed) REFERENCES runs (controller, optimizer, seed));
+"""
+
+_TABLES = ("meta", "study", "controllers", "runs", "history")
+
+
+class StudyError(ValueError):
+    """A study database that cannot be used: unreadable, not a study, or made under another
+    definition (the message names the file and what differs)."""
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """One finished run, as the database holds it."""
+
+    controller: str
+    optimizer: str
+    seed: int
+    best_cost: float
+    best_gains: tuple[float, ...]
+    evaluations: int
+    generations: int
+    restarts: int
+    diverged: int
+    abandoned: int
+    wall_time: float
+    settings: dict
+    package_version: str
+    finished: str
+    history: tuple[tuple[int, int, float, float], ...]  # generation, evaluations, best, median
+
+    @property
+    def key(self) -> tuple[str, str, int]:
+        return (self.controller, self.optimizer, self.seed)
+
+
+def _dumps(value: Any) -> str:
+    return json.dumps(value, sort_keys=True, allow_nan=False)
+
+
+class StudyDB:
+    """An open study database. ``StudyDB.open(path, definition)`` creates it or checks that
+    it holds the same definition; ``StudyDB.read(path)`` opens an existing one read-only."""
+
+    def __init__(self, path: Path, conn: sqlite3.Connection) -> None:
+        self.path, self.conn = path, conn
+
+    # ------------------------------------------------------------------ opening
+    @classmethod
+    def open(cls, path: PathLike, definition: dict[str, Any]) -> StudyDB:
+        p = Path(path)
+        existed = p.exists() and p.stat().st_size > 0
+        db = cls(p, _connect(p, readonly=False))
+        try:
+            if existed:
+                db._check_format()
+                db._check_definition(definition)
+            else:
+                db._create(definition)
+        except BaseException:
+            db.close()
+            raise
+        return db
+
+    @classmethod
+    def read(cls, path: PathLike) -> StudyDB:
+        p = Path(path)
+        if not p.is_file():
+            raise StudyError(f"{p}: no study database there (run `quadbench study --db {p}`)")
+        db = cls(p, _connect(p, readonly=True))
+        try:
+            db._check_format()
+        except BaseException:
+            db.close()
+            raise
+        return db
+
+    def close(self) -> None:
+        self.conn.close()
+
+    def __enter__(self) -> StudyDB:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+    def _create(self, definition: dict[str, Any]) -> None:
+        with self._guard(), self.conn:
+            self.conn.executescript("BEGIN;" + _SCHEMA_SQL + "COMMIT;")
+            self.conn.executemany(
+                "INSERT INTO meta VALUES (?, ?)",
+                [("format", FORMAT), ("schema", str(SCHEMA)), ("created_version", __version__)],
+            )
+            self.conn.executemany(
+                "INSERT INTO study VALUES (?, ?)",
+                [(k, _dumps(v)) for k, v in sorted(definition.items())],
+            )
+
+    def _check_format(self) -> None:
+        with self._guard():
+            names = {
+                r[0] for r in self.conn.execute("SELECT name FROM sqlite_master WHERE type='table'")
+            }
+            missing = [t for t in _TABLES if t not in names]
+            if missing:
+                raise StudyError(
+                    f"{self.path}: not a quadbench study database (no table "
+                    f"{', '.join(missing)}); give another --db"
+                )
+            meta = dict(self.conn.execute("SELECT key, value FROM meta"))
+            if meta.get("format") != FORMAT or meta.get("schema") != str(SCHEMA):
+                raise StudyError(
+                    f"{self.path}: not a quadbench study database of schema {SCHEMA} (format "
+                    f"{meta.get('format')!r}, schema {meta.get('schema')!r})"
+                )
+            self.conn.execute("PRAGMA quick_check").fetchall()
+
+    def definition(self) -> dict[str, Any]:
+        with self._guard():
+            rows = self.conn.execute("SELECT setting, value FROM study").fetchall()
+            try:
+                return {k: json.loads(v) for k, v in rows}
+            except ValueError as exc:
+                raise StudyError(f"{self.path}: corrupt study definition ({exc})") from None
+
+    def _check_definition(self, wanted: dict[str, Any]) -> None:
+        saved = self.definition()
+        keys = sorted(set(saved) | set(wanted))
+        differ = [k for k in keys if saved.get(k) != wanted.get(k)]
+        if differ:
+            what = "; ".join(
+                f"{k}: the database has {saved.get(k)!r}, this study {wanted.get(k)!r}"
+                for k in differ
+            )
+            raise StudyError(
+                f"{self.path} holds another study definition ({what}). A study can be "
+                f"extended with more seeds, optimizers or controllers under the same "
+                f"definition only; give another --db for this one"
+            )
+
+    # ------------------------------------------------------------------ controllers, runs
+    def check_bounds(self, controller: str, lower: list[float], upper: list[float]) -> None:
+        """Record ``controller``'s bounds, or refuse if the database has others for it."""
+        with self._guard():
+            row = self.conn.execute(
+                "SELECT lower, upper FROM controllers WHERE controller = ?", (controller,)
+            ).fetchone()
+            if row is None:
+                with self.conn:
+                    self.conn.execute(
+                        "INSERT INTO controllers VALUES (?, ?, ?)",
+                        (controller, _dumps(lower), _dumps(upper)),
+                    )
+                return
+            if json.loads(row[0]) != lower or json.loads(row[1]) != upper:
+                raise StudyError(
+                    f"{self.path}: controller {controller!r} was studied with other gain "
+                    f"bounds than this quadbench's; give another --db"
+                )
+
+    def done(self) -> set[tuple[str, str, int]]:
+        with self._guard():
+            rows = self.conn.execute("SELECT controller, optimizer, seed FROM runs").fetchall()
+        return {(c, o, int(s)) for c, o, s in rows}
+
+    def add_run(self, r: RunRecord) -> None:
+        """The run and its history in one transaction (StudyError if it is already there)."""
+        with self._guard(), self.conn:
+            try:
+                self.conn.execute(
+                    "INSERT INTO runs VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+                    (
+                        r.controller, r.optimizer, r.seed, r.best_cost, _dumps(list(r.best_gains)),
+                        r.evaluations, r.generations, r.restarts, r.diverged, r.abandoned,
+                        r.wall_time, _dumps(r.settings), r.package_version, r.finished,
+                    ),
+                )  # fmt: skip
+            except sqlite3.IntegrityError:
+                raise StudyError(f"{self.path}: run {r.key} is already recorded") from None
+            self.conn.executemany(
+                "INSERT INTO history VALUES (?,?,?,?,?,?,?)",
+                [(r.controller, r.optimizer, r.seed, *h) for h in r.history],
+            )
+
+    def runs(self) -> list[RunRecord]:
+        """Every finished run with its history, ordered by controller, optimizer, seed."""
+        with self._guard():
+            hist: dict[tuple[str, str, int], list] = {}
+            for c, o, s, *h in self.conn.execute(
+                "SELECT controller, optimizer, seed, generation, evaluations, best, median "
+                "FROM history ORDER BY controller, optimizer, seed, generation"
+            ):
+                hist.setdefault((c, o, int(s)), []).append(
+                    (int(h[0]), int(h[1]), float(h[2]), float(h[3]))
+                )
+            out = []
+            for row in self.conn.execute(
+                "SELECT * FROM runs ORDER BY controller, optimizer, seed"
+            ).fetchall():
+                key = (row[0], row[1], int(row[2]))
+                out.append(_record(row, tuple(hist.get(key, ()))))
+            return out
+
+    def _guard(self) -> _Guard:
+        return _Guard(self.path)
+
+
+class _Guard:
+    """sqlite3's errors as StudyError naming the file."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, kind: Any, exc: Any, tb: Any) -> bool:
+        if exc is not None and isinstance(exc, sqlite3.DatabaseError):
+            raise StudyError(f"{self.path}: unreadable study database ({exc})") from None
+        if exc is not None and isinstance(exc, (ValueError, TypeError, IndexError)):
+            if not isinstance(exc, StudyError):
+                raise StudyError(f"{self.path}: corrupt study database ({exc})") from None
+        return False
+
+
+def _record(row: tuple, history: tuple) -> RunRecord:
+    return RunRecord(
+        controller=row[0], optimizer=row[1], seed=int(row[2]), best_cost=float(row[3]),
+        best_gains=tuple(float(g) for g in json.loads(row[4])), evaluations=int(row[5]),
+        generations=int(row[6]), restarts=int(row[7]), diverged=int(row[8]),
+        abandoned=int(row[9]), wall_time=float(row[10]), settings=json.loads(row[11]),
+        package_version=row[12], finished=row[13], history=history,
+    )  # fmt: skip
+
+
+def _connect(path: Path, readonly: bool) -> sqlite3.Connection:
+    try:
+        if not readonly:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        conn = sqlite3.connect(path, timeout=30)
+        if not readonly:  # the mode is kept in the file: readers need not set it
+            conn.execute("PRAGMA journal_mode=WAL")
+        conn.execute("PRAGMA foreign_keys=ON")
+        return conn
+    except sqlite3.DatabaseError as exc:
+        raise StudyError(f"{path}: unreadable study database ({exc})") from None
