@@ -18,6 +18,7 @@ from .options import (
     ROTOR_LIMIT,
     SCENARIO,
     dask_option,
+    duration_options,
     usable_out,
     workers_option,
 )
@@ -88,6 +89,7 @@ def _failed(exc: Exception) -> click.ClickException:
     help="The study's SQLite database (created, or extended under the same definition). "
     "Default: none (required).",
 )
+@duration_options
 @workers_option("Runs at once (local worker processes)")
 @dask_option("Run whole runs as tasks")
 @click.option("--no-progress", is_flag=True, help="No progress bar. Default: off.")
@@ -102,6 +104,8 @@ def study(
     scenarios: tuple[str, ...],
     max_rotor_speed: float | None,
     db_path: Path | None,
+    duration: float | None,
+    dt: float | None,
     workers: int,
     dask_address: str | None,
     no_progress: bool,
@@ -122,7 +126,8 @@ def study(
     try:
         counts = run_study(
             db_path, controllers, optimizers, seeds, budget, population=population,
-            scenario=scenarios, max_rotor_speed=max_rotor_speed, workers=workers,
+            scenario=scenarios, duration=duration, dt=dt, max_rotor_speed=max_rotor_speed,
+            workers=workers,
             dask_address=dask_address, progress=not no_progress,
         )  # fmt: skip
     except KeyboardInterrupt:

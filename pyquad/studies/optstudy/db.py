@@ -165,7 +165,11 @@ class StudyDB:
                     f"{self.path}: not a quadbench study database of schema {SCHEMA} (format "
                     f"{meta.get('format')!r}, schema {meta.get('schema')!r})"
                 )
-            self.conn.execute("PRAGMA quick_check").fetchall()
+            check = [r[0] for r in self.conn.execute("PRAGMA quick_check").fetchall()]
+            if check != ["ok"]:
+                raise StudyError(
+                    f"{self.path}: corrupt study database (SQLite's check: {check[0]})"
+                )
 
     def definition(self) -> dict[str, Any]:
         with self._guard():

@@ -1,7 +1,7 @@
 """``quadbench study``: every (controller, optimizer, seed) run through the tuner, recorded in
 one SQLite database (``db.py``), resumable and extendable.
 
-Each run is an ordinary ``pyquad.tuning.tune`` run (one process, serial evaluation) whose
+Each run is an ordinary tuning run (``tune``'s pieces, one process, serial evaluation) whose
 checkpoint lives in a scratch folder next to the database (``DB.runs/``) while it runs; once
 it is recorded in the database its folder is removed. Runs are spread over a process pool
 (``workers`` processes that die with their parent) or, with ``dask_address``, submitted
@@ -13,7 +13,6 @@ give the same run).
 from __future__ import annotations
 
 import datetime
-import json
 import multiprocessing
 import os
 import shutil
@@ -28,7 +27,7 @@ from ...engine import param_spec
 from ...names import controller_label
 from ...optim import OPTIMIZERS
 from ...parallel import MAX_WORKERS, SerialExecutor, WorkerError, _worker_init
-from ...tuning import TuneOptions, tune
+from ...tuning import GenerationLoop, TuneOptions
 from ...tuning.store import CheckpointStore
 from .db import RunRecord, StudyDB, StudyError
 
@@ -121,19 +120,14 @@ def _seed_list(seeds: int | Sequence[int]) -> tuple[int, ...]:
 
 
 def run_one(spec: dict[str, Any]) -> dict[str, Any]:
-    """One study run (a worker's task): ``tune`` into its scratch folder, resumed from its
-    checkpoint if one is there; the record's fields as plain data."""
-    out = Path(spec["out_dir"])
-    run_dir = out / controller_label(spec["controller"])
-    resumable = spec["optimizer"] not in ("cma", "de")
-    resume = CheckpointStore(run_dir).holds_a_run()
-    if resume and not resumable:
-        shutil.rmtree(run_dir)  # started again: seeded, it gives the same run
-        resume = False
+    """One study run (a worker's task): the tuner's pieces (``TuneOptions``, the optimizer,
+    ``CheckpointStore``, ``GenerationLoop``: ``tune`` without its output files, the database
+    holds the result) in its scratch folder, resumed from its checkpoint if one is there;
+    the record's fields as plain data."""
     settings = {}
     if spec["optimizer"] == "cma":
         settings = {"restart": "ipop", "incpopsize": INCPOPSIZE, "max_evaluations": spec["budget"]}
-    r = tune(
+    opts = TuneOptions.build(
         spec["controller"],
         scenario=spec["scenario"],
         population=spec["population"],
@@ -141,33 +135,43 @@ def run_one(spec: dict[str, Any]) -> dict[str, Any]:
         seed=spec["seed"],
         workers=1,
         optimizer=spec["optimizer"],
-        out_dir=out,
-        resume=resume,
+        out_dir=spec["out_dir"],
         duration=spec["duration"],
         dt=spec["dt"],
         max_rotor_speed=spec["max_rotor_speed"],
         progress=False,
         optimizer_settings=settings,
     )
-    meta = json.loads((run_dir / "metadata.json").read_text())
-    sizes = [b["evaluations"] - a["evaluations"] for a, b in zip(r.history, r.history[1:])]
-    restarts = sum(1 for a, b in zip(sizes, sizes[1:]) if b > a)  # IPOP's population grew
+    opt = opts.make_optimizer()
+    store = CheckpointStore(opts.run_dir)
+    resume = store.holds_a_run()
+    if resume and not opt.resumable:
+        shutil.rmtree(opts.run_dir)  # started again: seeded, it gives the same run
+        resume = False
+    state = store.start(opts.settings(opt), opt, resume=resume)
+    opts.run_dir.mkdir(parents=True, exist_ok=True)
+    loop = GenerationLoop(opts, opt, store, state)
+    wall = loop.run()
+    c = state.counters
     return {
         "controller": spec["controller"],
         "optimizer": spec["optimizer"],
         "seed": spec["seed"],
-        "best_cost": float(r.best_itse),
-        "best_gains": [float(g) for g in r.best_gains],
-        "evaluations": int(meta["evaluations"]),
-        "generations": len(r.history),
-        "restarts": restarts,
-        "diverged": int(meta["diverged_runs"]),
-        "abandoned": int(meta["abandoned_runs"]),
-        "wall_time": float(r.wall_time),
-        "settings": {"optimizer_settings": meta["optimizer_settings"], "command": meta["command"]},
+        "best_cost": float(opt.best_cost),
+        "best_gains": [float(g) for g in opt.best_x],
+        "evaluations": int(c["evaluations"]),
+        "generations": len(state.history),
+        "restarts": int(getattr(opt, "restarts", 0)),
+        "diverged": int(c["diverged"]),
+        "abandoned": int(c["abandoned"]),
+        "wall_time": float(wall),
+        "settings": {
+            "optimizer_settings": loop.settings["optimizer_settings"],
+            "command": opts.command_line(),
+        },
         "history": [
             (int(h["generation"]), int(h["evaluations"]), float(h["best"]), float(h["median"]))
-            for h in r.history
+            for h in state.history
         ],
     }
 
