@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Union
 
-from ... import __version__
+from ..._core import __version__
 
 PathLike = Union[str, Path]
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Union
 
-from ... import __version__
+from ..._core import __version__
 from ...optim import OPTIMIZERS
 from ...render.study_tables import write_optstudy
 from ...results.optstudy import OptStudyResult, StudyRun, analyse

@@ -22,7 +22,7 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_complet
 from pathlib import Path
 from typing import Any, Union
 
-from ... import __version__
+from ..._core import __version__
 from ...engine import param_spec
 from ...names import controller_label
 from ...optim import OPTIMIZERS
