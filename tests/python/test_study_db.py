@@ -137,6 +137,10 @@ def test_corrupted_databases_are_clear_errors(tmp_path, reference):
     broken.write_bytes(bytes(data))
     truncated = tmp_path / "truncated.sqlite"
     truncated.write_bytes(ref_db.read_bytes()[:1000])
+    before = other.read_bytes()
+    with pytest.raises(StudyError, match="not a quadbench study database"):
+        run_study(other, ["bsc"], "random", 1, progress=False, **TINY)
+    assert other.read_bytes() == before  # a foreign database is left as it was
     for path, words in (
         (garbage, "unreadable study database"),
         (other, "not a quadbench study database"),
@@ -150,6 +154,20 @@ def test_corrupted_databases_are_clear_errors(tmp_path, reference):
         assert str(path) in res.output and "Traceback" not in res.output
     res = CliRunner().invoke(cli, ["study", "report", "--db", str(tmp_path / "none.sqlite")])
     assert res.exit_code == 1 and "no study database" in res.output
+
+
+def test_the_database_is_in_wal_mode_with_the_documented_tables(reference):
+    ref_db, _ = reference
+    with sqlite3.connect(ref_db) as c:
+        assert c.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+        tables = {r[0] for r in c.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        assert tables == {"meta", "study", "controllers", "runs", "history"}
+        assert dict(c.execute("SELECT key, value FROM meta"))["schema"] == "1"
+        # every run's history: one row per generation, 10 trials each, budget 60
+        rows = c.execute(
+            "SELECT COUNT(*), MAX(evaluations) FROM history GROUP BY controller, optimizer, seed"
+        ).fetchall()
+        assert set(rows) == {(6, 60)}
 
 
 def test_bad_options_are_usage_errors(tmp_path):

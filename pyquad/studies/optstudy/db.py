@@ -102,13 +102,15 @@ class StudyDB:
     def open(cls, path: PathLike, definition: dict[str, Any]) -> StudyDB:
         p = Path(path)
         existed = p.exists() and p.stat().st_size > 0
-        db = cls(p, _connect(p, readonly=False))
+        db = cls(p, _connect(p, create=not existed))
         try:
             if existed:
                 db._check_format()
                 db._check_definition(definition)
             else:
                 db._create(definition)
+            with db._guard():  # only once the file is known to be ours
+                db.conn.execute("PRAGMA journal_mode=WAL")
         except BaseException:
             db.close()
             raise
@@ -119,7 +121,7 @@ class StudyDB:
         p = Path(path)
         if not p.is_file():
             raise StudyError(f"{p}: no study database there (run `quadbench study --db {p}`)")
-        db = cls(p, _connect(p, readonly=True))
+        db = cls(p, _connect(p, create=False))
         try:
             db._check_format()
         except BaseException:
@@ -289,13 +291,11 @@ def _record(row: tuple, history: tuple) -> RunRecord:
     )  # fmt: skip
 
 
-def _connect(path: Path, readonly: bool) -> sqlite3.Connection:
+def _connect(path: Path, create: bool) -> sqlite3.Connection:
     try:
-        if not readonly:
+        if create:
             path.parent.mkdir(parents=True, exist_ok=True)
         conn = sqlite3.connect(path, timeout=30)
-        if not readonly:  # the mode is kept in the file: readers need not set it
-            conn.execute("PRAGMA journal_mode=WAL")
         conn.execute("PRAGMA foreign_keys=ON")
         return conn
     except sqlite3.DatabaseError as exc:
