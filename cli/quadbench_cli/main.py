@@ -19,6 +19,7 @@ from .readings_commands import readings
 from .pareto_commands import pareto_command
 from .reproduce_commands import reproduce
 from .scenario_commands import scenarios
+from .study_commands import study
 from .table_commands import montecarlo, nominal, robustness
 from .tune_commands import tune
 
@@ -81,6 +82,7 @@ for _command in (
     reproduce,
     scenarios,
     readings,
+    study,
 ):
     cli.add_command(_command)
 
