@@ -50,17 +50,8 @@ def evaluate_chunk(
     ``max_rotor_speed`` (rad/s, None for no limit) limits the rotors and ``engine`` picks
     the engine, as in ``pyquad.evaluate``.
     """
-    r = evaluate(
-        controller,
-        gains,
-        scenario,
-        duration,
-        dt,
-        seed,
-        thresholds,
-        max_rotor_speed=max_rotor_speed,
-        engine=engine,
-    )
+    r = evaluate(controller, gains, scenario, duration, dt, seed, thresholds,
+                 max_rotor_speed=max_rotor_speed, engine=engine)  # fmt: skip
     return {
         "itse": r.itse,
         "cost": r.cost,
