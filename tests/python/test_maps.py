@@ -155,7 +155,9 @@ def test_evaluator_each_equals_one_engine_call_per_run():
     cells = [mg.cell_scenario(sc, "mass", m, "disturbance", d) for m, d in
              [(1.0, 1.0), (0.5, 3.0), (2.0, 0.0), (1.3, 8.0), (0.9, 2.0)]]  # fmt: skip
     seeds = [0, 3, 1, 2, 5]
-    want = [pyquad.evaluate("smc", g[None, :], c, SHORT, 0.001, s) for c, s in zip(cells, seeds)]
+    # each flies one-row calls in the scalar engine (their engine: parallel.evaluate_calls)
+    want = [pyquad.evaluate("smc", g[None, :], c, SHORT, 0.001, s, engine="scalar")
+            for c, s in zip(cells, seeds)]  # fmt: skip
     for workers in (1, 2, 3):
         with Evaluator("smc", sc, SHORT, 0.001, workers=workers) as ev:
             r = ev.each(np.repeat(g[None, :], 5, axis=0), cells, seeds)
