@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import statistics
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -109,11 +110,12 @@ def agreement(
 def itse_ratio(
     nominal: Mapping[str, float], paper_itse: Mapping[str, float] | None = None
 ) -> float:
-    """How far our nominal ITSE is from Table 3's in size: the geometric mean of ours over
-    the paper's, over the paper's laws given (nan if none): 1 the paper's magnitudes."""
+    """How far our nominal ITSE is from Table 3's in size: the median, over the paper's
+    laws given, of ours over the paper's (nan if none); 1 the paper's magnitudes. The
+    median, so that one failed tuning does not decide the row."""
     paper_itse = paper_nominal() if paper_itse is None else paper_itse
-    logs = [math.log(nominal[c] / paper_itse[c]) for c in paper_itse if c in nominal]
-    return math.exp(sum(logs) / len(logs)) if logs else math.nan
+    ratios = [nominal[c] / paper_itse[c] for c in paper_itse if c in nominal]
+    return float(statistics.median(ratios)) if ratios else math.nan
 
 
 @dataclass(frozen=True)
@@ -197,7 +199,7 @@ class ReadingResult:
 
     @property
     def itse_ratio(self) -> float:
-        """Our tuned nominal ITSE over Table 3's, geometric mean over the paper's laws whose
+        """Our tuned nominal ITSE over Table 3's, the median over the paper's laws whose
         tuned gains are stable (nan if none is)."""
         return itse_ratio({x.controller: x.tuned_itse for x in self.laws if x.tuned_status == "ok"})
 

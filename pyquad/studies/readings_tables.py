@@ -126,7 +126,7 @@ def summary_table(result: ReadingsResult) -> Table:
             "Paper: Table 3 ranking BSC < IBSC < PID < ISMC < SMC; Table 4: BSC and SMC "
             "stable, PID, IBSC and ISMC unstable. A verdict of ours is unstable when at "
             "least half of the seeds diverge. ITSE / paper: our tuned nominal ITSE over Table 3's, "
-            "geometric mean over the paper's laws (1: the paper's magnitudes). Laws beyond "
+            "the median over the paper's laws (1: the paper's magnitudes). Laws beyond "
             "the paper are not counted.",
         ),
         label="tab:readings",

@@ -101,11 +101,13 @@ def test_laws_that_diverge_nominally_rank_last_and_tie():
     assert r.ranking().startswith("PID <")
 
 
-def test_itse_ratio_is_the_geometric_mean_over_the_paper():
+def test_itse_ratio_is_the_median_over_the_paper():
     assert itse_ratio(TABLE3) == pytest.approx(1.0)
     assert itse_ratio({c: 2 * v for c, v in TABLE3.items()}) == pytest.approx(2.0)
-    # 4x and 1/4x cancel; geo is not the paper's
-    assert itse_ratio({"bsc": 4 * 0.1253, "smc": 0.6579 / 4, "geo": 1.0}) == pytest.approx(1.0)
+    # one law 1e5 times off does not move the median; geo is not the paper's
+    far = {"bsc": 4 * 0.1253, "smc": 0.6579 / 4, "pid": 1e5 * 0.1564, "geo": 1.0}
+    assert itse_ratio(far) == pytest.approx(4.0)
+    assert itse_ratio({"bsc": 0.1253, "smc": 0.6579 / 4, "pid": 0.1564 * 3}) == pytest.approx(1.0)
     assert math.isnan(itse_ratio({"geo": 1.0}))
 
 
