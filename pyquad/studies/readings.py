@@ -144,6 +144,13 @@ def scenario_data(reading: Reading, which: str) -> dict[str, Any]:
     return validate_scenario(_raw(data), f"{which} under reading {reading.name}")
 
 
+def scenario_toml(reading: Reading, which: str) -> str:
+    """The scenario file (TOML) of the paper's ``which`` scenario read as ``reading`` says."""
+    import tomli_w
+
+    return tomli_w.dumps(_raw(scenario_data(reading, which)))
+
+
 def same_flight(a: dict[str, Any], b: dict[str, Any]) -> bool:
     """True when two scenarios' data fly the same runs (their names and descriptions aside)."""
     skip = ("name", "description")

@@ -38,7 +38,7 @@ from .readings import (
     READINGS,
     Reading,
     check_readings,
-    scenario_data,
+    scenario_toml,
     tuning_owner,
 )
 from .readings_agreement import LawReading, ReadingResult
@@ -87,11 +87,7 @@ def _scenario_file(reading: Reading, which: str, folder: Path) -> str:
     scenario it was not made on)."""
     if reading.name == BASELINE:
         return which
-    import tomli_w
-
-    from .readings import _raw
-
-    text = tomli_w.dumps(_raw(scenario_data(reading, which)))
+    text = scenario_toml(reading, which)
     path = folder / f"{which}.toml"
     if path.exists():
         try:

@@ -23,6 +23,7 @@ from pyquad.studies.readings import (
     get_reading,
     same_flight,
     scenario_data,
+    scenario_toml,
     tuning_owner,
 )
 from pyquad.studies.readings_agreement import (
@@ -143,6 +144,15 @@ def test_each_reading_changes_what_it_says_and_nothing_else():
     assert scenario_data(get_reading("run-30s"), "nominal")["run"]["duration"] == 30.0
     once = scenario_data(get_reading("draw-once"), "robust")["disturbance"][0]
     assert once["draw"] == "once"
+
+
+def test_a_readings_file_reads_back_as_its_scenario(tmp_path):
+    for name in ("force", "rotors-2x-run-30s", "corner-hz"):
+        r = get_reading(name)
+        for which in ("nominal", "robust"):
+            path = tmp_path / f"{name}-{which}.toml"
+            path.write_text(scenario_toml(r, which))
+            assert same_flight(dict(load_scenario(path).data), scenario_data(r, which))
 
 
 def test_a_disturbance_only_reading_shares_the_baselines_tuning():
