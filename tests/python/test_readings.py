@@ -23,6 +23,7 @@ from pyquad.studies.readings import (
     get_reading,
     same_flight,
     scenario_data,
+    scenario_toml,
     tuning_owner,
 )
 from pyquad.studies.readings_agreement import (
@@ -101,11 +102,13 @@ def test_laws_that_diverge_nominally_rank_last_and_tie():
     assert r.ranking().startswith("PID <")
 
 
-def test_itse_ratio_is_the_geometric_mean_over_the_paper():
+def test_itse_ratio_is_the_median_over_the_paper():
     assert itse_ratio(TABLE3) == pytest.approx(1.0)
     assert itse_ratio({c: 2 * v for c, v in TABLE3.items()}) == pytest.approx(2.0)
-    # 4x and 1/4x cancel; geo is not the paper's
-    assert itse_ratio({"bsc": 4 * 0.1253, "smc": 0.6579 / 4, "geo": 1.0}) == pytest.approx(1.0)
+    # one law 1e5 times off does not move the median; geo is not the paper's
+    far = {"bsc": 4 * 0.1253, "smc": 0.6579 / 4, "pid": 1e5 * 0.1564, "geo": 1.0}
+    assert itse_ratio(far) == pytest.approx(4.0)
+    assert itse_ratio({"bsc": 0.1253, "smc": 0.6579 / 4, "pid": 0.1564 * 3}) == pytest.approx(1.0)
     assert math.isnan(itse_ratio({"geo": 1.0}))
 
 
@@ -141,6 +144,15 @@ def test_each_reading_changes_what_it_says_and_nothing_else():
     assert scenario_data(get_reading("run-30s"), "nominal")["run"]["duration"] == 30.0
     once = scenario_data(get_reading("draw-once"), "robust")["disturbance"][0]
     assert once["draw"] == "once"
+
+
+def test_a_readings_file_reads_back_as_its_scenario(tmp_path):
+    for name in ("force", "rotors-2x-run-30s", "corner-hz"):
+        r = get_reading(name)
+        for which in ("nominal", "robust"):
+            path = tmp_path / f"{name}-{which}.toml"
+            path.write_text(scenario_toml(r, which))
+            assert same_flight(dict(load_scenario(path).data), scenario_data(r, which))
 
 
 def test_a_disturbance_only_reading_shares_the_baselines_tuning():
