@@ -30,7 +30,7 @@ set(QUADBENCH_KERNELS "")
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   set(QUADBENCH_KERNELS cpp/batch/kernel_sse2.cpp cpp/batch/kernel_avx2.cpp
                         cpp/batch/kernel_avx512.cpp)
-  set_source_files_properties(cpp/batch/kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+  set_source_files_properties(cpp/batch/kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2")
   set_source_files_properties(cpp/batch/kernel_avx512.cpp PROPERTIES
                               COMPILE_OPTIONS "-mavx512f;-mavx2;-mfma;-Wno-uninitialized;-Wno-maybe-uninitialized")
   set(QUADBENCH_SIMD_DEFINE QUADBENCH_SIMD_X86)

@@ -33,7 +33,7 @@ std::vector<Target> available() {
 #if defined(QUADBENCH_SIMD_X86)
   __builtin_cpu_init();
   if (__builtin_cpu_supports("avx512f")) out.push_back({"avx512", 8, batch::run_avx512});
-  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))
+  if (__builtin_cpu_supports("avx2"))
     out.push_back({"avx2", 4, batch::run_avx2});
   out.push_back({"sse2", 2, batch::run_sse2});
 #elif defined(QUADBENCH_SIMD_NEON)
@@ -242,6 +242,14 @@ std::vector<SimSummary> simulate_batch(const std::string& name, const double* ga
   std::vector<double> limits(count, cfg.itse_threshold);
   if (thresholds) limits.assign(thresholds, thresholds + count);
   job.thresholds = limits.data();
+  // Lanes take the candidates with the highest thresholds (the longest runs, likely)
+  // first, so that few long runs are left alone in the batch's last vector steps. A
+  // row's result does not depend on its lane or its turn, so this changes only the time.
+  std::vector<long> order(count);
+  for (std::size_t i = 0; i < count; ++i) order[i] = static_cast<long>(i);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](long a, long b) { return limits[a] > limits[b]; });
+  job.order = order.data();
   std::vector<LaneResult> results(count);
   job.out = results.data();
 

@@ -110,17 +110,23 @@ def test_abandon_and_divergence_as_the_scalar_engine():
     np.testing.assert_allclose(fast.cost, ref.cost, rtol=1e-9)
 
 
-def test_every_target_agrees():
+def test_every_target_agrees_bit_for_bit():
+    """Every instruction set of this CPU gives the same results to the last bit (no target
+    uses fused multiply-adds), so a result tuned on AVX-512 reproduces on AVX2 or SSE2."""
     gains = random_gains("ibsc", 6, seed=11)
     ref = evaluate("ibsc", gains, "robust", engine="scalar")
     best = _core.simd_target()
     try:
+        first = None
         for target in _core.simd_targets():
             _core.set_simd_target(target)
             assert _core.simd_target() == target
             got = evaluate("ibsc", gains, "robust", engine="batched")
             np.testing.assert_allclose(got.itse[:2], ref.itse[:2], rtol=1e-9)
             np.testing.assert_array_equal(got.status[:2], ref.status[:2])
+            first = first or got
+            np.testing.assert_array_equal(got.itse, first.itse)
+            np.testing.assert_array_equal(got.effort["peak_thrust"], first.effort["peak_thrust"])
         _core.set_simd_target("scalar")
         with pytest.raises(ValueError, match="batched.*not available"):
             evaluate("ibsc", gains, "robust", engine="batched")
