@@ -167,7 +167,7 @@ def run_one(spec: dict[str, Any]) -> dict[str, Any]:
         "wall_time": float(wall),
         "settings": {
             "optimizer_settings": loop.settings["optimizer_settings"],
-            "command": opts.command_line(),
+            "command": opts.command_line(None),  # no --out: the scratch folder is gone
         },
         "history": [
             (int(h["generation"]), int(h["evaluations"]), float(h["best"]), float(h["median"]))
