@@ -15,8 +15,8 @@ from .engine_commands import bench, params, simulate
 from .errors import to_click
 from .map_commands import map_command
 from .margin_commands import margins_command
-from .readings_commands import readings
 from .pareto_commands import pareto_command
+from .readings_commands import readings
 from .reproduce_commands import reproduce
 from .scenario_commands import scenarios
 from .study_commands import study
