@@ -3,4 +3,5 @@
 
 namespace quadbench::batch {
 void run_sse2(const Job& job) { Lanes<xsimd::sse2>(job).run(); }
+void run_sse2_tail(const Job& job, Tail& tail) { Lanes<xsimd::sse2>(job).run_tail(tail); }
 }  // namespace quadbench::batch
