@@ -207,7 +207,7 @@ def test_evaluate_releases_the_gil():
     import time
 
     g = pyquad.example_gains("bsc")
-    batch = np.repeat(g[None, :], 60, axis=0)
+    batch = np.repeat(g[None, :], 600, axis=0)  # about 0.5 s in the batched engine
     done = threading.Event()
     span = {}
 

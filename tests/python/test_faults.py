@@ -48,7 +48,7 @@ def same(a: pyquad.EvalResult, b: pyquad.EvalResult) -> None:
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_a_worker_killed_at_a_random_moment_is_replaced(seed):
-    g = batch(1500, seed)  # about 1 s of work for two workers
+    g = batch(9000, seed)  # about 1 s of work for two workers (batched engine)
     with Evaluator("bsc", duration=5.0, workers=2) as ev:
         ev(g[:4])  # starts the pool
         victim = random.Random(seed).choice(ev.worker_pids())
