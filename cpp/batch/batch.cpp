@@ -285,9 +285,6 @@ std::vector<SimSummary> simulate_batch(const std::string& name, const double* ga
   }
   Tables tables(job, sc, cfg, ref);
 
-#if defined(QUADBENCH_SIMD_X86)
-  if (target->lanes > batch::Tail::kMax) job.tail = batch::run_sse2_tail;
-#endif
   target->run(job);
 
   const double bound = stable_itse_bound(cfg.duration, cfg.position_error_bound,

@@ -37,18 +37,6 @@ struct LaneResult {
 // Columns of the reference table, one row per control step k = 0..n (t = k dt).
 enum RefCol : int { kPos = 0, kVel = 3, kAcc = 6, kPsi = 9, kDpsi, kDdpsi, kSinPsi, kCosPsi, kRefCols };
 
-// The last live lanes of a wide kernel, handed on to the 2-lane kernel once no
-// candidate is left to refill the others (every target gives the same bits, so this
-// changes only the time): their fields, steps, candidates and sensor rings.
-struct Tail {
-  static constexpr int kMax = 2, kMaxFields = 128;
-  int lanes = 0;
-  long next = 0, ready = 0, ring_size = 0;
-  double fields[kMax][kMaxFields] = {};
-  long k[kMax] = {}, cand[kMax] = {};
-  double* ring = nullptr;  // ring_size x 12 x kMax
-};
-
 struct Job {
   // The candidates: count rows of n_params gains, and each one's ITSE threshold.
   Law law = Law::kBsc;
@@ -94,8 +82,6 @@ struct Job {
   // first step not yet drawn. Drawn in order, so each row is what a full draw gives.
   long (*extend)(void* tables, long k) = nullptr;
   void* tables = nullptr;
-  // Where a wide kernel hands its last two live lanes (null: it flies them itself).
-  void (*tail)(const Job& job, Tail& tail) = nullptr;
 };
 
 // One kernel per instruction set compiled into this build (batch.cpp picks one).
@@ -103,6 +89,5 @@ void run_sse2(const Job& job);
 void run_avx2(const Job& job);
 void run_avx512(const Job& job);
 void run_neon(const Job& job);
-void run_sse2_tail(const Job& job, Tail& tail);
 
 }  // namespace quadbench::batch

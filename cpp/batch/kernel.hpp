@@ -72,31 +72,6 @@ class Lanes {
       else
         park(l);
     }
-    dispatch();
-    delete[] ring_;
-  }
-
-  // Continue the lanes a wider kernel handed on (Tail), to the end of the batch.
-  void run_tail(Tail& t) {
-    ring_size_ = t.ring_size;
-    ring_ = ring_size_ ? new double[static_cast<std::size_t>(ring_size_) * 12 * W] : nullptr;
-    for (int m = 0; m < t.lanes && m < W; ++m) {
-      for (int f = 0; f < kFields; ++f) f_[f][m] = t.fields[m][f];
-      k_[m] = t.k[m];
-      cand_[m] = t.cand[m];
-      for (long r = 0; r < ring_size_ * 12; ++r) ring_[r * W + m] = t.ring[r * Tail::kMax + m];
-    }
-    for (int l = t.lanes; l < W; ++l) park(l);
-    next_ = t.next;
-    ready_ = t.ready;
-    dispatch();
-    delete[] ring_;
-  }
-
- private:
-  static_assert(kFields <= Tail::kMaxFields, "Tail holds every field");
-
-  void dispatch() {
     switch (j_.law) {
       case Law::kPid:
         loop<Law::kPid>();
@@ -117,8 +92,10 @@ class Lanes {
         loop<Law::kGeo>();
         break;
     }
+    delete[] ring_;
   }
 
+ private:
   // ---- lane bookkeeping -------------------------------------------------------
 
   V ld(int f) const { return V::load_aligned(f_[f]); }
@@ -762,31 +739,7 @@ class Lanes {
 
   template <Law L>
   void loop() {
-    while (live() > 0) {
-      if constexpr (W > Tail::kMax) {
-        if (j_.tail && next_ >= j_.count && live() <= Tail::kMax) return hand_off();
-      }
-      step_law<L>();
-    }
-  }
-
-  // The live lanes to the narrow kernel (job.tail), which flies them to the end.
-  void hand_off() {
-    Tail t;
-    t.next = next_;
-    t.ready = ready_;
-    t.ring_size = ring_size_;
-    if (ring_size_) t.ring = new double[static_cast<std::size_t>(ring_size_) * 12 * Tail::kMax];
-    for (int l = 0; l < W; ++l) {
-      if (cand_[l] < 0) continue;
-      const int m = t.lanes++;
-      for (int f = 0; f < kFields; ++f) t.fields[m][f] = f_[f][l];
-      t.k[m] = k_[l];
-      t.cand[m] = cand_[l];
-      for (long r = 0; r < ring_size_ * 12; ++r) t.ring[r * Tail::kMax + m] = ring_[r * W + l];
-    }
-    j_.tail(j_, t);
-    delete[] t.ring;
+    while (live() > 0) step_law<L>();
   }
 
   const Job& j_;

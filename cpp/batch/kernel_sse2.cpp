@@ -3,5 +3,4 @@
 
 namespace quadbench::batch {
 void run_sse2(const Job& job) { Lanes<xsimd::sse2>(job).run(); }
-void run_sse2_tail(const Job& job, Tail& tail) { Lanes<xsimd::sse2>(job).run_tail(tail); }
 }  // namespace quadbench::batch
