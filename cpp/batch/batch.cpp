@@ -81,21 +81,21 @@ batch::Consts consts(const QuadParams& p) {
   return {p.g, p.m, p.Jxx, p.Jyy, p.Jzz, p.Jr, p.kt, p.km, p.l};
 }
 
-// The scalar engine's reasons (simulator.cpp), by batch::Reason.
+// SimSummary::reason of a batch::Reason (the texts are the scalar engine's).
 const char* reason_text(int r) {
   switch (r) {
     case batch::kNotFinite:
-      return "state is not finite";
+      return stop_reason::kNotFinite;
     case batch::kPhi:
-      return "|phi| reached pi/2";
+      return stop_reason::kPhi;
     case batch::kTheta:
-      return "|theta| reached pi/2";
+      return stop_reason::kTheta;
     case batch::kPosition:
-      return "position error exceeded its bound";
+      return stop_reason::kPosition;
     case batch::kYaw:
-      return "yaw error exceeded its bound";
+      return stop_reason::kYaw;
     case batch::kThreshold:
-      return "ITSE exceeded the threshold";
+      return stop_reason::kThreshold;
     default:
       return "";
   }
@@ -242,14 +242,6 @@ std::vector<SimSummary> simulate_batch(const std::string& name, const double* ga
   std::vector<double> limits(count, cfg.itse_threshold);
   if (thresholds) limits.assign(thresholds, thresholds + count);
   job.thresholds = limits.data();
-  // Lanes take the candidates with the highest thresholds (the longest runs, likely)
-  // first, so that few long runs are left alone in the batch's last vector steps. A
-  // row's result does not depend on its lane or its turn, so this changes only the time.
-  std::vector<long> order(count);
-  for (std::size_t i = 0; i < count; ++i) order[i] = static_cast<long>(i);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](long a, long b) { return limits[a] > limits[b]; });
-  job.order = order.data();
   std::vector<LaneResult> results(count);
   job.out = results.data();
 

@@ -44,7 +44,6 @@ struct Job {
   long count = 0;
   const double* gains = nullptr;
   const double* thresholds = nullptr;
-  const long* order = nullptr;  // the order lanes take the candidates in (count indices)
   LaneResult* out = nullptr;
 
   // The run.

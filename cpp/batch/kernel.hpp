@@ -68,7 +68,7 @@ class Lanes {
     ring_ = ring_size_ ? new double[static_cast<std::size_t>(ring_size_) * 12 * W] : nullptr;
     for (int l = 0; l < W; ++l) {
       if (next_ < j_.count)
-        fill(l, j_.order[next_++]);
+        fill(l, next_++);
       else
         park(l);
     }
@@ -159,7 +159,7 @@ class Lanes {
       r.rotor_energy = f_[kEnergy][l];
     }
     if (next_ < j_.count)
-      fill(l, j_.order[next_++]);
+      fill(l, next_++);
     else
       park(l);
   }

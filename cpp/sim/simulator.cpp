@@ -29,11 +29,11 @@ constexpr double kHalfPi = 1.5707963267948966;
 // longer a valid flight, or nullptr.
 [[gnu::always_inline]] inline const char* divergence(const State& s, double pos_err, double e_psi,
                                                     const SimConfig& cfg) {
-  if (!s.allFinite()) return "state is not finite";
-  if (std::abs(s[3]) >= kHalfPi) return "|phi| reached pi/2";
-  if (std::abs(s[4]) >= kHalfPi) return "|theta| reached pi/2";
-  if (!(pos_err <= cfg.position_error_bound)) return "position error exceeded its bound";
-  if (!(std::abs(e_psi) <= cfg.yaw_error_bound)) return "yaw error exceeded its bound";
+  if (!s.allFinite()) return stop_reason::kNotFinite;
+  if (std::abs(s[3]) >= kHalfPi) return stop_reason::kPhi;
+  if (std::abs(s[4]) >= kHalfPi) return stop_reason::kTheta;
+  if (!(pos_err <= cfg.position_error_bound)) return stop_reason::kPosition;
+  if (!(std::abs(e_psi) <= cfg.yaw_error_bound)) return stop_reason::kYaw;
   return nullptr;
 }
 
@@ -223,7 +223,7 @@ template <bool Featured, class Start>
       rec->rotor.insert(rec->rotor.end(), rot.w.data(), rot.w.data() + 4);
     }
     if (out.itse > cfg.itse_threshold) {
-      finish(Status::kAbandoned, "ITSE exceeded the threshold", t);
+      finish(Status::kAbandoned, stop_reason::kThreshold, t);
       break;
     }
 

@@ -54,6 +54,16 @@ struct Effort {
 };
 const char* status_name(Status s);
 
+// Why a run stopped early, as SimSummary::reason says it (both engines say the same).
+namespace stop_reason {
+inline constexpr const char kNotFinite[] = "state is not finite";
+inline constexpr const char kPhi[] = "|phi| reached pi/2";
+inline constexpr const char kTheta[] = "|theta| reached pi/2";
+inline constexpr const char kPosition[] = "position error exceeded its bound";
+inline constexpr const char kYaw[] = "yaw error exceeded its bound";
+inline constexpr const char kThreshold[] = "ITSE exceeded the threshold";
+}  // namespace stop_reason
+
 struct SimSummary {
   double itse = 0.0;  // full ITSE if ok; partial (a lower bound) otherwise
   Status status = Status::kOk;
