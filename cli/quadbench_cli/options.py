@@ -15,6 +15,8 @@ import pyquad
 from pyquad.fileio import OutputPathError, check_output_dir, check_plot_path
 from pyquad.names import check_controller
 from pyquad.parallel import MAX_WORKERS
+from pyquad.results import BUDGETS
+from pyquad.tuning.options import MAX_POPULATION
 
 from .errors import BadUsage, short
 
@@ -210,3 +212,43 @@ def limit_option(help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]
         metavar="W",
         help=help + " Default: none (the paper's unlimited rotors).",
     )
+
+
+def budget_options(
+    what: str, quick_time: str = "", paper_time: str = "", min_population: int = 2
+) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """--budget (quick by default) and the --population and --iterations that override it:
+    the options of a command that tunes every law (reproduce, readings). ``what`` is what
+    one budget tunes; ``quick_time``, ``paper_time`` what each costs, if known."""
+    quick = BUDGETS["quick"]
+    lowest = "at most" if min_population <= 2 else f"{min_population} to"
+    options = [
+        click.option(
+            "--budget",
+            type=click.Choice(list(BUDGETS)),
+            default="quick",
+            show_default=True,
+            help=f"Tuning budget per {what}: quick ({quick.population} x {quick.iterations}"
+            f"{quick_time}) or paper (Table 2: 80 x 1000{paper_time}).",
+        ),
+        click.option(
+            "--population",
+            type=click.IntRange(min=min_population, max=MAX_POPULATION),
+            default=None,
+            help=f"Override the budget's population ({lowest} {MAX_POPULATION}). "
+            "Default: the budget's.",
+        ),
+        click.option(
+            "--iterations",
+            type=click.IntRange(min=0),
+            default=None,
+            help="Override the budget's iterations. Default: the budget's.",
+        ),
+    ]
+
+    def decorate(fn: Callable[..., Any]) -> Callable[..., Any]:
+        for option in reversed(options):
+            fn = option(fn)
+        return fn
+
+    return decorate

@@ -8,16 +8,16 @@ from pathlib import Path
 import click
 
 from pyquad.render.tables import to_markdown
-from pyquad.results import BUDGETS, get_budget
+from pyquad.results import get_budget
 from pyquad.studies.montecarlo import MAX_MC_SEEDS
 from pyquad.studies.readings import READING_NAMES
 from pyquad.studies.readings_run import DEFAULT_READING_SEEDS, run_readings
 from pyquad.studies.readings_tables import readings_list, summary_table, write_readings
 from pyquad.tuning.errors import CheckpointError
-from pyquad.tuning.options import MAX_POPULATION, MAX_SEED
+from pyquad.tuning.options import MAX_SEED
 
 from .errors import short
-from .options import CTRL, command_line, dask_option, usable_out, workers_option
+from .options import CTRL, budget_options, command_line, dask_option, usable_out, workers_option
 
 
 @click.command("readings")
@@ -35,27 +35,7 @@ from .options import CTRL, command_line, dask_option, usable_out, workers_option
     multiple=True,
     help="Reading to run (repeatable; `--list` shows them). Default: all.",
 )
-@click.option(
-    "--budget",
-    type=click.Choice(list(BUDGETS)),
-    default="quick",
-    show_default=True,
-    help="Tuning budget per law and reading: quick "
-    f"({BUDGETS['quick'].population} x {BUDGETS['quick'].iterations}) or paper "
-    "(Table 2: 80 x 1000).",
-)
-@click.option(
-    "--population",
-    type=click.IntRange(min=5, max=MAX_POPULATION),
-    default=None,
-    help=f"Override the budget's population (5..{MAX_POPULATION}). Default: the budget's.",
-)
-@click.option(
-    "--iterations",
-    type=click.IntRange(min=0),
-    default=None,
-    help="Override the budget's iterations. Default: the budget's.",
-)
+@budget_options("law and reading", min_population=5)
 @click.option(
     "--ctrl",
     "controllers",

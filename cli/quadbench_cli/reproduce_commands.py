@@ -8,38 +8,28 @@ import click
 
 from pyquad.gains_sets import GainsError
 from pyquad.metrics import HOVER_ROTOR_SPEED
-from pyquad.results import BUDGETS, get_budget
+from pyquad.results import get_budget
 from pyquad.studies.montecarlo import DEFAULT_MC_SEEDS, MAX_MC_SEEDS
 from pyquad.studies.reproduction import ROTOR_LIMIT_OVER_HOVER
 from pyquad.studies.reproduction import reproduce as run_reproduce
 from pyquad.tuning.errors import CheckpointError
-from pyquad.tuning.options import MAX_POPULATION, MAX_SEED
+from pyquad.tuning.options import MAX_SEED
 
 from .errors import short
-from .options import CTRL, command_line, duration_options, limit_option, usable_out, workers_option
+from .options import (
+    CTRL,
+    budget_options,
+    command_line,
+    duration_options,
+    limit_option,
+    usable_out,
+    workers_option,
+)
 
 
 @click.command()
-@click.option(
-    "--budget",
-    type=click.Choice(list(BUDGETS)),
-    default="quick",
-    show_default=True,
-    help="Tuning budget per controller: quick "
-    f"({BUDGETS['quick'].population} x {BUDGETS['quick'].iterations}, "
-    "about 2-3 min in all on 2 cores) or paper (Table 2: 80 x 1000, about 8-10 min).",
-)
-@click.option(
-    "--population",
-    type=click.IntRange(min=2, max=MAX_POPULATION),
-    default=None,
-    help=f"Override the budget's population (at most {MAX_POPULATION}). Default: the budget's.",
-)
-@click.option(
-    "--iterations",
-    type=click.IntRange(min=0),
-    default=None,
-    help="Override the budget's iterations. Default: the budget's.",
+@budget_options(
+    "controller", ", about 2-3 min in all on 2 cores", ", about 8-10 min", min_population=2
 )
 @click.option(
     "--out",
