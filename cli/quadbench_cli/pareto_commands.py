@@ -21,7 +21,7 @@ from pyquad.tuning.errors import CheckpointError
 from pyquad.tuning.options import MAX_POPULATION, MAX_SEED
 
 from .errors import BadUsage, short
-from .options import SCENARIO, dask_option, usable_out, workers_option
+from .options import SCENARIO, dask_option, duration_options, usable_out, workers_option
 
 
 def _controllers(values: tuple[str, ...]) -> tuple[str, ...]:
@@ -124,18 +124,7 @@ def _print_front(front: ParetoFront, out: Path) -> None:
     help="Output directory (DIR/SCENARIO/CTRL/..., the overlay and table in DIR/SCENARIO).",
 )
 @click.option("--resume", is_flag=True, help="Continue the checkpoints in DIR. Default: off.")
-@click.option(
-    "--duration",
-    type=click.FloatRange(min=0, min_open=True),
-    default=None,
-    help="Simulated time per evaluation, s.  [default: the scenario's; 20 for the paper's]",
-)
-@click.option(
-    "--dt",
-    type=click.FloatRange(min=0, min_open=True),
-    default=None,
-    help="Step, s.  [default: the scenario's; 0.001 for the paper's]",
-)
+@duration_options
 @click.option("--no-figures", is_flag=True, help="Write no figure. Default: off.")
 @click.option("--no-progress", is_flag=True, help="No progress bar. Default: off.")
 def pareto_command(
