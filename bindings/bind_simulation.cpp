@@ -51,12 +51,17 @@ double inf_if_none(const py::object& v) {
   return v.is_none() ? std::numeric_limits<double>::infinity() : v.cast<double>();
 }
 
-// The effort of one run as the Python layer names it; thrust_rms_deviation over the steps.
+// RMS of U1's deviation from hover over a run's steps (0 for a run of none).
+double rms_thrust_deviation(const Effort& e, long steps) {
+  return steps > 0 ? std::sqrt(e.thrust_dev_sq / steps) : 0.0;
+}
+
+// The effort of one run as the Python layer names it.
 py::dict effort_dict(const Effort& e, long steps) {
   py::dict d;
   d["peak_thrust"] = e.peak_thrust;
   d["peak_rotor_speed"] = e.peak_rotor_speed;
-  d["thrust_rms_deviation"] = steps > 0 ? std::sqrt(e.thrust_dev_sq / steps) : 0.0;
+  d["thrust_rms_deviation"] = rms_thrust_deviation(e, steps);
   d["rotor_energy"] = e.rotor_energy;
   return d;
 }
@@ -226,7 +231,7 @@ void bind_simulation(py::module_& m) {
             pn[i] = s.steps;
             pu[i] = s.effort.peak_thrust;
             pw[i] = s.effort.peak_rotor_speed;
-            pr[i] = s.steps > 0 ? std::sqrt(s.effort.thrust_dev_sq / s.steps) : 0.0;
+            pr[i] = rms_thrust_deviation(s.effort, s.steps);
             pe[i] = s.effort.rotor_energy;
           }
         }
