@@ -7,7 +7,8 @@
 - ``convergence.png``: best and median cost against evaluations (log scale);
 - ``metadata.json``: seed, budget, optimizer settings, version, wall time, speed figures;
 - ``checkpoint.json`` + ``checkpoint.npz``: the state after the last full generation
-  (JSON with the RNG state, arrays in npz; never pickle), written atomically.
+  (JSON with the RNG state, arrays in npz; never pickle), written atomically at most once
+  a second and at every stop (``GenerationLoop``).
 
 Generation 0 is the initial population; generations 1..iterations cost ``population``
 evaluations each, so a full run costs (iterations + 1) x population evaluations.
@@ -20,6 +21,7 @@ flown in every scenario it still needs.
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from dataclasses import dataclass
@@ -76,7 +78,19 @@ def _progress(total: int, initial: int, enabled: bool, desc: str):
 
 class GenerationLoop:
     """Runs ``opt``'s generations up to ``opts.iterations``, checkpointing ``state`` into
-    ``store`` after every one; ``callback(row)`` follows each checkpoint."""
+    ``store``; ``callback(row)`` follows each generation.
+
+    The state after every generation is snapshotted in memory (a copy, cheap) and written
+    at most every ``checkpoint_every`` seconds, and always when the run ends, stops with an
+    error or is interrupted (Ctrl-C, a callback's KeyboardInterrupt): a resume always
+    starts from the last completed generation, except after a kill (SIGKILL, power loss),
+    which loses at most ``checkpoint_every`` seconds of work. A checkpoint's cost grows
+    with the history (the JSON holds it all, about 5 ms at 1000 generations), which
+    writing one per generation made a third of a paper-budget BSC tune.
+    """
+
+    #: Seconds between two checkpoint writes (0: after every generation).
+    checkpoint_every = 1.0
 
     def __init__(
         self,
@@ -96,13 +110,26 @@ class GenerationLoop:
         self.t0 = time.perf_counter()
         self.session_evals = 0
         self.bar: Any = None  # the progress bar while ``run`` runs
+        self._pending: tuple | None = None  # the snapshot not yet written
+        self._written = -math.inf  # time.monotonic() of the last write
 
     def wall_time(self) -> float:
         """Seconds of the whole run, earlier sessions of a resumed run included."""
         return self.state.wall_before + time.perf_counter() - self.t0
 
-    def checkpoint(self) -> None:
-        self.store.save(self.settings, self.opt, self.state, self.wall_time())
+    def checkpoint(self, force: bool = True) -> None:
+        """Snapshot the state; write it now if ``force`` or if ``checkpoint_every`` seconds
+        have passed since the last write."""
+        self._pending = self.store.snapshot(self.settings, self.opt, self.state, self.wall_time())
+        if force or time.monotonic() - self._written >= self.checkpoint_every:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the snapshot not yet written, if any."""
+        if self._pending is not None:
+            self.store.write(*self._pending)
+            self._pending = None
+            self._written = time.monotonic()
 
     def _evaluator(self) -> Evaluator:
         o = self.opts
@@ -147,7 +174,7 @@ class GenerationLoop:
             "median": float(np.median(opt.population_cost())),
         }
         state.history.append(row)
-        self.checkpoint()
+        self.checkpoint(force=False)
         if self.bar is not None:
             elapsed = time.perf_counter() - self.t0
             self.bar.set_postfix_str(
@@ -172,6 +199,11 @@ class GenerationLoop:
                         self.checkpoint()
                     while opt.generation < o.iterations + 1 and self.step(evaluate_batch):
                         pass
+                except BaseException:
+                    self._flush_quietly()
+                    raise
+                else:
+                    self.flush()
                 finally:
                     close = getattr(opt, "close", None)
                     if close is not None:
@@ -184,6 +216,14 @@ class GenerationLoop:
             raise
         self.bar.close()
         return self.wall_time()
+
+    def _flush_quietly(self) -> None:
+        """Write the last completed generation's snapshot as the run stops with an
+        exception; a failed write does not hide that exception (the old checkpoint stays)."""
+        try:
+            self.flush()
+        except Exception:  # the run's own exception is the one to report
+            pass
 
     def _interrupted(self) -> TuningInterrupted:
         o = self.opts
@@ -223,7 +263,8 @@ def tune(
     of every evaluation and of the final check run, as in ``pyquad.evaluate``. ``max_effort``
     ({name: bound} or "peak_tw=3,...", names in ``pyquad.tuning.effort.EFFORT_BOUNDS``)
     minimises the ITSE subject to effort bounds (``pyquad.tuning.effort``).
-    ``callback(row)`` is called after each generation's checkpoint. Ctrl-C raises
+    ``callback(row)`` is called after each generation (a KeyboardInterrupt it raises
+    stops the run with that generation checkpointed). Ctrl-C raises
     ``TuningInterrupted`` (a KeyboardInterrupt) with the command that resumes. Raises
     ``TuningError`` for bad options and for checkpoint conflicts (an existing run without
     ``resume``, a mismatched or corrupt checkpoint).

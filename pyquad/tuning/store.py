@@ -303,10 +303,12 @@ class CheckpointStore:
         state.wall_before = float(doc["wall_time"])
         return state
 
-    def save(
+    def snapshot(
         self, settings: dict[str, Any], opt: Optimizer, state: RunState, wall_time: float
-    ) -> None:
-        """Checkpoint the state after ``opt.generation`` generations (``wall_time`` in s)."""
+    ) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        """The checkpoint of the state after ``opt.generation`` generations (``wall_time``
+        in s) as (document, arrays), copied: later generations do not change it. Cheap: the
+        encoding and the writes are ``write``'s."""
         if not opt.resumable:
             # Still mark the directory as used, so a rerun does not overwrite it silently.
             meta, arrays = {}, {}
@@ -318,11 +320,21 @@ class CheckpointStore:
             "settings": settings,
             "resumable": opt.resumable,
             "generation": opt.generation,
-            "history": state.history,
+            "history": list(state.history),  # rows are appended, never changed
             "evaluations": state.counters["evaluations"],
-            "counters": state.counters,
+            "counters": dict(state.counters),
             "wall_time": wall_time,
-            "optimizer_state": meta,
+            "optimizer_state": copy.deepcopy(meta),
             "package_version": __version__,
         }
+        return doc, {k: np.array(v, copy=True) for k, v in arrays.items()}
+
+    def write(self, doc: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
+        """Replace the checkpoint by a ``snapshot`` (atomically, ``write_checkpoint``)."""
         write_checkpoint(self.run_dir, doc, arrays)
+
+    def save(
+        self, settings: dict[str, Any], opt: Optimizer, state: RunState, wall_time: float
+    ) -> None:
+        """Checkpoint the state after ``opt.generation`` generations (``wall_time`` in s)."""
+        self.write(*self.snapshot(settings, opt, state, wall_time))

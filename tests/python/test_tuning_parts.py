@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import json
@@ -18,6 +19,7 @@ from pyquad.tuning import (
     RunState,
     TuneOptions,
     TuningError,
+    TuningInterrupted,
     read_checkpoint,
     tune,
     write_checkpoint,
@@ -207,7 +209,9 @@ def test_the_loop_alone_runs_a_tiny_budget_like_tune(tmp_path):
     def callback(row):
         seen.append((row["generation"], read_checkpoint(o.run_dir)[0]["generation"]))
 
-    wall = GenerationLoop(o, opt, store, state, callback).run()
+    loop = GenerationLoop(o, opt, store, state, callback)
+    loop.checkpoint_every = 0.0  # a write after every generation
+    wall = loop.run()
     assert wall > 0
     assert [h["generation"] for h in state.history] == [0, 1, 2, 3]
     assert [h["evaluations"] for h in state.history] == [6, 12, 18, 24]
@@ -218,6 +222,71 @@ def test_the_loop_alone_runs_a_tiny_budget_like_tune(tmp_path):
     ref = tune("bsc", **dict(TINY, out_dir=tmp_path / "ref"))
     assert ref.history == state.history
     np.testing.assert_array_equal(ref.best_gains, opt.best_x)
+
+
+def test_checkpoints_are_written_at_most_every_interval_and_at_every_stop(tmp_path):
+    def run(name, stop_at=None):
+        o = options(tmp_path / name)
+        opt = o.make_optimizer()
+        store = CheckpointStore(o.run_dir)
+        state = store.start(o.settings(opt), opt, resume=False)
+        o.run_dir.mkdir(parents=True)
+        seen = []
+
+        def callback(row):
+            seen.append(read_checkpoint(o.run_dir)[0]["generation"])
+            if row["generation"] == stop_at:
+                raise KeyboardInterrupt
+
+        loop = GenerationLoop(o, opt, store, state, callback)
+        loop.checkpoint_every = 3600.0
+        try:
+            loop.run()
+        except TuningInterrupted:
+            pass
+        return seen, read_checkpoint(o.run_dir)[0]
+
+    seen, doc = run("whole")
+    assert seen == [0, 0, 0, 0]  # only the start's checkpoint within the interval
+    assert doc["generation"] == 4 and len(doc["history"]) == 4  # and the end's
+    seen, doc = run("cut", stop_at=1)
+    assert seen == [0, 0]
+    assert doc["generation"] == 2 and [h["generation"] for h in doc["history"]] == [0, 1]
+
+
+def test_an_interrupt_inside_a_generation_keeps_the_last_completed_one(tmp_path):
+    o = options(tmp_path)
+    opt = o.make_optimizer()
+    store = CheckpointStore(o.run_dir)
+    state = store.start(o.settings(opt), opt, resume=False)
+    o.run_dir.mkdir(parents=True)
+    loop = GenerationLoop(o, opt, store, state)
+    loop.checkpoint_every = 3600.0
+    real = loop._evaluator
+
+    @contextlib.contextmanager
+    def cutting():
+        calls = []
+        with real() as ev:
+
+            def evaluate(*args, **kwargs):
+                calls.append(1)
+                if len(calls) == 3:  # generation 2: asked (its RNG draws made), not told
+                    raise KeyboardInterrupt
+                return ev(*args, **kwargs)
+
+            yield evaluate
+
+    loop._evaluator = cutting
+    with pytest.raises(TuningInterrupted):
+        loop.run()
+    doc, _ = read_checkpoint(o.run_dir)
+    assert doc["generation"] == 2 and len(doc["history"]) == 2
+    # Resumed from it, the run equals an uninterrupted one.
+    res = tune("bsc", **dict(TINY, out_dir=tmp_path / "runs", resume=True))
+    ref = tune("bsc", **dict(TINY, out_dir=tmp_path / "ref"))
+    assert res.history == ref.history
+    np.testing.assert_array_equal(res.best_gains, ref.best_gains)
 
 
 def test_one_generation_step(tmp_path):

@@ -35,6 +35,10 @@ PathLike = Union[str, Path]
 
 #: The IPOP factor: each CMA-ES restart multiplies the population by it (pycma's incpopsize).
 INCPOPSIZE = 2.0
+#: The engine every trial is flown by, part of the definition: results of another engine
+#: (the scalar one, or a kernel of other numerics) differ in the last bits, which sends a
+#: chaotic search elsewhere, so they are never mixed into one database.
+ENGINE = "pyquad.evaluate engine='auto': the batched SIMD kernel (x86 targets bit-identical)"
 MAX_SEEDS = 10_000
 
 
@@ -102,6 +106,7 @@ def study_definition(
         "cma_restart": "ipop",
         "incpopsize": INCPOPSIZE,
         "evaluation": "one trial flown in every scenario; an early-abandoned trial counts one",
+        "engine": ENGINE,
     }
     return definition, opts
 
