@@ -85,8 +85,10 @@ def test_killed_study_completes_with_the_uninterrupted_report(tmp_path, referenc
     assert f"9 runs planned, {killed_at} already done" in result.output
     assert _runs(db) == _runs(ref_db)  # nothing lost, nothing twice, every run the same
     assert not scratch_dir(db).exists()  # every run folder removed once recorded
-    result = CliRunner().invoke(cli, ["study", "report", "--db", str(db), "--out", "rep"])
+    rep = tmp_path / "rep"
+    result = CliRunner().invoke(cli, ["study", "report", "--db", str(db), "--out", str(rep)])
     assert result.exit_code == 0, result.output
+    assert (rep / "convergence_bsc.png").stat().st_size > 0
     study_report(db, tmp_path / "report", figures=False)
     assert _tables(tmp_path / "report") == ref_tables
 
