@@ -198,19 +198,26 @@ def test_store_refuses_a_mismatch_and_changes_nothing(tmp_path):
 # --------------------------------------------------------------------------- the loop
 
 
-def test_the_loop_alone_runs_a_tiny_budget_like_tune(tmp_path):
-    o = options(tmp_path)
+def new_loop(o: TuneOptions, callback=None, every: float = 1.0) -> GenerationLoop:
+    """A fresh run's loop for ``o``, checkpointing at most every ``every`` seconds."""
     opt = o.make_optimizer()
     store = CheckpointStore(o.run_dir)
     state = store.start(o.settings(opt), opt, resume=False)
     o.run_dir.mkdir(parents=True)
+    loop = GenerationLoop(o, opt, store, state, callback)
+    loop.checkpoint_every = every
+    return loop
+
+
+def test_the_loop_alone_runs_a_tiny_budget_like_tune(tmp_path):
+    o = options(tmp_path)
     seen = []
 
     def callback(row):
         seen.append((row["generation"], read_checkpoint(o.run_dir)[0]["generation"]))
 
-    loop = GenerationLoop(o, opt, store, state, callback)
-    loop.checkpoint_every = 0.0  # a write after every generation
+    loop = new_loop(o, callback, every=0.0)  # a write after every generation
+    opt, state = loop.opt, loop.state
     wall = loop.run()
     assert wall > 0
     assert [h["generation"] for h in state.history] == [0, 1, 2, 3]
@@ -227,10 +234,6 @@ def test_the_loop_alone_runs_a_tiny_budget_like_tune(tmp_path):
 def test_checkpoints_are_written_at_most_every_interval_and_at_every_stop(tmp_path):
     def run(name, stop_at=None):
         o = options(tmp_path / name)
-        opt = o.make_optimizer()
-        store = CheckpointStore(o.run_dir)
-        state = store.start(o.settings(opt), opt, resume=False)
-        o.run_dir.mkdir(parents=True)
         seen = []
 
         def callback(row):
@@ -238,10 +241,8 @@ def test_checkpoints_are_written_at_most_every_interval_and_at_every_stop(tmp_pa
             if row["generation"] == stop_at:
                 raise KeyboardInterrupt
 
-        loop = GenerationLoop(o, opt, store, state, callback)
-        loop.checkpoint_every = 3600.0
         try:
-            loop.run()
+            new_loop(o, callback, every=3600.0).run()
         except TuningInterrupted:
             pass
         return seen, read_checkpoint(o.run_dir)[0]
@@ -256,12 +257,7 @@ def test_checkpoints_are_written_at_most_every_interval_and_at_every_stop(tmp_pa
 
 def test_an_interrupt_inside_a_generation_keeps_the_last_completed_one(tmp_path):
     o = options(tmp_path)
-    opt = o.make_optimizer()
-    store = CheckpointStore(o.run_dir)
-    state = store.start(o.settings(opt), opt, resume=False)
-    o.run_dir.mkdir(parents=True)
-    loop = GenerationLoop(o, opt, store, state)
-    loop.checkpoint_every = 3600.0
+    loop = new_loop(o, every=3600.0)
     real = loop._evaluator
 
     @contextlib.contextmanager
