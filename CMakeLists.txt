@@ -95,6 +95,12 @@ if(QUADBENCH_BUILD_TESTS)
 
   add_executable(quadbench_bench benchmarks/bench_engine.cpp)
   target_link_libraries(quadbench_bench PRIVATE quadbench::quadbench)
+
+  # Every run's result in hex floats, to diff two builds (scripts/test_arm64.sh).
+  add_executable(quadbench_dump_batch benchmarks/dump_batch.cpp)
+  target_link_libraries(quadbench_dump_batch PRIVATE quadbench::quadbench)
+  target_compile_definitions(quadbench_dump_batch PRIVATE
+                             QUADBENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 endif()
 
 if(QUADBENCH_BUILD_PYTHON)
