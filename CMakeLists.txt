@@ -37,6 +37,9 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
 elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64|ARM64)$")
   set(QUADBENCH_KERNELS cpp/batch/kernel_neon.cpp)
   set(QUADBENCH_SIMD_DEFINE QUADBENCH_SIMD_NEON)
+  # AArch64 has fused multiply-add in its baseline and GCC contracts C++ by default:
+  # the whole build rounds each product and sum, as the x86-64 baseline does.
+  add_compile_options($<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>)
 endif()
 set_source_files_properties(${QUADBENCH_KERNELS} PROPERTIES COMPILE_FLAGS "-ffp-contract=off")
 
