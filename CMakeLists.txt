@@ -37,6 +37,9 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
 elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64|ARM64)$")
   set(QUADBENCH_KERNELS cpp/batch/kernel_neon.cpp)
   set(QUADBENCH_SIMD_DEFINE QUADBENCH_SIMD_NEON)
+  # AArch64 has fused multiply-add in its baseline and GCC contracts C++ by default:
+  # the whole build rounds each product and sum, as the x86-64 baseline does.
+  add_compile_options($<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>)
 endif()
 set_source_files_properties(${QUADBENCH_KERNELS} PROPERTIES COMPILE_FLAGS "-ffp-contract=off")
 
@@ -95,6 +98,12 @@ if(QUADBENCH_BUILD_TESTS)
 
   add_executable(quadbench_bench benchmarks/bench_engine.cpp)
   target_link_libraries(quadbench_bench PRIVATE quadbench::quadbench)
+
+  # Every run's result in hex floats, to diff two builds (scripts/test_arm64.sh).
+  add_executable(quadbench_dump_batch benchmarks/dump_batch.cpp)
+  target_link_libraries(quadbench_dump_batch PRIVATE quadbench::quadbench)
+  target_compile_definitions(quadbench_dump_batch PRIVATE
+                             QUADBENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 endif()
 
 if(QUADBENCH_BUILD_PYTHON)
