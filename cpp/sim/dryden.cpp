@@ -63,7 +63,15 @@ DrydenGust::DrydenGust(double sigma, double length_scale, double airspeed, doubl
   p /= 2.0 * tau_;
   const Eigen::Matrix2d lp = p.llt().matrixL();
   u_ = noise_.normal();
-  for (auto& z : z_) z = lp * Eigen::Vector2d(noise_.normal(), noise_.normal());
+  // The two draws are named so that their order is fixed: as constructor arguments it is
+  // the compiler's choice (GCC takes them right to left on x86-64, left to right on
+  // AArch64), and the platforms flew different gusts. The order is x86-64 GCC's, which
+  // every committed result was made with.
+  for (auto& z : z_) {
+    const double second = noise_.normal();
+    const double first = noise_.normal();
+    z = lp * Eigen::Vector2d(first, second);
+  }
 }
 
 Eigen::Vector3d DrydenGust::sample() {
@@ -72,7 +80,11 @@ Eigen::Vector3d DrydenGust::sample() {
   g[0] = sigma_ * u_;
   for (int i = 0; i < 2; ++i) g[i + 1] = k * (kSqrt3 * z_[i][0] + (1.0 - kSqrt3) * z_[i][1]);
   u_ = phi_u_ * u_ + q_u_ * noise_.normal();
-  for (auto& z : z_) z = f_ * z + c_ * Eigen::Vector2d(noise_.normal(), noise_.normal());
+  for (auto& z : z_) {  // the draws' order fixed, as in the constructor
+    const double second = noise_.normal();
+    const double first = noise_.normal();
+    z = f_ * z + c_ * Eigen::Vector2d(first, second);
+  }
   return g;
 }
 
