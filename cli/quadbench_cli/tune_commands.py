@@ -134,7 +134,8 @@ def tune(
     """Tune a controller's gains by minimising ITSE (the paper's FPA-GA by default).
 
     Writes DIR/CTRL/gains.json (for 'quadbench simulate --gains'), history.csv,
-    convergence.png, metadata.json and a checkpoint after every generation.
+    convergence.png, metadata.json and a checkpoint (at most once a second and at
+    every stop, Ctrl-C included).
     """
     usable_out(out_dir)
     try:

@@ -1,5 +1,6 @@
 """The checkpoint store of a tuning run: ``checkpoint.json`` + ``checkpoint.npz`` in the run
-directory, written atomically after every generation, read back and matched on resume.
+directory, written atomically (by ``GenerationLoop``: at most once a second and at every
+stop), read back and matched on resume.
 
 JSON holds the settings, generation, history, counters, the optimizer's state (RNG
 included) and the SHA-256 of the arrays; the npz holds the arrays. Never pickle. The last
@@ -233,7 +234,7 @@ class RunState:
 
 class CheckpointStore:
     """The checkpoint of the run in ``run_dir``: refuse to overwrite it, resume from it,
-    save after every generation."""
+    snapshot and write the state after a generation."""
 
     def __init__(self, run_dir: Path) -> None:
         self.run_dir = Path(run_dir)
