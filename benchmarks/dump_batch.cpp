@@ -21,6 +21,7 @@
 
 #include "batch/batch.hpp"
 #include "control/registry.hpp"
+#include "../tests/cpp/featured_case.hpp"
 #include "sim/simulator.hpp"
 
 namespace {
@@ -53,26 +54,8 @@ std::vector<double> example_gains(const std::string& name) {
   return gains;
 }
 
-// tests/cpp/test_batch.cpp's scenario with every feature.
-Scenario featured() {
-  Scenario sc = make_scenario("robust", 3);
-  sc.extras.motor_tau = 0.01;
-  sc.extras.drag = Eigen::Vector3d(0.2, 0.2, 0.4);
-  DisturbanceSpec gust;
-  gust.kind = DisturbanceSpec::Kind::kGust;
-  gust.intensity = 1.0;
-  gust.length_scale = 50.0;
-  gust.airspeed = 5.0;
-  gust.mean_wind = Eigen::Vector3d(1.0, 0.0, 0.0);
-  DisturbanceSpec paper;
-  paper.amplitude = 2.0;
-  paper.frequency = 5.0;
-  sc.disturbances = {paper, gust};
-  sc.sensors.noise_std.setConstant(1e-4);
-  sc.sensors.delay_steps = 2;
-  sc.sensors.sample_steps = 3;
-  return sc;
-}
+// The C++ tests' scenario with every feature.
+Scenario featured() { return featured_case(); }
 
 Scenario capped() {
   Scenario sc = make_scenario("nominal");

@@ -10,6 +10,7 @@
 
 #include "batch/batch.hpp"
 #include "control/registry.hpp"
+#include "featured_case.hpp"
 #include "sim/simulator.hpp"
 #include "test_helpers.hpp"
 
@@ -20,22 +21,7 @@ const char* const kLaws[] = {"pid", "bsc", "ibsc", "smc", "ismc", "geo"};
 
 // Rotor lag, drag, gusts on top of the paper's disturbance, noisy delayed sensors.
 Scenario featured() {
-  Scenario sc = make_scenario("robust", 3);
-  sc.extras.motor_tau = 0.01;
-  sc.extras.drag = Eigen::Vector3d(0.2, 0.2, 0.4);
-  DisturbanceSpec gust;
-  gust.kind = DisturbanceSpec::Kind::kGust;
-  gust.intensity = 1.0;
-  gust.length_scale = 50.0;
-  gust.airspeed = 5.0;
-  gust.mean_wind = Eigen::Vector3d(1.0, 0.0, 0.0);
-  DisturbanceSpec paper;
-  paper.amplitude = 2.0;
-  paper.frequency = 5.0;
-  sc.disturbances = {paper, gust};
-  sc.sensors.noise_std.setConstant(1e-4);
-  sc.sensors.delay_steps = 2;
-  sc.sensors.sample_steps = 3;
+  Scenario sc = featured_case();
   EXPECT_TRUE(sc.featured());
   return sc;
 }
