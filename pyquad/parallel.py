@@ -16,22 +16,16 @@ with ``WorkerError`` after ``Evaluator.NO_WORKER_GRACE`` seconds instead of a wa
 
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
-import multiprocessing
-import os
-import signal
-import sys
-import threading
 import time
 from concurrent.futures import CancelledError, Executor, Future, ProcessPoolExecutor
 from concurrent.futures import TimeoutError as FutureTimeout
 from concurrent.futures.process import BrokenProcessPool
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
 from .engine import EvalResult, evaluate
+from .pools import SerialExecutor, connect, process_pool
 
 
 def evaluate_chunk(
@@ -81,46 +75,6 @@ MAX_WORKERS = 256
 
 class WorkerError(RuntimeError):
     """Workers kept dying or hanging on a batch: the batch could not be evaluated."""
-
-
-_PR_SET_PDEATHSIG = 1
-
-
-def _worker_init(parent: int) -> None:
-    """Pool worker start-up: ignore Ctrl-C, and die with the parent process."""
-    # Ctrl-C goes to the whole process group; only the parent handles it, between
-    # generations, so workers must not die of it mid-batch.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if sys.platform.startswith("linux"):
-        try:
-            libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
-            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
-        except (OSError, AttributeError):  # pragma: no cover - the watchdog still runs
-            pass
-    # The death signal is tied to the thread that started us; the watchdog is not.
-    threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
-    if os.getppid() != parent:  # the parent died before prctl took effect
-        os._exit(1)
-
-
-def _watch_parent(parent: int) -> None:
-    while os.getppid() == parent:
-        time.sleep(0.5)
-    os._exit(1)
-
-
-class SerialExecutor(Executor):
-    """Runs each task at submission, in this process: ``workers=1`` without a pool."""
-
-    def submit(self, fn: Callable, /, *args: Any, **kwargs: Any) -> Future:
-        f: Future = Future()
-        try:
-            f.set_result(fn(*args, **kwargs))
-        except BaseException as exc:
-            if isinstance(exc, KeyboardInterrupt):
-                raise
-            f.set_exception(exc)
-        return f
 
 
 class Evaluator:
@@ -203,16 +157,12 @@ class Evaluator:
             return
         if self.dask_address is not None:
             if self._client is None:  # one connection for the evaluator's life
-                self._client = _connect(self.dask_address)
+                self._client = connect(self.dask_address)
             self._executor = self._client.get_executor(pure=False)
         elif self.workers == 1:
             self._executor = SerialExecutor()
         else:
-            # spawn: a clean interpreter per worker, safe even if this process runs threads.
-            ctx = multiprocessing.get_context("spawn")
-            self._executor = ProcessPoolExecutor(
-                self.workers, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),)
-            )
+            self._executor = process_pool(self.workers)
 
     def worker_pids(self) -> list[int]:
         """The local pool's worker processes (empty for serial and Dask), for supervision tests."""
@@ -419,19 +369,6 @@ class Evaluator:
             return len(self._client.nthreads(callback_timeout=2))
         except Exception:  # scheduler gone or unreachable: nothing can run the batch
             return 0
-
-
-def _connect(address: str) -> Any:
-    try:
-        from distributed import Client
-    except ImportError as exc:  # pragma: no cover - a declared dependency
-        raise RuntimeError("--dask needs the 'distributed' package") from exc
-    try:
-        return Client(address, timeout=30, set_as_default=False)
-    except OSError as exc:
-        raise ValueError(
-            f"dask_address: cannot connect to a Dask scheduler at {address!r}: {exc}"
-        ) from exc
 
 
 def _is_worker_fault(exc: BaseException) -> bool:

@@ -15,8 +15,6 @@ point has one row, K seeds).
 from __future__ import annotations
 
 import math
-import multiprocessing
-import signal
 import sys
 from collections.abc import Mapping, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
@@ -29,6 +27,7 @@ from ..engine import evaluate
 from ..gains_sets import GainsSet, provenance
 from ..names import check_controller
 from ..parallel import WorkerError
+from ..pools import task_executor
 from ..results.margins import BasePoint, Margin, MarginResult
 from ..scenarios import Scenario
 from . import margin_axes as ax
@@ -116,25 +115,6 @@ def margin_task(
     )  # fmt: skip
 
 
-def _worker_init() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
-
-
-def _executor(workers: int, dask_address: str | None) -> tuple[Executor, Any]:
-    if dask_address is not None:
-        from distributed import Client
-
-        try:
-            client = Client(dask_address, timeout=30, set_as_default=False)
-        except OSError as exc:
-            raise ValueError(
-                f"dask_address: cannot connect to a Dask scheduler at {dask_address!r}: {exc}"
-            ) from exc
-        return client.get_executor(pure=False), client
-    ctx = multiprocessing.get_context("spawn")
-    return ProcessPoolExecutor(workers, mp_context=ctx, initializer=_worker_init), None
-
-
 def run_tasks(
     tasks: Sequence[tuple],
     workers: int = 2,
@@ -167,7 +147,7 @@ def run_tasks(
                     results[i] = tasks[i][0](*tasks[i][1:])
                     bar.update(1)
                 break
-            pool, client = _executor(workers, dask_address)
+            pool, client = task_executor(workers, dask_address)
             try:
                 todo = {pool.submit(tasks[i][0], *tasks[i][1:]): i for i in pending}
                 for f in as_completed(todo):

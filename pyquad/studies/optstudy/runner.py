@@ -13,8 +13,6 @@ give the same run).
 from __future__ import annotations
 
 import datetime
-import multiprocessing
-import os
 import shutil
 import sys
 from collections.abc import Callable, Sequence
@@ -26,7 +24,8 @@ from ..._core import __version__
 from ...engine import param_spec
 from ...names import controller_label
 from ...optim import OPTIMIZERS
-from ...parallel import MAX_WORKERS, SerialExecutor, WorkerError, _worker_init
+from ...parallel import MAX_WORKERS, WorkerError
+from ...pools import SerialExecutor, task_executor
 from ...tuning import GenerationLoop, TuneOptions
 from ...tuning.store import CheckpointStore
 from .db import RunRecord, StudyDB, StudyError
@@ -192,28 +191,6 @@ def _record(d: dict[str, Any]) -> RunRecord:
     )
 
 
-def _executor(workers: int, dask_address: str | None) -> tuple[Executor, Any]:
-    if dask_address is not None:
-        from distributed import Client
-
-        try:
-            client = Client(dask_address, timeout=30, set_as_default=False)
-        except OSError as exc:
-            raise ValueError(
-                f"dask_address: cannot connect to a Dask scheduler at {dask_address!r}: {exc}"
-            ) from exc
-        return client.get_executor(pure=False), client
-    if workers == 1:
-        return SerialExecutor(), None
-    ctx = multiprocessing.get_context("spawn")
-    # The pool's workers die with this process (the Evaluator's start-up), so a killed
-    # study leaves no run writing into its scratch folder.
-    pool = ProcessPoolExecutor(
-        workers, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),)
-    )
-    return pool, None
-
-
 def _close(pool: Executor, client: Any, cancel: bool) -> None:
     if isinstance(pool, ProcessPoolExecutor):
         if cancel:
@@ -331,7 +308,7 @@ def _run_all(db, specs, workers, dask_address, bar, on_run) -> None:
         if on_run is not None:
             on_run(rec)
 
-    pool, client = _executor(min(workers, len(specs)), dask_address)
+    pool, client = task_executor(min(workers, len(specs)), dask_address)
     cancel = True
     try:
         if isinstance(pool, SerialExecutor):  # one by one, each recorded as it ends
