@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "control/filter.hpp"
+#include "model/kmath.hpp"
 
 namespace quadbench {
 
@@ -48,7 +49,7 @@ class GeoRun final : public ControlRun {
     a[2] += p.g;
     a[2] = std::max(a[2], outer.thrust_floor);
     const double a_xy = std::sqrt(a[0] * a[0] + a[1] * a[1]);
-    if (std::atan2(a_xy, a[2]) > outer.tilt_limit) {
+    if (kmath::atan2(a_xy, a[2]) > outer.tilt_limit) {
       const double f = a[2] * std::tan(outer.tilt_limit) / a_xy;
       a[0] *= f;
       a[1] *= f;
@@ -64,10 +65,11 @@ class GeoRun final : public ControlRun {
     // phi_c = atan2(-h_y, |(h_x, h_z)|), theta_c = atan2(h_x, h_z).
     const double cps = std::cos(r.psi), sps = std::sin(r.psi);
     const Vector3d h(cps * b3d[0] + sps * b3d[1], cps * b3d[1] - sps * b3d[0], b3d[2]);
-    const double phi_c = std::atan2(-h[1], std::sqrt(h[0] * h[0] + h[2] * h[2]));
-    const double theta_c = std::atan2(h[0], h[2]);
-    const Matrix3d Rd = rotation(AngleTrig{std::sin(phi_c), std::cos(phi_c), std::sin(theta_c),
-                                           std::cos(theta_c), sps, cps});
+    const double phi_c = kmath::atan2(-h[1], std::sqrt(h[0] * h[0] + h[2] * h[2]));
+    const double theta_c = kmath::atan2(h[0], h[2]);
+    AngleTrig td{0.0, 0.0, 0.0, 0.0, sps, cps};
+    kmath::sincos2(phi_c, theta_c, td.sphi, td.cphi, td.sth, td.cth);
+    const Matrix3d Rd = rotation(td);
     // Its rates (Euler rates, which the plant treats as body rates): phi_c and theta_c
     // through the filtered differentiator twice; psi_d's are the reference's own.
     Vector3d Omega_d(d_[0].update(phi_c), d_[1].update(theta_c), r.dpsi);

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "model/kmath.hpp"
+
 namespace quadbench {
 
 const ParamSpec& SmcController::Spec() {
@@ -14,7 +16,7 @@ const ParamSpec& SmcController::Spec() {
 double SmcController::law(int axis, const AxisSignals& s) const {
   const double gamma = gain(axis, 0), c1 = gain(axis, 1), c2 = gain(axis, 2), v = gain(axis, 3);
   const double sigma = gamma * s.e + s.de;
-  return gamma * s.de + s.dd_ref + c1 * std::tanh(sigma / v) + c2 * sigma;
+  return gamma * s.de + s.dd_ref + c1 * kmath::tanh(sigma / v) + c2 * sigma;
 }
 
 }  // namespace quadbench

@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 #include <cmath>
 
+#include "model/kmath.hpp"
 #include "model/params.hpp"
 
 namespace quadbench {
@@ -20,12 +21,15 @@ struct PlantInput {
   Eigen::Vector3d dist = Eigen::Vector3d::Zero();  // added to ddx, ddy, ddz (m/s^2)
 };
 
-// Sines and cosines of phi, theta, psi: all the trigonometry the plant needs.
+// Sines and cosines of phi, theta, psi: all the trigonometry the plant needs, as the
+// batched kernel computes them (kmath.hpp).
 struct AngleTrig {
   double sphi, cphi, sth, cth, spsi, cpsi;
   static AngleTrig of(const State& s) {
-    return {std::sin(s[3]), std::cos(s[3]), std::sin(s[4]),
-            std::cos(s[4]), std::sin(s[5]), std::cos(s[5])};
+    AngleTrig t;
+    kmath::sincos2(s[3], s[4], t.sphi, t.cphi, t.sth, t.cth);
+    kmath::sincos(s[5], t.spsi, t.cpsi);
+    return t;
   }
 };
 

@@ -30,8 +30,7 @@ inline void shift(double a, double d, double sa, double ca, double& s, double& c
     s = sa * cd + ca * sd;
     c = ca * cd - sa * sd;
   } else {
-    s = std::sin(a + d);
-    c = std::cos(a + d);
+    kmath::sincos(a + d, s, c);
   }
 }
 
