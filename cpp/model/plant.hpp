@@ -37,7 +37,8 @@ struct AngleTrig {
 // with the trigonometry of s's angles given.
 inline State plant_derivative(const QuadParams& p, double mass, const State& s, const AngleTrig& tr,
                               const PlantInput& in) {
-  const double a = in.U[0] / mass;
+  // Products with reciprocals where the physics divides, as the batched kernel computes.
+  const double a = in.U[0] * (1.0 / mass);
   const double dphi = s[9], dth = s[10], dpsi = s[11];
 
   State ds;
@@ -45,9 +46,9 @@ inline State plant_derivative(const QuadParams& p, double mass, const State& s, 
   ds[6] = (tr.spsi * tr.sphi + tr.cpsi * tr.sth * tr.cphi) * a + in.dist[0];
   ds[7] = (tr.spsi * tr.sth * tr.cphi - tr.cpsi * tr.sphi) * a + in.dist[1];
   ds[8] = -p.g + tr.cth * tr.cphi * a + in.dist[2];
-  ds[9] = ((p.Jyy - p.Jzz) * dth * dpsi - p.Jr * in.wr * dth + in.U[1]) / p.Jxx;
-  ds[10] = ((p.Jzz - p.Jxx) * dphi * dpsi + p.Jr * in.wr * dphi + in.U[2]) / p.Jyy;
-  ds[11] = ((p.Jxx - p.Jyy) * dphi * dth + in.U[3]) / p.Jzz;
+  ds[9] = ((p.Jyy - p.Jzz) * dth * dpsi - p.Jr * in.wr * dth + in.U[1]) * (1.0 / p.Jxx);
+  ds[10] = ((p.Jzz - p.Jxx) * dphi * dpsi + p.Jr * in.wr * dphi + in.U[2]) * (1.0 / p.Jyy);
+  ds[11] = ((p.Jxx - p.Jyy) * dphi * dth + in.U[3]) * (1.0 / p.Jzz);
   return ds;
 }
 

@@ -52,7 +52,7 @@ inline ExtState ext_derivative(const QuadParams& p, double mass, const PlantExtr
   pin.dist = in.dist;
   ExtState ds;
   ds.head<12>() = plant_derivative(p, mass, s12, pin);
-  ds.segment<3>(6) -= (x.drag.array() * (s12.segment<3>(6) - in.wind).array()).matrix() / mass;
+  ds.segment<3>(6) -= (x.drag.array() * (s12.segment<3>(6) - in.wind).array()).matrix() * (1.0 / mass);
   if (x.motor_tau > 0.0)
     ds.tail<4>() = (in.w_cmd - s.tail<4>()) / x.motor_tau;
   else

@@ -25,8 +25,10 @@ namespace detail {
 inline void shift(double a, double d, double sa, double ca, double& s, double& c) {
   if (std::abs(d) < 0.05) {
     const double d2 = d * d;
-    const double sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
-    const double cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+    const double sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
+    const double cd =
+        1.0 - d2 * 0.5 *
+                  (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0) * (1.0 - d2 * (1.0 / 56.0))));
     s = sa * cd + ca * sd;
     c = ca * cd - sa * sd;
   } else {
