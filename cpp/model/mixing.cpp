@@ -31,7 +31,12 @@ Eigen::Vector4d allocate_speeds_squared(const QuadParams& p, const Inputs& U, do
     lo *= k;
     hi *= k;
   }
-  const double base = std::clamp(collective, -lo, cap - hi);
+  // As the batched kernel clamps: v < lo ? lo : hi < v ? hi : v. Not std::clamp, which
+  // libstdc++ computes as min(max(v, lo), hi): the two differ when rounding leaves the
+  // scaled torque part a last bit wider than cap (-lo > cap - hi).
+  const double base_lo = -lo, base_hi = cap - hi;
+  const double base =
+      collective < base_lo ? base_lo : (base_hi < collective ? base_hi : collective);
   return (torque.array() + base).cwiseMax(0.0).cwiseMin(cap);  // the last guard is rounding
 }
 
