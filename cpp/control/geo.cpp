@@ -18,6 +18,22 @@ using Eigen::Vector3d;
 // vee of a (near) skew-symmetric matrix: hat(vee(M)) = M.
 Vector3d vee(const Matrix3d& M) { return {M(2, 1), M(0, 2), M(1, 0)}; }
 
+// A^T B, A v and a . b summed in the batched kernel's order, each product rounded on
+// its own: Eigen's matrix products use fused multiply-add where the CPU has it in
+// its baseline (AArch64), the kernel never does.
+Matrix3d tmul(const Matrix3d& A, const Matrix3d& B) {
+  Matrix3d C;
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) C(i, k) = A(0, i) * B(0, k) + A(1, i) * B(1, k) + A(2, i) * B(2, k);
+  return C;
+}
+Vector3d mul(const Matrix3d& A, const Vector3d& v) {
+  Vector3d o;
+  for (int i = 0; i < 3; ++i) o[i] = A(i, 0) * v[0] + A(i, 1) * v[1] + A(i, 2) * v[2];
+  return o;
+}
+double dot(const Vector3d& a, const Vector3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
 // R = Rz(psi) Ry(theta) Rx(phi), the plant's convention (its thrust direction is R e3).
 Matrix3d rotation(const AngleTrig& t) {
   Matrix3d R;
@@ -54,11 +70,11 @@ class GeoRun final : public ControlRun {
       a[0] *= f;
       a[1] *= f;
     }
-    const Vector3d b3d = a / a.norm();
+    const Vector3d b3d = a / std::sqrt(dot(a, a));
     const Matrix3d R = rotation(in.trig);
 
     ControlOutput out;
-    out.U[0] = p.m * a.dot(R.col(2));
+    out.U[0] = p.m * dot(a, R.col(2));
 
     // Desired attitude: the one with the reference's heading psi_d (ZYX yaw, as the ITSE
     // measures it) whose thrust axis is b3d. With h = Rz(-psi_d) b3d = Ry(theta) Rx(phi) e3:
@@ -77,13 +93,13 @@ class GeoRun final : public ControlRun {
 
     // Attitude errors and the torque.
     const Vector3d Omega = s.tail<3>();
-    const Matrix3d RtRd = R.transpose() * Rd;
-    const Vector3d e_R = 0.5 * vee(Rd.transpose() * R - RtRd);
-    const Vector3d Omega_ref = RtRd * Omega_d;
+    const Matrix3d RtRd = tmul(R, Rd);
+    const Vector3d e_R = 0.5 * vee(tmul(Rd, R) - RtRd);
+    const Vector3d Omega_ref = mul(RtRd, Omega_d);
     const Vector3d e_Omega = Omega - Omega_ref;
     const Vector3d J(p.Jxx, p.Jyy, p.Jzz);
     const Vector3d v = -c_.kR.cwiseProduct(e_R) - c_.kOmega.cwiseProduct(e_Omega) -
-                       Omega.cross(Omega_ref) + RtRd * dOmega_d;
+                       Omega.cross(Omega_ref) + mul(RtRd, dOmega_d);
     const Vector3d M = J.cwiseProduct(v) + Omega.cross(J.cwiseProduct(Omega)) +
                        Vector3d(p.Jr * in.wr_prev * s[10], -p.Jr * in.wr_prev * s[9], 0.0);
     out.U.tail<3>() = M;
