@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 #include <cmath>
 
+#include "model/kmath.hpp"
 #include "model/params.hpp"
 
 namespace quadbench {
@@ -20,12 +21,15 @@ struct PlantInput {
   Eigen::Vector3d dist = Eigen::Vector3d::Zero();  // added to ddx, ddy, ddz (m/s^2)
 };
 
-// Sines and cosines of phi, theta, psi: all the trigonometry the plant needs.
+// Sines and cosines of phi, theta, psi: all the trigonometry the plant needs, as the
+// batched kernel computes them (kmath.hpp).
 struct AngleTrig {
   double sphi, cphi, sth, cth, spsi, cpsi;
   static AngleTrig of(const State& s) {
-    return {std::sin(s[3]), std::cos(s[3]), std::sin(s[4]),
-            std::cos(s[4]), std::sin(s[5]), std::cos(s[5])};
+    AngleTrig t;
+    kmath::sincos2(s[3], s[4], t.sphi, t.cphi, t.sth, t.cth);
+    kmath::sincos(s[5], t.spsi, t.cpsi);
+    return t;
   }
 };
 
@@ -33,7 +37,8 @@ struct AngleTrig {
 // with the trigonometry of s's angles given.
 inline State plant_derivative(const QuadParams& p, double mass, const State& s, const AngleTrig& tr,
                               const PlantInput& in) {
-  const double a = in.U[0] / mass;
+  // Products with reciprocals where the physics divides, as the batched kernel computes.
+  const double a = in.U[0] * (1.0 / mass);
   const double dphi = s[9], dth = s[10], dpsi = s[11];
 
   State ds;
@@ -41,9 +46,9 @@ inline State plant_derivative(const QuadParams& p, double mass, const State& s, 
   ds[6] = (tr.spsi * tr.sphi + tr.cpsi * tr.sth * tr.cphi) * a + in.dist[0];
   ds[7] = (tr.spsi * tr.sth * tr.cphi - tr.cpsi * tr.sphi) * a + in.dist[1];
   ds[8] = -p.g + tr.cth * tr.cphi * a + in.dist[2];
-  ds[9] = ((p.Jyy - p.Jzz) * dth * dpsi - p.Jr * in.wr * dth + in.U[1]) / p.Jxx;
-  ds[10] = ((p.Jzz - p.Jxx) * dphi * dpsi + p.Jr * in.wr * dphi + in.U[2]) / p.Jyy;
-  ds[11] = ((p.Jxx - p.Jyy) * dphi * dth + in.U[3]) / p.Jzz;
+  ds[9] = ((p.Jyy - p.Jzz) * dth * dpsi - p.Jr * in.wr * dth + in.U[1]) * (1.0 / p.Jxx);
+  ds[10] = ((p.Jzz - p.Jxx) * dphi * dpsi + p.Jr * in.wr * dphi + in.U[2]) * (1.0 / p.Jyy);
+  ds[11] = ((p.Jxx - p.Jyy) * dphi * dth + in.U[3]) * (1.0 / p.Jzz);
   return ds;
 }
 
