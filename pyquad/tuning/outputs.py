@@ -150,7 +150,7 @@ def write_outputs(
     meta = metadata(opts, settings, state, best_cost, checked, wall)
     # The gains file records what the scalar reference engine gives these gains (as every
     # table and `simulate` will); the search's own value, from the batched engine, is
-    # metadata's best_itse. They differ only where the run amplifies last-bit differences.
+    # metadata's best_itse. The engines agree bit for bit, so the two are equal.
     shipped = (best_x, check_doc.get("cost", best_cost))
     with staged_directory(opts.run_dir) as stage:
         _write_all(stage, opts, state, shipped, check_doc["status"], by_scenario, meta, wall)

@@ -1,17 +1,11 @@
 """The batched SIMD engine against the scalar reference engine.
 
-The two differ only in the last bits of sin, cos, atan and tanh, so a run agrees to
-the extent that it does not amplify last-bit differences. The scalar engine's own
-sensitivity measures that: the same run with every gain moved by one unit in the last
-place (last-bit changes in the law's output at every step, as the engines' are).
-
-- Every run that this change does not move to another status or step count must end
-  the same in both engines: same status, steps, stop reason, t_end and so cost.
-- A run that flies the whole time (ok) or is abandoned must agree to 1e-9 in ITSE and
-  in each effort measure that the 1-ulp change moves by at most 1e-10 (well-conditioned).
-  A run it moves more (the chaotic bounded limit cycle of a badly tuned law, saturated
-  rotors) may differ by what the run itself amplifies: within 1e3 times that effect.
-- A diverged run's partial ITSE and effort are those of a blow-up and are not compared.
+The two engines share their arithmetic to the last operation: the scalar engine computes
+sin, cos, atan, atan2 and tanh as one lane of the kernel's xsimd functions
+(cpp/model/kmath.hpp), divides by constants as the kernel does (products with
+reciprocals) and clamps, sums and multiplies in the kernel's order. So every run gives
+bit for bit the same status, steps, stop reason, t_end, ITSE, cost and effort in both,
+random gains in chaotic or diverging runs included - which is what these tests demand.
 """
 
 from __future__ import annotations
@@ -38,46 +32,43 @@ def random_gains(ctrl: str, n: int, seed: int) -> np.ndarray:
     return np.vstack([example_gains(ctrl), tuned_gains(ctrl), rows])
 
 
-def ulp_moved(ctrl: str, gains: np.ndarray) -> np.ndarray:
-    """Every gain one unit in the last place towards the middle of its range."""
-    spec = param_spec(ctrl)
-    middle = (np.asarray(spec.lower) + np.asarray(spec.upper)) / 2
-    return np.nextafter(gains, np.broadcast_to(middle, gains.shape))
-
-
-def rel(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.abs(a - b) / np.maximum(np.abs(a), 1e-300)
+def assert_identical(ref, fast, what) -> None:
+    """Every field of two results equal to the last bit (NaN where NaN)."""
+    np.testing.assert_array_equal(fast.status, ref.status, err_msg=str(what))
+    np.testing.assert_array_equal(fast.steps, ref.steps, err_msg=str(what))
+    for f in FIELDS:
+        np.testing.assert_array_equal(getattr(fast, f), getattr(ref, f), err_msg=f"{what} {f}")
+    for f in EFFORTS:
+        np.testing.assert_array_equal(fast.effort[f], ref.effort[f], err_msg=f"{what} {f}")
 
 
 @pytest.mark.parametrize("scenario", sorted(builtin_scenarios()))
-def test_batched_agrees_with_scalar_on_well_conditioned_runs(scenario):
+def test_batched_equals_scalar_bit_for_bit(scenario):
+    """Example, tuned and uniformly random gains of every law, in every shipped scenario:
+    the random rows include chaotic limit cycles, saturated rotors and diverging runs, which
+    amplify any last-bit difference, so only identical arithmetic passes."""
+    statuses = set()
     for ctrl in LAWS:
-        gains = random_gains(ctrl, 14, seed=LAWS.index(ctrl))
+        gains = random_gains(ctrl, 30, seed=LAWS.index(ctrl))
         ref = evaluate(ctrl, gains, scenario, engine="scalar")
-        again = evaluate(ctrl, ulp_moved(ctrl, gains), scenario, engine="scalar")
         fast = evaluate(ctrl, gains, scenario, engine="batched")
-        same = (ref.status == again.status) & (ref.steps == again.steps)
-        assert same.sum() >= len(same) // 2, (ctrl, scenario, same.sum())
-        np.testing.assert_array_equal(fast.status[same], ref.status[same])
-        np.testing.assert_array_equal(fast.steps[same], ref.steps[same])
-        np.testing.assert_allclose(fast.t_end[same], ref.t_end[same], rtol=0, atol=1e-12)
-        np.testing.assert_allclose(
-            fast.cost[same & (ref.status == "diverged")],
-            ref.cost[same & (ref.status == "diverged")],
-            rtol=1e-12,
-        )
-        flew = same & (ref.status != "diverged")
-        pairs = [("itse", ref.itse, again.itse, fast.itse)]
-        pairs += [(f, ref.effort[f], again.effort[f], fast.effort[f]) for f in EFFORTS]
-        for f, a, b, c in pairs:
-            nudge, gap = rel(a, b), rel(a, c)
-            steady = flew & (nudge <= 1e-10)
-            assert gap[steady].max(initial=0.0) <= 1e-9, (ctrl, scenario, f, gap[steady].max())
-            loose = flew & ~steady
-            assert (gap[loose] <= 1e3 * nudge[loose]).all(), (ctrl, scenario, f)
-        # The example and the tuned gains fly well-conditioned runs in the paper's scenarios.
-        if scenario in ("nominal", "robust"):
-            assert (rel(ref.itse, fast.itse)[:2] <= 1e-9).all(), (ctrl, scenario)
+        assert_identical(ref, fast, (ctrl, scenario))
+        statuses |= set(ref.status)
+    # Runs that blow up and runs that fly, except in realistic, where no gains here fly
+    # (its capped rotors and noisy sensors; the shipped gains are tuned on the paper's plant).
+    assert "diverged" in statuses and ("ok" in statuses or scenario == "realistic"), statuses
+
+
+def test_batched_equals_scalar_with_caps_seeds_and_thresholds():
+    for ctrl in ("pid", "ismc", "geo"):
+        gains = random_gains(ctrl, 20, seed=5)
+        tuned = evaluate(ctrl, gains[1:2], "robust").itse[0]
+        thresholds = np.where(np.arange(len(gains)) % 2 == 0, 3.0 * tuned, np.inf)
+        kw = dict(seed=4, thresholds=thresholds, max_rotor_speed=1277.0)
+        ref = evaluate(ctrl, gains, "robust", engine="scalar", **kw)
+        fast = evaluate(ctrl, gains, "robust", engine="batched", **kw)
+        assert "abandoned" in set(ref.status), ctrl
+        assert_identical(ref, fast, ctrl)
 
 
 def test_a_row_does_not_depend_on_its_batch():
@@ -104,10 +95,7 @@ def test_abandon_and_divergence_as_the_scalar_engine():
     ref = evaluate("bsc", gains, "nominal", thresholds=thresholds, engine="scalar")
     fast = evaluate("bsc", gains, "nominal", thresholds=thresholds, engine="batched")
     assert {"ok", "abandoned", "diverged"} <= set(ref.status)
-    np.testing.assert_array_equal(ref.status, fast.status)
-    np.testing.assert_array_equal(ref.steps, fast.steps)
-    np.testing.assert_allclose(fast.t_end, ref.t_end, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(fast.cost, ref.cost, rtol=1e-9)
+    assert_identical(ref, fast, "bsc")
 
 
 def test_every_target_agrees_bit_for_bit():
@@ -122,8 +110,7 @@ def test_every_target_agrees_bit_for_bit():
             _core.set_simd_target(target)
             assert _core.simd_target() == target
             got = evaluate("ibsc", gains, "robust", engine="batched")
-            np.testing.assert_allclose(got.itse[:2], ref.itse[:2], rtol=1e-9)
-            np.testing.assert_array_equal(got.status[:2], ref.status[:2])
+            assert_identical(ref, got, target)
             first = first or got
             np.testing.assert_array_equal(got.itse, first.itse)
             np.testing.assert_array_equal(got.effort["peak_thrust"], first.effort["peak_thrust"])
