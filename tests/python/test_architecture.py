@@ -33,7 +33,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "pyquad.values",
         ),
     ),
-    ("search", ("pyquad.optim", "pyquad.parallel", "pyquad.tuning")),
+    ("search", ("pyquad.optim", "pyquad.parallel", "pyquad.pools", "pyquad.tuning")),
     ("results", ("pyquad.results", "pyquad.gains_sets")),
     ("rendering", ("pyquad.render",)),
     ("studies", ("pyquad.studies",)),
