@@ -2,8 +2,10 @@
 // lockstep, one per SIMD lane, through the reference, the law, the outer loop, the
 // mixing, the ITSE, the effort and RK4 - the scalar engine's run_loop (simulator.cpp)
 // written once for xsimd::batch<double, Arch>. Every expression keeps the scalar
-// engine's order of operations, so the two differ only by the last bits of sin, cos,
-// atan and tanh (xsimd's against libm's).
+// engine's order of operations, and the scalar engine computes the transcendental
+// functions as one lane of these (model/kmath.hpp), with the same reciprocal products
+// and clamps: the two engines agree bit for bit. A change of arithmetic here must be
+// made there too (tests/python/test_batched.py fails otherwise).
 //
 // A lane whose run ends (diverged, abandoned, done) is refilled at once with the next
 // candidate, which starts at its own step 0: lanes run at different steps, so the

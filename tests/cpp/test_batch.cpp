@@ -43,9 +43,11 @@ void expect_agreement(const std::string& law, const Scenario& sc, const SimConfi
   EXPECT_EQ(b.status, one.status) << law << " " << simd_target();
   EXPECT_EQ(b.steps, one.steps) << law;
   EXPECT_EQ(b.reason, one.reason) << law;
-  EXPECT_NEAR(b.itse, one.itse, 1e-9 * one.itse) << law << " " << simd_target();
-  EXPECT_NEAR(b.effort.peak_thrust, one.effort.peak_thrust, 1e-9 * one.effort.peak_thrust);
-  EXPECT_NEAR(b.effort.rotor_energy, one.effort.rotor_energy, 1e-9 * one.effort.rotor_energy);
+  // The engines share their arithmetic (model/kmath.hpp): bit for bit.
+  EXPECT_EQ(b.itse, one.itse) << law << " " << simd_target();
+  EXPECT_EQ(b.t_end, one.t_end) << law;
+  EXPECT_EQ(b.effort.peak_thrust, one.effort.peak_thrust) << law;
+  EXPECT_EQ(b.effort.rotor_energy, one.effort.rotor_energy) << law;
 }
 
 TEST_F(EveryTarget, ExampleGainsAgreeWithTheScalarEngine) {
@@ -101,8 +103,8 @@ TEST(Batch, RefilledLanesEndAsTheirScalarRuns) {
     const SimSummary want = simulate(*make_controller(law, g), sc, one, ref);
     EXPECT_EQ(got[i].status, want.status) << i;
     EXPECT_EQ(got[i].steps, want.steps) << i;
-    EXPECT_DOUBLE_EQ(got[i].t_end, want.t_end) << i;
-    EXPECT_NEAR(got[i].itse, want.itse, 1e-9 * want.itse) << i;
+    EXPECT_EQ(got[i].t_end, want.t_end) << i;
+    EXPECT_EQ(got[i].itse, want.itse) << i;  // bit for bit
     abandoned += want.status == Status::kAbandoned;
   }
   EXPECT_GE(abandoned, n / 3);
