@@ -144,14 +144,18 @@ def study(
     )
 
 
-@study.command("report")
-@click.option(
+#: --db of the commands that read a finished study (report, export).
+DB_OPTION = click.option(
     "--db",
     "db_path",
     type=click.Path(path_type=Path, dir_okay=False),
     required=True,
     help="The study's SQLite database. Default: none (required).",
 )
+
+
+@study.command("report")
+@DB_OPTION
 @click.option(
     "--out",
     "out_dir",
@@ -172,13 +176,7 @@ def report(db_path: Path, out_dir: Path, no_figures: bool) -> None:
 
 
 @study.command("export")
-@click.option(
-    "--db",
-    "db_path",
-    type=click.Path(path_type=Path, dir_okay=False),
-    required=True,
-    help="The study's SQLite database. Default: none (required).",
-)
+@DB_OPTION
 @click.option(
     "--out",
     "out_dir",
