@@ -14,9 +14,8 @@ from pyquad.gains_sets import GainsError, load_one
 from pyquad.names import controller_label
 from pyquad.studies.bench import MAX_BATCH, MAX_REPEAT
 from pyquad.studies.single_run import single_run
-from pyquad.tuning.options import MAX_SEED
 
-from .options import CTRL, ROTOR_LIMIT, SCENARIO, usable_plot
+from .options import CTRL, ROTOR_LIMIT, SCENARIO, seed_option, usable_plot
 
 
 @click.command()
@@ -65,13 +64,7 @@ def _load(controller: str, gains_file: Path | None, tuned: bool) -> np.ndarray:
 )
 @click.option("--duration", type=float, default=20.0, show_default=True, help="Simulated time, s.")
 @click.option("--dt", type=float, default=0.001, show_default=True, help="Step, seconds.")
-@click.option(
-    "--seed",
-    type=click.IntRange(min=0, max=MAX_SEED),
-    default=0,
-    show_default=True,
-    help="Disturbance seed (robust scenario).",
-)
+@seed_option("Disturbance seed (robust scenario).")
 @click.option(
     "--max-rotor-speed",
     type=ROTOR_LIMIT,

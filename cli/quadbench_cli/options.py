@@ -16,7 +16,7 @@ from pyquad.fileio import OutputPathError, check_output_dir, check_plot_path
 from pyquad.names import check_controller
 from pyquad.parallel import MAX_WORKERS
 from pyquad.results import BUDGETS
-from pyquad.tuning.options import MAX_POPULATION
+from pyquad.tuning.options import MAX_POPULATION, MAX_SEED
 
 from .errors import BadUsage, short
 
@@ -178,6 +178,17 @@ def duration_options(fn: Callable[..., Any]) -> Callable[..., Any]:
         return fn(*args, **kw)
 
     return wrapper
+
+
+def seed_option(help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """--seed (an integer 0..MAX_SEED, default 0); ``help`` says what it seeds."""
+    return click.option(
+        "--seed",
+        type=click.IntRange(min=0, max=MAX_SEED),
+        default=0,
+        show_default=True,
+        help=help,
+    )
 
 
 def workers_option(what: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:

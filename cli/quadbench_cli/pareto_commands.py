@@ -18,10 +18,17 @@ from pyquad.studies.pareto_fronts import fronts
 from pyquad.tuning import TuningError, TuningInterrupted
 from pyquad.tuning.effort import EFFORT_BOUNDS
 from pyquad.tuning.errors import CheckpointError
-from pyquad.tuning.options import MAX_POPULATION, MAX_SEED
+from pyquad.tuning.options import MAX_POPULATION
 
 from .errors import BadUsage, short
-from .options import SCENARIO, dask_option, duration_options, usable_out, workers_option
+from .options import (
+    SCENARIO,
+    dask_option,
+    duration_options,
+    seed_option,
+    usable_out,
+    workers_option,
+)
 
 
 def _controllers(values: tuple[str, ...]) -> tuple[str, ...]:
@@ -91,13 +98,7 @@ def _print_front(front: ParetoFront, out: Path) -> None:
     show_default=True,
     help="Generations after the initial population (population x (generations + 1) runs).",
 )
-@click.option(
-    "--seed",
-    type=click.IntRange(min=0, max=MAX_SEED),
-    default=0,
-    show_default=True,
-    help="Seed of NSGA-II (and of the robust scenario's disturbance).",
-)
+@seed_option("Seed of NSGA-II (and of the robust scenario's disturbance).")
 @click.option(
     "--start",
     type=click.Choice(STARTS),

@@ -14,10 +14,17 @@ from pyquad.studies.readings import READING_NAMES
 from pyquad.studies.readings_run import DEFAULT_READING_SEEDS, run_readings
 from pyquad.studies.readings_tables import readings_list, summary_table, write_readings
 from pyquad.tuning.errors import CheckpointError
-from pyquad.tuning.options import MAX_SEED
 
 from .errors import short
-from .options import CTRL, budget_options, command_line, dask_option, usable_out, workers_option
+from .options import (
+    CTRL,
+    budget_options,
+    command_line,
+    dask_option,
+    seed_option,
+    usable_out,
+    workers_option,
+)
 
 
 @click.command("readings")
@@ -44,13 +51,7 @@ from .options import CTRL, budget_options, command_line, dask_option, usable_out
     help="Controller (repeatable). Default: all six (the paper's five, which are counted "
     "against the paper, and geo, shown only).",
 )
-@click.option(
-    "--seed",
-    type=click.IntRange(min=0, max=MAX_SEED),
-    default=0,
-    show_default=True,
-    help="Tuner seed.",
-)
+@seed_option("Tuner seed.")
 @click.option(
     "--seeds",
     type=click.IntRange(min=1, max=MAX_MC_SEEDS),

@@ -13,7 +13,6 @@ from pyquad.studies.montecarlo import DEFAULT_MC_SEEDS, MAX_MC_SEEDS
 from pyquad.studies.reproduction import ROTOR_LIMIT_OVER_HOVER
 from pyquad.studies.reproduction import reproduce as run_reproduce
 from pyquad.tuning.errors import CheckpointError
-from pyquad.tuning.options import MAX_SEED
 
 from .errors import short
 from .options import (
@@ -22,6 +21,7 @@ from .options import (
     command_line,
     duration_options,
     limit_option,
+    seed_option,
     usable_out,
     workers_option,
 )
@@ -46,13 +46,7 @@ from .options import (
     multiple=True,
     help="Controller (repeatable). Default: all six.",
 )
-@click.option(
-    "--seed",
-    type=click.IntRange(min=0, max=MAX_SEED),
-    default=0,
-    show_default=True,
-    help="Tuner seed.",
-)
+@seed_option("Tuner seed.")
 @workers_option("Tuner worker processes")
 @click.option(
     "--seeds",

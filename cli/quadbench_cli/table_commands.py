@@ -15,7 +15,6 @@ from pyquad.render import tables
 from pyquad.render.files import write_montecarlo, write_scenario
 from pyquad.studies.montecarlo import DEFAULT_MC_SEEDS, MAX_MC_SEEDS, monte_carlo
 from pyquad.studies.paper_tables import run_scenario
-from pyquad.tuning.options import MAX_SEED
 
 from .options import (
     SCENARIO,
@@ -23,6 +22,7 @@ from .options import (
     duration_options,
     gains_options,
     limit_option,
+    seed_option,
     usable_out,
 )
 
@@ -119,13 +119,7 @@ def nominal(ctx: click.Context, scenario: str, **kw: Any) -> None:
 @duration_options
 @output_options
 @table_limit
-@click.option(
-    "--seed",
-    type=click.IntRange(min=0, max=MAX_SEED),
-    default=0,
-    show_default=True,
-    help="Disturbance seed.",
-)
+@seed_option("Disturbance seed.")
 @scenario_option("robust")
 @click.pass_context
 def robustness(ctx: click.Context, seed: int, scenario: str, **kw: Any) -> None:

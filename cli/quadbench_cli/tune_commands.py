@@ -13,10 +13,18 @@ from pyquad.parallel import WorkerError
 from pyquad.tuning import TuningError, TuningInterrupted
 from pyquad.tuning import tune as run_tune
 from pyquad.tuning.errors import CheckpointError
-from pyquad.tuning.options import MAX_POPULATION, MAX_SEED
+from pyquad.tuning.options import MAX_POPULATION
 
 from .errors import BadUsage, short, worker_message
-from .options import ROTOR_LIMIT, SCENARIO, ControllerType, dask_option, usable_out, workers_option
+from .options import (
+    ROTOR_LIMIT,
+    SCENARIO,
+    ControllerType,
+    dask_option,
+    seed_option,
+    usable_out,
+    workers_option,
+)
 
 
 @click.command()
@@ -52,13 +60,7 @@ from .options import ROTOR_LIMIT, SCENARIO, ControllerType, dask_option, usable_
     show_default=True,
     help="Iterations after the initial population (Table 2).",
 )
-@click.option(
-    "--seed",
-    type=click.IntRange(min=0, max=MAX_SEED),
-    default=0,
-    show_default=True,
-    help="Seed of the optimizer (and of the robust scenario's disturbance).",
-)
+@seed_option("Seed of the optimizer (and of the robust scenario's disturbance).")
 @workers_option("Worker processes (chunks per generation)")
 @click.option(
     "--optimizer",
