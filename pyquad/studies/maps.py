@@ -14,7 +14,6 @@ last saved row.
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -25,6 +24,7 @@ from ..engine import stable_itse_bound
 from ..gains_sets import GainsSet, provenance
 from ..names import check_controller, controller_label
 from ..parallel import Evaluator
+from ..progress import progress_bar
 from ..results.maps import ControllerMap, MapAxis, MapResult
 from ..scenarios import Scenario
 from . import map_grid as mg
@@ -99,20 +99,6 @@ def _plain(v: Any) -> Any:
     return v
 
 
-def _progress(total: int, initial: int, enabled: bool):
-    from tqdm import tqdm
-
-    return tqdm(
-        total=total,
-        initial=initial,
-        desc="map",
-        unit="row",
-        file=sys.stderr,
-        disable=not (enabled and sys.stderr.isatty()),
-        dynamic_ncols=True,
-    )
-
-
 def _notes(sc: Scenario, x: MapAxis, y: MapAxis) -> tuple[str, ...]:
     notes = [
         f"Stable: every seed's run ends without divergence (worst case); ITSE: the worst "
@@ -173,7 +159,7 @@ def robustness_map(
     rows = store.start(resume) if store is not None else {}
     rows = {controller_label(c): list(rows.get(controller_label(c), [])) for c, _ in entries}
     total = len(entries) * len(ya.values)
-    with _progress(total, sum(len(v) for v in rows.values()), progress) as bar:
+    with progress_bar(total, "map", "row", progress, sum(len(v) for v in rows.values())) as bar:
         for c, e in entries:
             done = rows[controller_label(c)]
             if len(done) == len(ya.values):

@@ -15,7 +15,6 @@ point has one row, K seeds).
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Mapping, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
@@ -28,6 +27,7 @@ from ..gains_sets import GainsSet, provenance
 from ..names import check_controller
 from ..parallel import WorkerError
 from ..pools import task_executor
+from ..progress import progress_bar
 from ..results.margins import BasePoint, Margin, MarginResult
 from ..scenarios import Scenario
 from . import margin_axes as ax
@@ -127,17 +127,8 @@ def run_tasks(
     """``fn(*args)`` of every ``(fn, *args)`` task on a process pool (in this process with
     ``workers`` 1, or on Dask), in order; a pool whose worker died is replaced and its
     unfinished tasks run again, at most ``retries`` times, then ``WorkerError``."""
-    from tqdm import tqdm
-
     results: dict[int, Any] = {}
-    bar = tqdm(
-        total=len(tasks),
-        desc=desc,
-        unit="margin",
-        file=sys.stderr,
-        disable=not (progress and sys.stderr.isatty()),
-        dynamic_ncols=True,
-    )
+    bar = progress_bar(len(tasks), desc, "margin", progress)
     faults = 0
     with bar:
         while len(results) < len(tasks):

@@ -12,7 +12,6 @@ A checkpoint is written after every generation; ``resume`` continues it exactly.
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -26,6 +25,7 @@ from ..fileio import OutputPathError, check_output_dir
 from ..names import check_controller, controller_label
 from ..optim.nsga import Nsga2, knee_index, nondominated
 from ..parallel import MAX_WORKERS, Evaluator, WorkerError
+from ..progress import progress_bar
 from ..results.pareto import ParetoFront
 from ..tuning.effort import EFFORT_BOUNDS, measures
 from ..tuning.errors import CheckpointError, TuningError, TuningInterrupted
@@ -201,13 +201,6 @@ def front_indices(archive: store.Archive) -> np.ndarray:
     return idx[np.lexsort((archive.f[idx, 0], archive.f[idx, 1]))]
 
 
-def _progress(total: int, initial: int, enabled: bool, desc: str):
-    from tqdm import tqdm
-
-    disable = not (enabled and sys.stderr.isatty())
-    return tqdm(total=total, initial=initial, desc=desc, unit="gen", disable=disable, leave=True)
-
-
 def search(
     opt: Nsga2,
     objectives: Objectives,
@@ -230,7 +223,7 @@ def search(
         return state.wall_before + time.perf_counter() - t0
 
     end = generations + 1 if stop_after is None else min(generations + 1, stop_after)
-    bar = _progress(generations + 1, opt.generation, progress, desc)
+    bar = progress_bar(generations + 1, desc, "gen", progress, opt.generation)
     try:
         if opt.generation == 0 and not state.history:
             store.save(run_dir, settings, opt, state, wall())  # marks the directory as used

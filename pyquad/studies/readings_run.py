@@ -14,7 +14,6 @@ interrupted one continues with ``resume``.
 from __future__ import annotations
 
 import json
-import sys
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -29,6 +28,7 @@ from ..gains import load_gains
 from ..gains_sets import PathLike
 from ..names import check_controllers, controller_label
 from ..parallel import Evaluator
+from ..progress import progress_bar
 from ..results import Budget, get_budget
 from ..tuning import CheckpointStore, TuneOptions, tune
 from ..tuning.errors import CheckpointError
@@ -285,19 +285,6 @@ def _with_earlier(results, skipped, asked, out: Path, b, ctrls, seeds, settings)
     return sorted(by_name.values(), key=lambda x: order.get(x.reading.name, len(order))), skipped
 
 
-def _progress(total: int, enabled: bool):
-    from tqdm import tqdm
-
-    return tqdm(
-        total=total,
-        desc="readings",
-        unit="reading",
-        disable=not (enabled and sys.stderr.isatty()),
-        dynamic_ncols=True,
-        leave=True,
-    )
-
-
 def run_readings(
     readings: Iterable[str] | None = None,
     budget: str | Budget = "quick",
@@ -343,7 +330,7 @@ def run_readings(
     ]
     _check_tunings(todo, ctrls, b, settings, resume)
     results, skipped, ran = [], [], 0
-    bar = _progress(len(plans), progress)
+    bar = progress_bar(len(plans), "readings", "reading", progress)
     try:
         for p in plans:
             key = _key(p.reading, b, ctrls, seeds, settings)

@@ -22,7 +22,6 @@ flown in every scenario it still needs.
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,6 +32,7 @@ import numpy as np
 from ..engine import resolve_scenario, stable_itse_bound
 from ..optim import Optimizer
 from ..parallel import Evaluator, WorkerError
+from ..progress import progress_bar
 from .cost import evaluate_generation
 from .errors import TuningInterrupted
 from .options import TuneOptions
@@ -59,21 +59,6 @@ class TuneResult:
             f"best_itse={self.best_itse:.6g}, generations={len(self.history)}, "
             f"wall_time={self.wall_time:.1f}s, out_dir={str(self.out_dir)!r})"
         )
-
-
-def _progress(total: int, initial: int, enabled: bool, desc: str):
-    from tqdm import tqdm
-
-    disable = not (enabled and sys.stderr.isatty())
-    return tqdm(
-        total=total,
-        initial=initial,
-        desc=desc,
-        unit="gen",
-        disable=disable,
-        dynamic_ncols=True,
-        leave=True,
-    )
 
 
 class GenerationLoop:
@@ -189,8 +174,8 @@ class GenerationLoop:
         """All remaining generations; the run's wall time (s). Ctrl-C raises
         TuningInterrupted with the command that resumes."""
         o, opt = self.opts, self.opt
-        self.bar = _progress(
-            o.iterations + 1, opt.generation, o.progress, f"{o.controller} {o.optimizer}"
+        self.bar = progress_bar(
+            o.iterations + 1, f"{o.controller} {o.optimizer}", "gen", o.progress, opt.generation
         )
         try:
             with self._evaluator() as evaluate_batch:

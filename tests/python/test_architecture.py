@@ -26,6 +26,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "pyquad.gains",
             "pyquad.metrics",
             "pyquad.names",
+            "pyquad.progress",
             "pyquad.shipped",
             "pyquad.controllers",
             "pyquad.scenarios",

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import datetime
 import shutil
-import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -26,6 +25,7 @@ from ...names import controller_label
 from ...optim import OPTIMIZERS
 from ...parallel import MAX_WORKERS, WorkerError
 from ...pools import SerialExecutor, task_executor
+from ...progress import progress_bar
 from ...tuning import GenerationLoop, TuneOptions
 from ...tuning.store import CheckpointStore
 from .db import RunRecord, StudyDB, StudyError
@@ -203,20 +203,6 @@ def _close(pool: Executor, client: Any, cancel: bool) -> None:
         client.close()
 
 
-def _bar(total: int, initial: int, progress: bool):
-    from tqdm import tqdm
-
-    return tqdm(
-        total=total,
-        initial=initial,
-        desc="study",
-        unit="run",
-        file=sys.stderr,
-        disable=not (progress and sys.stderr.isatty()),
-        dynamic_ncols=True,
-    )
-
-
 def run_study(
     db_path: PathLike,
     controllers: Sequence[str],
@@ -275,7 +261,7 @@ def run_study(
             }
             for c, o, s in todo
         ]  # fmt: skip
-        bar = _bar(len(plan), len(plan) - len(todo), progress)
+        bar = progress_bar(len(plan), "study", "run", progress, len(plan) - len(todo))
         _run_all(db, specs, workers, dask_address, bar, on_run)
     if scratch.is_dir() and not any(scratch.iterdir()):
         scratch.rmdir()
