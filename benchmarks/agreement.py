@@ -3,11 +3,12 @@ built-in law, every shipped scenario and N uniformly random gains each (default 
 
     python benchmarks/agreement.py [--gains 1000] [--duration 20] [--json FILE]
 
-For each (law, scenario): how many runs fly the whole time (ok) or at least do not
-diverge, how many end the same (status and step count), how many have bit for bit the
-same ITSE, and how many every summary (ITSE, cost, t_end, steps, status and the effort
-measures) bit for bit; and the largest relative ITSE difference. The engines share
-their arithmetic (tests/python/test_batched.py), so every count should equal the runs.
+For each (law, scenario): how many runs fly the whole time (ok; the others diverge,
+since nothing is abandoned without thresholds), how many end the same (status and step
+count), how many have bit for bit the same ITSE, and how many every summary (ITSE, cost,
+t_end, steps, status and the effort measures) bit for bit; and the largest relative ITSE
+difference. The engines share their arithmetic (tests/python/test_batched.py), so every
+count should equal the runs.
 """
 
 from __future__ import annotations
@@ -47,7 +48,6 @@ def one(ctrl: str, scenario: str, n: int, duration: float, seed: int) -> dict:
         "scenario": scenario,
         "runs": n,
         "ok_runs": int((ref.status == "ok").sum()),
-        "flew": int((ref.status != "diverged").sum()),
         "same_end": int(same_end.sum()),
         "itse_identical": int(itse.sum()),
         "all_identical": int(every.sum()),
@@ -62,7 +62,7 @@ def main() -> None:
     ap.add_argument("--json", help="Also write the rows to this JSON file.")
     args = ap.parse_args()
     print(f"batched engine: {_core.simd_target()} ({_core.simd_lanes()} lanes)")
-    print(f"{'law':<5} {'scenario':<10} {'ok':>5} {'flew':>5} {'same end':>9} "
+    print(f"{'law':<5} {'scenario':<10} {'ok':>5} {'same end':>9} "
           f"{'ITSE same bits':>15} {'all same bits':>14} {'worst gap':>10}")  # fmt: skip
     rows = []
     t0 = time.perf_counter()
@@ -70,7 +70,7 @@ def main() -> None:
         for i, ctrl in enumerate(LAWS):
             r = one(ctrl, scenario, args.gains, args.duration, seed=i)
             rows.append(r)
-            print(f"{ctrl:<5} {scenario:<10} {r['ok_runs']:>5} {r['flew']:>5} "
+            print(f"{ctrl:<5} {scenario:<10} {r['ok_runs']:>5} "
                   f"{r['same_end']:>9} {r['itse_identical']:>15} {r['all_identical']:>14} "
                   f"{r['worst_gap']:>10.2g}", flush=True)  # fmt: skip
     total = {k: sum(r[k] for r in rows) for k in rows[0] if isinstance(rows[0][k], int)}
