@@ -1,7 +1,12 @@
 """The scenario file's schema: every section and key with its default, unit and rule.
 
 Written once, here; ``pyquad.scenarios`` validates files against it and
-docs/scenarios.md is the reader's version of the same tables.
+docs/scenarios.md is the reader's version of the same tables. Each checker refuses
+(``Bad``) every value of the wrong type (a string, boolean, list or table where a number
+is expected, and the reverse), every number it cannot convert to a finite double (a
+400-digit integer, NaN, inf) and every number out of range; it carries its rule as
+attributes (``kind``, ``lo``, ``hi``, ``lo_open``, ``hi_open``, ``n``, ``names``) so that
+the tests can generate the values on and beyond each boundary.
 """
 
 from __future__ import annotations
@@ -11,6 +16,10 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 U64_MAX = 2**64 - 1
+#: The engine's limit on duration / dt (cpp/sim/simulator.cpp).
+MAX_STEPS = 10**8
+#: The longest sensor delay, in steps: the engine keeps a ring of that many states.
+MAX_DELAY_STEPS = 10**6
 
 
 @dataclass(frozen=True)
@@ -31,22 +40,37 @@ def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def _real(lo: float = -math.inf, hi: float = math.inf, *, lo_open: bool = False) -> Callable:
-    def check(v: Any) -> float:
-        if not _is_number(v) or not math.isfinite(v):
-            raise Bad
-        if v < lo or v > hi or (lo_open and v == lo):
-            raise Bad
-        return float(v)
-
+def _tagged(check: Callable, kind: str, **rule: Any) -> Callable:
+    check.kind = kind  # type: ignore[attr-defined]
+    for k, v in rule.items():
+        setattr(check, k, v)
     return check
+
+
+def _real(
+    lo: float = -math.inf, hi: float = math.inf, *, lo_open: bool = False, hi_open: bool = False
+) -> Callable:
+    def check(v: Any) -> float:
+        if not _is_number(v):
+            raise Bad
+        try:
+            x = float(v)  # an integer too large for a double overflows here
+        except OverflowError:
+            raise Bad from None
+        if not math.isfinite(x) or x < lo or x > hi or (lo_open and x == lo):
+            raise Bad
+        if hi_open and x == hi:
+            raise Bad
+        return x
+
+    return _tagged(check, "real", lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open)
 
 
 def _optional(inner: Callable) -> Callable:
     def check(v: Any) -> Any:
-        return None if v == "none" else inner(v)
+        return None if isinstance(v, str) and v == "none" else inner(v)
 
-    return check
+    return _tagged(check, "optional", inner=inner)
 
 
 def _integer(lo: int, hi: int) -> Callable:
@@ -55,7 +79,7 @@ def _integer(lo: int, hi: int) -> Callable:
             raise Bad
         return int(v)
 
-    return check
+    return _tagged(check, "integer", lo=lo, hi=hi)
 
 
 def vector(n: int, element: Callable) -> Callable:
@@ -67,16 +91,42 @@ def vector(n: int, element: Callable) -> Callable:
             raise Bad
         return [element(x) for x in items]
 
-    return check
+    return _tagged(check, "vector", n=n, element=element)
 
 
 def _choice(*names: str) -> Callable:
     def check(v: Any) -> str:
-        if v not in names:
+        if not isinstance(v, str) or v not in names:
             raise Bad
         return v
 
-    return check
+    return _tagged(check, "choice", names=names)
+
+
+def _tilt() -> Callable:
+    """Degrees, 0 < limit < 90, and below pi/2 once converted as the engine converts it."""
+    degrees = _real(0.0, 90.0, lo_open=True, hi_open=True)
+
+    def check(v: Any) -> float:
+        x = degrees(v)
+        if not x * math.pi / 180.0 < math.pi / 2:
+            raise Bad
+        return x
+
+    return _tagged(check, "real", lo=0.0, hi=90.0, lo_open=True, hi_open=True)
+
+
+def _initial_state(v: Any) -> list:
+    """12 finite numbers with |phi|, |theta| < pi/2 (the engine's rule)."""
+    state = vector(12, REAL)(v)
+    if abs(state[3]) >= math.pi / 2 or abs(state[4]) >= math.pi / 2:
+        raise Bad
+    return state
+
+
+def _checked_elsewhere(v: Any) -> Any:
+    """A value whose structure ``pyquad.scenarios`` checks itself (steps, points, file)."""
+    return v
 
 
 POSITIVE = _real(0.0, lo_open=True)
@@ -119,7 +169,12 @@ SECTIONS: dict[str, dict[str, Key]] = {
         "velocity_bias": Key([0.0] * 3, VEC3, "a number or 3 of them", "m/s"),
         "attitude_bias": Key([0.0] * 3, VEC3, "a number or 3 of them", "rad"),
         "rate_bias": Key([0.0] * 3, VEC3, "a number or 3 of them", "rad/s"),
-        "delay": Key(0.0, NON_NEGATIVE, "a whole number of steps dt, shorter than the run", "s"),
+        "delay": Key(
+            0.0,
+            NON_NEGATIVE,
+            "a whole number of steps dt, shorter than the run, at most 1,000,000 steps",
+            "s",
+        ),
         "sample_rate": Key(
             None, _optional(POSITIVE), 'a rate whose period is whole steps, or "none"', "Hz"
         ),
@@ -127,11 +182,15 @@ SECTIONS: dict[str, dict[str, Key]] = {
     "readings": {
         "position_derivative": Key("filtered", _choice("filtered", "exact"), "filtered, exact"),
         "corner_unit": Key("rad/s", _choice("rad/s", "Hz"), "rad/s, Hz"),
-        "tilt_limit": Key(45.0, _real(0.0, 90.0, lo_open=True), "0 < limit < 90", "deg"),
+        "tilt_limit": Key(45.0, _tilt(), "0 < limit < 90", "deg"),
         "thrust_floor": Key(0.981, POSITIVE, "a number > 0", "m/s^2"),
     },
     "initial": {
-        "state": Key(None, vector(12, REAL), "12 finite numbers (SI, rad)"),
+        "state": Key(
+            None,
+            _tagged(_initial_state, "vector", n=12, element=REAL),
+            "12 finite numbers (SI, rad), |phi| and |theta| < pi/2",
+        ),
     },
 }
 
@@ -171,7 +230,7 @@ TRAJECTORIES: dict[str, dict[str, Key]] = {
     },
     "step": {
         "start": Key([0.0, 0.0, 0.0], VEC3, "3 numbers", "m"),
-        "steps": Key(None, lambda v: v, "a list of {t, position, yaw} tables"),
+        "steps": Key(None, _checked_elsewhere, "a list of {t, position, yaw} tables"),
     },
     "circle": {
         "radius": Key(2.0, POSITIVE, "a number > 0", "m"),
@@ -184,7 +243,7 @@ TRAJECTORIES: dict[str, dict[str, Key]] = {
         "height": Key(1.0, REAL, "a finite number", "m"),
     },
     "waypoints": {
-        "points": Key(None, lambda v: v, "a list of [t, x, y, z, psi] rows"),
-        "file": Key(None, lambda v: v, "a CSV with columns t, x, y, z, psi"),
+        "points": Key(None, _checked_elsewhere, "a list of [t, x, y, z, psi] rows"),
+        "file": Key(None, _checked_elsewhere, "a CSV with columns t, x, y, z, psi"),
     },
 }

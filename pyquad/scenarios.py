@@ -1,4 +1,4 @@
-"""Scenario files: what a run flies, as data (TOML, read with ``tomllib``).
+"""Scenario files: what a run flies, as data (TOML, read by ``pyquad.safe_read``).
 
 A scenario file says what the plant is, what the controllers believe, which
 disturbances act, what the sensors report, which trajectory is flown and how the
@@ -14,17 +14,26 @@ receive data, never objects.
 
 from __future__ import annotations
 
-import csv
 import math
-import tomllib
+import reprlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any, Union
 
+from .safe_read import (
+    MAX_SCENARIO_BYTES,
+    FileReadError,
+    check_regular_file,
+    read_csv,
+    read_text,
+    read_toml,
+)
 from .scenario_schema import (
     DISTURBANCES,
+    MAX_DELAY_STEPS,
+    MAX_STEPS,
     NON_NEGATIVE,
     REAL,
     SECTIONS,
@@ -57,8 +66,20 @@ class Scenario:
         return f"Scenario({self.name!r}, from {self.source})"
 
 
+_short = reprlib.Repr()
+_short.maxstring, _short.maxother, _short.maxlong, _short.maxlevel = 60, 60, 40, 2
+
+
+def _key_name(key: str) -> str:
+    """A key as written when it is a plain name, else its repr cut short."""
+    return key if key.isidentifier() and len(key) <= 60 else _short.repr(key)
+
+
 def _fail(where: str, key: str, value: Any, allowed: str) -> ScenarioError:
-    return ScenarioError(f"{where}: {key} = {value!r} is not allowed; allowed: {allowed}")
+    """The error of one value (its repr cut short: a 400-digit number, a 3,000-element
+    list or a long string stays on one line)."""
+    shown = _short.repr(value)
+    return ScenarioError(f"{where}: {key} = {shown} is not allowed; allowed: {allowed}")
 
 
 def _table(where: str, section: str, raw: Any, schema: Mapping[str, Key]) -> dict[str, Any]:
@@ -68,7 +89,7 @@ def _table(where: str, section: str, raw: Any, schema: Mapping[str, Key]) -> dic
     unknown = sorted(set(raw) - set(schema))
     if unknown:
         raise ScenarioError(
-            f"{where}: unknown key {section}.{unknown[0]}; allowed: {', '.join(schema)}"
+            f"{where}: unknown key {section}.{_key_name(unknown[0])}; allowed: {', '.join(schema)}"
         )
     out: dict[str, Any] = {}
     for key, spec in schema.items():
@@ -77,7 +98,7 @@ def _table(where: str, section: str, raw: Any, schema: Mapping[str, Key]) -> dic
             continue
         try:
             out[key] = spec.check(raw[key])
-        except (Bad, TypeError):
+        except (Bad, TypeError, ValueError, OverflowError):
             unit = f" ({spec.unit})" if spec.unit else ""
             raise _fail(where, f"{section}.{key}", raw[key], spec.allowed + unit) from None
     return out
@@ -93,7 +114,7 @@ def _kinded(where: str, section: str, raw: Any, kinds: Mapping[str, Mapping[str,
     if not isinstance(raw, dict):
         raise _fail(where, section, raw, "a table")
     kind = raw.get("kind")
-    if kind not in kinds:
+    if not isinstance(kind, str) or kind not in kinds:
         raise _fail(where, f"{section}.kind", kind, ", ".join(kinds))
     body = {k: v for k, v in raw.items() if k != "kind"}
     values = _table(where, section, body, kinds[kind])
@@ -102,24 +123,35 @@ def _kinded(where: str, section: str, raw: Any, kinds: Mapping[str, Mapping[str,
 
 
 def _whole_steps(value: float, dt: float) -> bool:
+    """Whether ``value`` is a whole number of steps ``dt`` (as the engine rounds), at most
+    MAX_STEPS of them (a quotient that overflows is not)."""
     n = value / dt
+    if not math.isfinite(n) or n > MAX_STEPS:
+        return False
     return abs(n - round(n)) <= 1e-9 * max(1.0, n)
 
 
 def _check_run(where: str, data: dict[str, Any]) -> None:
     run, sensors = data["run"], data["sensors"]
     duration, dt = run["duration"], run["dt"]
-    if not _whole_steps(duration, dt):
-        raise _fail(where, "run.dt", dt, f"a step that divides run.duration ({duration} s)")
-    if not _whole_steps(sensors["delay"], dt) or sensors["delay"] >= duration:
+    if not _whole_steps(duration, dt) or duration / dt < 1:
+        raise _fail(
+            where,
+            "run.dt",
+            dt,
+            f"a step that divides run.duration ({duration} s) into 1 to {MAX_STEPS:,} steps",
+        )
+    delay = sensors["delay"]
+    if not (delay < duration and _whole_steps(delay, dt) and delay / dt <= MAX_DELAY_STEPS):
         raise _fail(
             where,
             "sensors.delay",
             sensors["delay"],
-            f"a whole number of steps dt ({dt} s), shorter than run.duration ({duration} s)",
+            f"a whole number of steps dt ({dt} s), shorter than run.duration ({duration} s), "
+            f"at most {MAX_DELAY_STEPS:,} steps",
         )
     rate = sensors["sample_rate"]
-    if rate is not None and (1.0 / rate < dt or not _whole_steps(1.0 / rate, dt)):
+    if rate is not None and (not 1.0 / rate >= dt or not _whole_steps(1.0 / rate, dt)):
         raise _fail(where, "sensors.sample_rate", rate, f"1/rate a whole number of steps ({dt} s)")
     tau = data["plant"]["motor_time_constant"]
     if 0 < tau < dt:  # RK4 at dt does not resolve a faster lag (unstable below ~dt/2.8)
@@ -185,33 +217,31 @@ def _read_waypoint_csv(where: str, name: Any, base: Path | None) -> list[list[fl
         raise _fail(where, "trajectory.file", name, "a path to a CSV file")
     path = Path(name) if base is None or Path(name).is_absolute() else base / name
     try:
-        with open(path, newline="") as fh:
-            reader = csv.DictReader(fh)
-            columns = ["t", "x", "y", "z", "psi"]
-            missing = [c for c in columns if c not in (reader.fieldnames or [])]
-            if missing:
-                raise ScenarioError(
-                    f"{where}: trajectory.file {path}: missing column(s) {', '.join(missing)}; "
-                    "needed: t, x, y, z, psi"
-                )
-            rows = []
-            for line, rec in enumerate(reader, start=2):
-                try:
-                    values = [float(rec[c]) for c in columns]
-                except (TypeError, ValueError):
-                    raise ScenarioError(
-                        f"{where}: trajectory.file {path}:{line}: not a number"
-                    ) from None
-                if not all(math.isfinite(v) for v in values):
-                    raise ScenarioError(
-                        f"{where}: trajectory.file {path}:{line}: {values} is not finite"
-                    )
-                rows.append(values)
-            return rows
-    except OSError as exc:
+        lines = read_csv(path, what="trajectory.file")
+    except FileReadError as exc:
+        raise ScenarioError(f"{where}: {exc}") from None
+    columns = ["t", "x", "y", "z", "psi"]
+    header = lines[0][1] if lines else []
+    missing = [c for c in columns if c not in header]
+    if missing:
         raise ScenarioError(
-            f"{where}: trajectory.file {path}: cannot read: {exc.strerror}"
-        ) from None
+            f"{where}: trajectory.file {path}: missing column(s) {', '.join(missing)}; "
+            "needed: t, x, y, z, psi"
+        )
+    index = [header.index(c) for c in columns]
+    rows = []
+    for line, fields in lines[1:]:
+        try:
+            values = [float(fields[i]) for i in index]
+        except (IndexError, ValueError):
+            raise ScenarioError(
+                f"{where}: trajectory.file {path}:{line}: not a number (columns t, x, y, z, "
+                "psi: each a finite number)"
+            ) from None
+        if not all(math.isfinite(v) for v in values):
+            raise ScenarioError(f"{where}: trajectory.file {path}:{line}: {values} is not finite")
+        rows.append(values)
+    return rows
 
 
 def validate_scenario(raw: Any, where: str = "scenario", base: Path | None = None) -> dict:
@@ -222,7 +252,8 @@ def validate_scenario(raw: Any, where: str = "scenario", base: Path | None = Non
     unknown = sorted(set(raw) - top)
     if unknown:
         raise ScenarioError(
-            f"{where}: unknown section or key {unknown[0]!r}; allowed: {', '.join(sorted(top))}"
+            f"{where}: unknown section or key {_short.repr(unknown[0])}; allowed: "
+            + ", ".join(sorted(top))
         )
     data: dict[str, Any] = {}
     for key in ("name", "description"):
@@ -258,8 +289,9 @@ def builtin_scenarios() -> dict[str, str]:
     out = {}
     paths = sorted(builtin_dir().glob("*.toml"), key=lambda p: (p.stem not in PAPER, p.stem))
     for path in sorted(paths, key=lambda p: p.stem != "nominal"):
-        with open(path, "rb") as fh:
-            out[path.stem] = tomllib.load(fh).get("description", "")
+        out[path.stem] = read_toml(path, what="scenario", max_bytes=MAX_SCENARIO_BYTES).get(
+            "description", ""
+        )
     return out
 
 
@@ -270,8 +302,11 @@ def scenario_path(name_or_path: PathLike) -> Path:
     if "/" not in text and not text.endswith(".toml") and builtin.is_file():
         return builtin
     path = Path(text)
-    if path.is_file():
-        return path
+    try:
+        if check_regular_file(path, "scenario file"):
+            return path
+    except FileReadError as exc:
+        raise ScenarioError(str(exc)) from None
     raise ScenarioError(
         f"scenario: unknown name {text!r}; allowed: a built-in "
         f"({', '.join(builtin_scenarios())}) or the path of a scenario file"
@@ -302,13 +337,9 @@ def load_scenario(name_or_path: PathLike) -> Scenario:
 
 def _load(path: Path) -> Scenario:
     try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise ScenarioError(f"{path}: not a UTF-8 text file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: malformed TOML: {exc}") from None
+        raw = read_toml(path, what="scenario file", max_bytes=MAX_SCENARIO_BYTES)
+    except FileReadError as exc:
+        raise ScenarioError(str(exc)) from None
     data = validate_scenario(raw, str(path), path.parent)
     name = data["name"] or path.stem
     return Scenario(name=name, source=str(path), data=data)
@@ -316,4 +347,8 @@ def _load(path: Path) -> Scenario:
 
 def scenario_text(name_or_path: PathLike) -> str:
     """The file behind a built-in name or path, as written."""
-    return scenario_path(name_or_path).read_text(encoding="utf-8")
+    path = scenario_path(name_or_path)
+    try:
+        return read_text(path, what="scenario file", max_bytes=MAX_SCENARIO_BYTES)
+    except FileReadError as exc:
+        raise ScenarioError(str(exc)) from None

@@ -31,6 +31,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "pyquad.controllers",
             "pyquad.scenarios",
             "pyquad.scenario_schema",
+            "pyquad.safe_read",
             "pyquad.values",
         ),
     ),
