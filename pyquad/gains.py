@@ -17,6 +17,7 @@ import numpy as np
 from .controllers import ControllerLike, controller_label, resolve_controller
 from .engine import CONTROLLERS, GainsLike, gains_vector, param_spec
 from .fileio import atomic_write_bytes
+from .safe_read import MAX_GAINS_BYTES, read_json
 
 PathLike = Union[str, Path]
 
@@ -65,16 +66,7 @@ def load_gains(path: PathLike, controller: ControllerLike | None = None) -> tupl
     Pass ``controller`` (class or key) to read a Python law's file; see ``parse_gains``.
     """
     p = Path(path)
-    try:
-        text = p.read_text()
-    except OSError as exc:
-        raise ValueError(f"{p}: cannot read gains file: {exc.strerror or exc}") from exc
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{p}: not valid JSON ({exc.msg} at line {exc.lineno})") from exc
-    except RecursionError:
-        raise ValueError(f"{p}: not a gains file (JSON nested too deeply)") from None
+    data = read_json(p, what="gains file", max_bytes=MAX_GAINS_BYTES)  # FileReadError
     return parse_gains(data, str(p), controller)
 
 
@@ -121,8 +113,9 @@ def example_gains(controller: ControllerLike) -> np.ndarray:
     """
     c = resolve_controller(controller)
     if isinstance(c, str):
-        ref = resources.files("pyquad") / "data" / "example_gains" / f"{c}.json"
-        return parse_gains(json.loads(ref.read_text()), f"example gains for {c}")[1]
+        ref = Path(str(resources.files("pyquad") / "data" / "example_gains" / f"{c}.json"))
+        doc = read_json(ref, what="example gains file", max_bytes=MAX_GAINS_BYTES)
+        return parse_gains(doc, f"example gains for {c}")[1]
     label = controller_label(c)
     defaults = getattr(c, "defaults", None)
     if defaults is None:

@@ -7,7 +7,6 @@ Its provenance goes into every result a study makes from it.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,6 +18,7 @@ from ._core import __version__
 from .engine import CONTROLLERS
 from .gains import example_gains, load_gains, parse_gains
 from .names import check_controller, check_controllers, controller_label
+from .safe_read import MAX_GAINS_BYTES, check_regular_file, read_json
 from .shipped import shipped_document, shipped_file, shipped_relpath, tuned_gains
 
 PathLike = Union[str, Path]
@@ -60,7 +60,10 @@ def _entry_from_file(path: Path, controller: str, source: str) -> GainsEntry:
     file_ctrl, gains = _file_gains(path, controller)
     if file_ctrl != controller_label(controller):
         raise GainsError(f"{source}: holds gains for {file_ctrl!r}, expected {controller!r}")
-    doc = json.loads(path.read_text())
+    try:
+        doc = read_json(path, what="gains file", max_bytes=MAX_GAINS_BYTES)
+    except ValueError as exc:  # replaced since it was read a moment ago
+        raise GainsError(str(exc)) from exc
     prov = {k: v for k, v in doc.items() if k not in _PROVENANCE_SKIP}
     return GainsEntry(controller, gains, source, prov)
 
@@ -75,7 +78,7 @@ def _shipped_entry(controller: str) -> GainsEntry:
     try:
         data = shipped_document(controller)
         file_ctrl, gains = parse_gains(data, rel)
-    except (ValueError, json.JSONDecodeError) as exc:
+    except ValueError as exc:
         raise GainsError(f"{rel}: {exc}") from exc
     if file_ctrl != controller:
         raise GainsError(f"{rel}: holds gains for {file_ctrl!r}, expected {controller!r}")
@@ -94,8 +97,11 @@ def gains_file_in(gains_dir: PathLike, controller: str) -> Path:
     label = controller_label(controller)
     candidates = (d / label / "gains.json", d / f"{label}.json")
     for p in candidates:
-        if p.is_file():
-            return p
+        try:
+            if check_regular_file(p, "gains file"):
+                return p
+        except ValueError as exc:  # a FIFO, device or directory in its place
+            raise GainsError(str(exc)) from None
     raise GainsError(
         f"{d}: no gains for {controller} (looked for {candidates[0]} and {candidates[1]})"
     )

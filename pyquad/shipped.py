@@ -6,14 +6,15 @@ the command and provenance of its run. ``pyquad.tuning.tuned_gains`` is this mod
 
 from __future__ import annotations
 
-import json
 from importlib import resources
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .gains import parse_gains
 from .names import check_controller, controller_label
+from .safe_read import MAX_GAINS_BYTES, FileMissingError, read_json
 
 if TYPE_CHECKING:
     from importlib.resources.abc import Traversable
@@ -37,18 +38,19 @@ def shipped_gains_available(controller: str) -> bool:
 
 
 def shipped_document(controller: str) -> dict[str, Any]:
-    """The parsed JSON of the shipped file; OSError or JSONDecodeError if unreadable."""
-    return json.loads(shipped_file(controller).read_text())
+    """The parsed JSON of the shipped file; FileReadError (a ValueError) if unreadable."""
+    path = Path(str(shipped_file(controller)))
+    return read_json(path, what="shipped tuned gains file", max_bytes=MAX_GAINS_BYTES)
 
 
 def tuned_gains(controller: str) -> np.ndarray:
     """The gains shipped with the package, tuned by the full paper budget (nominal, seed 0)."""
     check_controller(controller)
     try:
-        text = shipped_file(controller).read_text()
-    except (FileNotFoundError, OSError) as exc:
+        doc = shipped_document(controller)
+    except FileMissingError as exc:
         raise ValueError(
             f"no tuned gains are shipped for {controller}; run "
             f"'quadbench tune --ctrl {controller}' to make them"
         ) from exc
-    return parse_gains(json.loads(text), f"tuned gains for {controller}")[1]
+    return parse_gains(doc, f"tuned gains for {controller}")[1]

@@ -3,7 +3,6 @@ under ``--out``, and JSON save/load (including the results committed in the pack
 
 from __future__ import annotations
 
-import json
 from importlib import resources
 from pathlib import Path
 from typing import Union
@@ -11,6 +10,7 @@ from typing import Union
 from ..fileio import atomic_write_bytes, dumps_json, moved, staged_directory
 from ..names import controller_label
 from ..results import MonteCarloResult, ScenarioResult
+from ..safe_read import MAX_RESULT_BYTES, read_json
 from . import tables
 
 PathLike = Union[str, Path]
@@ -32,7 +32,9 @@ def save_json(result: ScenarioResult | MonteCarloResult, path: PathLike) -> Path
 
 
 def load_result(path: PathLike) -> ScenarioResult | MonteCarloResult:
-    d = json.loads(Path(path).read_text())
+    d = read_json(path, what="result file", max_bytes=MAX_RESULT_BYTES)
+    if not isinstance(d, dict):
+        raise ValueError(f"{path}: not a result file (a JSON object with its kind)")
     if d.get("kind") == "montecarlo":
         return MonteCarloResult.from_dict(d)
     return ScenarioResult.from_dict(d)
@@ -47,7 +49,7 @@ def committed_result(name: str) -> ScenarioResult | MonteCarloResult:
     ref = resources.files("pyquad") / "data" / "results" / f"{STEMS[name]}.json"
     if not ref.is_file():
         raise ValueError(f"no committed result {name!r} (pyquad/data/results/{STEMS[name]}.json)")
-    d = json.loads(ref.read_text())
+    d = read_json(Path(str(ref)), what="committed result", max_bytes=MAX_RESULT_BYTES)
     if d.get("kind") == "montecarlo":
         return MonteCarloResult.from_dict(d)
     return ScenarioResult.from_dict(d)

@@ -7,13 +7,13 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 from dataclasses import replace
 from pathlib import Path
 from typing import Union
 
 from ..fileio import atomic_write_bytes, dumps_json, moved, staged_directory
 from ..results.maps import MapResult
+from ..safe_read import MAX_RESULT_BYTES, read_json
 from .tables import Table, _beyond_note, _num, controller_cell, write_table
 
 PathLike = Union[str, Path]
@@ -97,10 +97,10 @@ def save_map_json(result: MapResult, path: PathLike) -> Path:
 
 def load_map(path: PathLike) -> MapResult:
     """A map JSON file back (ValueError naming the file if it is not one)."""
+    d = read_json(path, what="map result", max_bytes=MAX_RESULT_BYTES)  # FileReadError
     try:
-        d = json.loads(Path(path).read_text())
-        if d.get("kind") != "map":
-            raise ValueError(f"kind {d.get('kind')!r}")
+        if not isinstance(d, dict) or d.get("kind") != "map":
+            raise ValueError(f"kind {d.get('kind') if isinstance(d, dict) else None!r}")
         return MapResult.from_dict(d)
     except (ValueError, KeyError, TypeError, AttributeError) as exc:
         raise ValueError(f"{path}: not a map result ({exc})") from None

@@ -3,12 +3,12 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Union
 
 from ..fileio import atomic_write_bytes, dumps_json, moved, staged_directory
 from ..results.margins import HEADINGS, MarginResult
+from ..safe_read import MAX_RESULT_BYTES, read_json
 from .tables import Table, _beyond_note, _num, controller_cell, write_table
 
 PathLike = Union[str, Path]
@@ -112,9 +112,10 @@ def save_margins_json(result: MarginResult, path: PathLike) -> Path:
 
 
 def load_margins(path: PathLike) -> MarginResult:
-    d = json.loads(Path(path).read_text())
-    if d.get("kind") != "margins":
-        raise ValueError(f"{path}: not a margins result (kind {d.get('kind')!r})")
+    d = read_json(path, what="margins result", max_bytes=MAX_RESULT_BYTES)
+    if not isinstance(d, dict) or d.get("kind") != "margins":
+        kind = d.get("kind") if isinstance(d, dict) else None
+        raise ValueError(f"{path}: not a margins result (kind {kind!r})")
     return MarginResult.from_dict(d)
 
 
