@@ -56,7 +56,8 @@ def _failed(exc: Exception) -> click.ClickException:
     type=click.IntRange(min=1),
     default=20_000,
     show_default=True,
-    help="Evaluations per run (a multiple of --population; the initial population included).",
+    help="Evaluations per run: a multiple of --population and at least 2 x --population "
+    "(the initial population included).",
 )
 @click.option(
     "--population",
@@ -193,3 +194,17 @@ def export(db_path: Path, out_dir: Path) -> None:
     except (StudyError, ValueError) as exc:
         raise _failed(exc) from exc
     click.echo(f"wrote {len(paths)} gains files into {out_dir}")
+
+
+@study.command("migrate")
+@DB_OPTION
+def migrate_command(db_path: Path) -> None:
+    """Bring a study database of schema 1 (before its runs carried a digest) to schema 2 in
+    place, after checking every value; a database with a value that fails is left as it was."""
+    from pyquad.studies.optstudy.migrate import migrate
+
+    try:
+        n = migrate(db_path)
+    except (StudyError, ValueError) as exc:
+        raise _failed(exc) from exc
+    click.echo(f"{db_path}: {n} runs checked and signed" if n else f"{db_path}: up to date")

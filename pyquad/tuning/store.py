@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from .._core import __version__
+from ..digests import DIGEST_FIELD, document_digest
 from ..fileio import atomic_write_bytes
 from ..optim import Optimizer
 from .errors import CheckpointError
@@ -36,15 +37,7 @@ from .validate import MATCHED_FIELDS, check_rng_replay, replayed_rng_state, vali
 
 CHECKPOINT_FORMAT = "quadbench-tune-checkpoint"
 CHECKPOINT_VERSION = 1
-DIGEST_FIELD = "digest"
 _SHA256 = re.compile(r"[0-9a-f]{64}")
-
-
-def document_digest(doc: dict[str, Any]) -> str:
-    """SHA-256 of the canonical JSON of ``doc`` without its digest field."""
-    body = {k: v for k, v in doc.items() if k != DIGEST_FIELD}
-    text = json.dumps(body, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
-    return hashlib.sha256(text.encode()).hexdigest()
 
 
 @contextlib.contextmanager

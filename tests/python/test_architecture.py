@@ -21,9 +21,12 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
         "engine face",
         (
             "pyquad._core",
+            "pyquad.digests",
             "pyquad.engine",
             "pyquad.fileio",
             "pyquad.gains",
+            "pyquad.lazy",
+            "pyquad.locks",
             "pyquad.metrics",
             "pyquad.names",
             "pyquad.progress",

@@ -164,7 +164,7 @@ def test_the_database_is_in_wal_mode_with_the_documented_tables(reference):
         assert c.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
         tables = {r[0] for r in c.execute("SELECT name FROM sqlite_master WHERE type='table'")}
         assert tables == {"meta", "study", "controllers", "runs", "history"}
-        assert dict(c.execute("SELECT key, value FROM meta"))["schema"] == "1"
+        assert dict(c.execute("SELECT key, value FROM meta"))["schema"] == "2"
         # every run's history: one row per generation, 10 trials each, budget 60
         rows = c.execute(
             "SELECT COUNT(*), MAX(evaluations) FROM history GROUP BY controller, optimizer, seed"

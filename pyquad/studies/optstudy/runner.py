@@ -28,7 +28,7 @@ from ...pools import SerialExecutor, task_executor
 from ...progress import progress_bar
 from ...tuning import GenerationLoop, TuneOptions
 from ...tuning.store import CheckpointStore
-from .db import RunRecord, StudyDB, StudyError
+from .db import RunRecord, StudyDB, StudyError, one_writer
 
 PathLike = Union[str, Path]
 
@@ -222,8 +222,9 @@ def run_study(
 ) -> dict[str, int]:
     """Run every missing (controller, optimizer, seed) of the study into ``db_path``.
 
-    Returns {"planned", "done_before", "ran"}. StudyError for a database that is unreadable
-    or holds another definition, TuningError/ValueError for a bad setting; nothing is run
+    Returns {"planned", "done_before", "ran"}. StudyError for a database that is unreadable,
+    holds another definition or a value that fails its check (``rows.py``), or is being
+    written by another process; TuningError/ValueError for a bad setting; nothing is run
     before every check has passed. Ctrl-C keeps every recorded run and the checkpoints.
     """
     opt_names = parse_optimizers(optimizers)
@@ -238,11 +239,12 @@ def run_study(
         for c in controllers
     ]
     definition = checked[0][0]
-    with StudyDB.open(db_path, definition) as db:
+    # One writer at a time; every recorded run checked before any is trusted as done.
+    with one_writer(db_path), StudyDB.open(db_path, definition) as db:
         for _, opts in checked:
             spec = param_spec(opts.controller)
             db.check_bounds(opts.controller, list(spec.lower), list(spec.upper))
-        done = db.done()
+        done = {r.key for r in db.runs()}
         # Seed by seed: a study stopped part-way holds whole seeds of every optimizer.
         plan = [
             (opts.controller, o, s) for s in seed_list for _, opts in checked for o in opt_names
