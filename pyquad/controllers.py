@@ -15,11 +15,14 @@ A Python law is a class with a parameter spec and an ``update`` method::
             ...
 
 The engine instantiates the class once per run and calls ``update`` once per control step,
-taking the GIL only for that call. A law that raises, returns the wrong shape or a
-non-finite value stops the run with :class:`ControllerError` naming the law, the time and
-the value. When ``update`` returns only U1..U4, the ITSE's attitude terms use the
-reference's own attitude: Eq. 10 applied to the reference acceleration (ux, uy, uz =
-acc_d), tilt-limited.
+taking the GIL only for that call. ``update`` must return 4 (or 6) finite real numbers: a
+tuple, list or 1-D array of ints, floats or NumPy numbers, never strings, booleans or None.
+A law that raises (any BaseException but KeyboardInterrupt: ``sys.exit`` and
+``GeneratorExit`` included, in ``update``, its constructor or at import of its file),
+returns anything else or a non-finite value stops the run with :class:`ControllerError`
+naming the law, the time and the value (:func:`python_controller` wraps the class so). When
+``update`` returns only U1..U4, the ITSE's attitude terms use the reference's own attitude:
+Eq. 10 applied to the reference acceleration (ux, uy, uz = acc_d), tilt-limited.
 
 Everywhere pyquad takes a controller it accepts a built-in name (``"bsc"``), a key string
 (``"package.module:Class"`` or ``"path/to/file.py:Class"``) or the class itself.
@@ -31,10 +34,14 @@ import hashlib
 import importlib
 import importlib.util
 import math
+import numbers
 import re
+import reprlib
 import sys
 from pathlib import Path
 from typing import Any, Union
+
+import numpy as np
 
 from . import _core
 
@@ -72,7 +79,10 @@ def _load_file(path: Path) -> Any:
     sys.modules[name] = module
     try:
         spec.loader.exec_module(module)
-    except Exception as exc:
+    except KeyboardInterrupt:
+        del sys.modules[name]
+        raise
+    except BaseException as exc:  # SystemExit and GeneratorExit too: a law may not exit
         del sys.modules[name]
         raise ControllerError(
             f"controller: importing {str(path)!r} raised {type(exc).__name__}: {exc}"
@@ -100,7 +110,9 @@ def load_controller(ref: str) -> type:
     else:
         try:
             module = importlib.import_module(where)
-        except Exception as exc:
+        except KeyboardInterrupt:
+            raise
+        except BaseException as exc:  # SystemExit and GeneratorExit too
             raise ControllerError(
                 f"controller: cannot import module {where!r} ({type(exc).__name__}: {exc})"
             ) from exc
@@ -215,7 +227,7 @@ def python_controller(cls: type) -> Any:
         names = [p[0] for p in cls.params]
         lower = [float(p[1]) for p in cls.params]
         upper = [float(p[2]) for p in cls.params]
-        pc = _core.PythonController(controller_label(cls), names, lower, upper, cls)
+        pc = _core.PythonController(controller_label(cls), names, lower, upper, _Guarded(cls))
         _python_controllers[cls] = pc
     return pc
 
@@ -226,9 +238,131 @@ def engine_controller(ctrl: ControllerLike) -> Any:
     return c if isinstance(c, str) else python_controller(c)
 
 
+# --- The contract of a law's run, enforced around the class the engine flies -------------
+
+_OUTPUT_NAMES = ("U1", "U2", "U3", "U4", "phi_d", "theta_d")
+_FAST_TYPES = frozenset({float, int, np.float64})
+_PLAIN_SEQUENCES = frozenset({tuple, list})
+_short = reprlib.Repr()
+_short.maxlist = _short.maxtuple = 6
+_short.maxstring = _short.maxother = 40
+
+
+class LawBaseException(Exception):
+    """A BaseException other than KeyboardInterrupt (``SystemExit`` from ``sys.exit``,
+    ``GeneratorExit``, a user's subclass) raised by a Python law, carried as an Exception so
+    that the engine stops the run with ControllerError; its ``__cause__`` is the original.
+    Each original type gets a subclass of its own name, so the error reads
+    "update raised SystemExit: 0"."""
+
+
+_escaped_types: dict[type, type] = {}
+
+
+def _escaped(exc: BaseException) -> LawBaseException:
+    kind = type(exc)
+    sub = _escaped_types.get(kind)
+    if sub is None:
+        sub = type(kind.__name__, (LawBaseException,), {"__module__": __name__})
+        _escaped_types[kind] = sub
+    out = sub(*exc.args) if isinstance(exc, SystemExit) else sub(str(exc))
+    out.__cause__ = exc
+    return out
+
+
+def _is_real(v: Any) -> bool:
+    """A real number the engine may take: int, float, Fraction, NumPy integer or floating
+    (0-d arrays of those too); not bool, numpy.bool_, str, None or a container."""
+    if isinstance(v, np.ndarray):
+        return v.ndim == 0 and v.dtype.kind in "iuf"
+    return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+
+
+class _Refused:
+    """What a law's bad return value is handed to the engine as: not convertible to an
+    array, so the engine refuses it ("update must return 4 numbers ... got <this repr>")."""
+
+    __slots__ = ("text",)
+
+    def __init__(self, value: Any, why: str) -> None:
+        self.text = f"{_short.repr(value)} ({why})"
+
+    def __repr__(self) -> str:
+        return self.text
+
+
+def check_output(out: Any) -> Any:
+    """``out`` if a law's ``update`` result is made of real numbers (its size and
+    finiteness are the engine's checks), else a value the engine refuses, whose repr
+    says which element is not a real number."""
+    kind = type(out)
+    if kind is tuple or kind is list:
+        if _FAST_TYPES.issuperset(map(type, out)):
+            return out
+    elif kind is np.ndarray:
+        if out.dtype.kind in "iuf":
+            return out
+        return _Refused(out, f"an array of dtype {out.dtype}, not of real numbers")
+    elif isinstance(out, (str, bytes, dict, set, frozenset)) or not hasattr(out, "__len__"):
+        return _Refused(out, f"a {kind.__name__}, not a sequence of real numbers")
+    try:
+        items = list(out)
+    except Exception:
+        return _Refused(out, f"a {kind.__name__} that cannot be iterated")
+    for i, v in enumerate(items):
+        if not _is_real(v):
+            name = _OUTPUT_NAMES[i] if i < len(_OUTPUT_NAMES) else f"element {i}"
+            return _Refused(out, f"{name} is a {type(v).__name__}, not a real number")
+    return out
+
+
+class _Guarded:
+    """What the engine instantiates in place of a law's class: ``cls(gains)`` and its
+    ``update`` with any BaseException but KeyboardInterrupt turned into LawBaseException
+    (so the run stops with ControllerError, never exits the process) and the result
+    checked by :func:`check_output`."""
+
+    __slots__ = ("cls",)
+
+    def __init__(self, cls: type) -> None:
+        self.cls = cls
+
+    def __call__(self, gains: np.ndarray) -> Any:
+        try:
+            instance = self.cls(gains)
+            raw = instance.update
+        except (Exception, KeyboardInterrupt):
+            raise
+        except BaseException as exc:
+            raise _escaped(exc) from exc
+        return _GuardedRun(instance, raw)
+
+
+class _GuardedRun:
+    __slots__ = ("instance", "update")
+
+    def __init__(self, instance: Any, raw: Any) -> None:
+        self.instance = instance
+
+        def update(t: float, state: np.ndarray, reference: np.ndarray) -> Any:
+            try:
+                out = raw(t, state, reference)
+            except (Exception, KeyboardInterrupt):
+                raise
+            except BaseException as exc:
+                raise _escaped(exc) from exc
+            if type(out) in _PLAIN_SEQUENCES and _FAST_TYPES.issuperset(map(type, out)):
+                return out  # the common case, checked inline: this runs once per step
+            return check_output(out)
+
+        self.update = update
+
+
 __all__ = [
     "ControllerError",
     "ControllerLike",
+    "LawBaseException",
+    "check_output",
     "check_controller_class",
     "controller_key",
     "controller_label",

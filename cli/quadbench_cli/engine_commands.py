@@ -96,17 +96,24 @@ def simulate(
         usable_plot(plot_file)
     gains = _load(controller, gains_file, tuned)
     source = "tuned" if tuned else str(gains_file) if gains_file else "example"
+    from pyquad.controllers import ControllerError
+
+    from .lawguard import law_output_to_stderr
+
     try:
-        res, summary = single_run(
-            controller,
-            gains,
-            scenario,
-            duration,
-            dt,
-            seed,
-            max_rotor_speed=max_rotor_speed,
-            gains_source=source,
-        )
+        with law_output_to_stderr(as_json):  # a law's prints go to stderr, not in the JSON
+            res, summary = single_run(
+                controller,
+                gains,
+                scenario,
+                duration,
+                dt,
+                seed,
+                max_rotor_speed=max_rotor_speed,
+                gains_source=source,
+            )
+    except ControllerError:
+        raise  # a law that failed while flying: a run failure (status 1), as in every command
     except ValueError as exc:
         raise click.UsageError(str(exc)) from exc
     if plot_file is not None:
@@ -182,13 +189,16 @@ def bench(
     """
     from pyquad.studies.bench import run_bench
 
-    rows = run_bench(
-        repeat=repeat,
-        batch=batch,
-        controllers=controllers or pyquad.CONTROLLERS,
-        scenario=scenario,
-        simd=simd,
-    )
+    from .lawguard import law_output_to_stderr
+
+    with law_output_to_stderr(as_json):  # a Python law's prints go to stderr, not the JSON
+        rows = run_bench(
+            repeat=repeat,
+            batch=batch,
+            controllers=controllers or pyquad.CONTROLLERS,
+            scenario=scenario,
+            simd=simd,
+        )
     if as_json:
         click.echo(dumps_json(rows, indent=2))
         return

@@ -1,7 +1,8 @@
 """How an error reaches the user: one or two lines naming what is wrong and what is allowed,
-exit status 2 for a usage error (a bad option, an output that cannot be written) and 1 for
-a run that failed (a full disk, a worker that died, a refused checkpoint, a controller that
-raised). ``quadbench --debug`` shows the traceback instead."""
+exit status 2 for a usage error (a bad option, an output that cannot be written, a
+controller that cannot be loaded) and 1 for a run that failed (a full disk, a worker that
+died, a refused checkpoint, a controller that failed while flying: ControllerError from its
+constructor or update, whatever the command). ``quadbench --debug`` shows the traceback instead."""
 
 from __future__ import annotations
 
@@ -54,6 +55,17 @@ def worker_message(exc: WorkerError) -> str:
     return with_resume_hint(short(str(exc), 1), exc)
 
 
+def usage_error(exc: ValueError, text: str | None = None) -> click.ClickException:
+    """What a command raises for a ValueError out of its study: a usage error (status 2,
+    ``text`` or the message), except a ControllerError - a law that failed while flying,
+    status 1 in every command."""
+    from pyquad.controllers import ControllerError
+
+    if isinstance(exc, ControllerError):
+        return to_click(exc)
+    return click.UsageError(str(exc) if text is None else text)
+
+
 def to_click(exc: Exception) -> click.ClickException:
     """The click exception (and so the exit status and message) for ``exc``."""
     if isinstance(exc, CheckpointError):
@@ -64,5 +76,9 @@ def to_click(exc: Exception) -> click.ClickException:
         return click.ClickException(worker_message(exc))
     if isinstance(exc, OSError):
         return click.ClickException(with_resume_hint(os_message(exc), exc))
+    from pyquad.controllers import ControllerError
+
+    if isinstance(exc, ControllerError):  # a law that failed while flying, in any command
+        return click.ClickException(with_resume_hint(short(str(exc), 1), exc))
     what = type(exc).__name__ + (f": {short(str(exc), 1)}" if str(exc).strip() else "")
     return click.ClickException(f"the run failed: {what}")

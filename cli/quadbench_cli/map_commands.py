@@ -145,7 +145,9 @@ def map_command(ctx: click.Context, **kw: Any) -> None:
     except ValueError as exc:
         if isinstance(exc, CheckpointError):
             raise
-        raise click.UsageError(_option_name(str(exc))) from exc
+        from .errors import usage_error
+
+        raise usage_error(exc, _option_name(str(exc))) from exc
     paths = write_map(res, kw["out_dir"], figures=not kw["no_figures"])
     click.echo(to_markdown(summary_table(res)))
     _print_written(paths, kw["out_dir"])

@@ -115,7 +115,9 @@ def margins_command(ctx: click.Context, **kw: Any) -> None:
             command=command_line(ctx),
         )
     except ValueError as exc:
-        raise click.UsageError(str(exc)) from exc
+        from .errors import usage_error
+
+        raise usage_error(exc) from exc
     paths = write_margins(res, kw["out_dir"], figures=not kw["no_figures"])
     click.echo(to_markdown(margins_table(res)))
     _print_written(paths, kw["out_dir"])

@@ -57,15 +57,24 @@ class ControllerType(click.ParamType):
         return "[" + "|".join(pyquad.CONTROLLERS) + "|FILE.py:CLASS]"
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if isinstance(value, str) and not self.case_sensitive:
+            value = value.lower() if value.lower() in pyquad.CONTROLLERS else value
+        if not isinstance(value, str) or value in pyquad.CONTROLLERS:
+            try:
+                return check_controller(value)
+            except ValueError as exc:
+                self.fail(str(exc), param, ctx)
+        from pyquad.names import controller_label
+
+        from .lawguard import law_output_to_stderr, supervise
+
         try:
-            return check_controller(value)
+            with law_output_to_stderr():  # what the law's file prints at import: stderr
+                ctrl = check_controller(value)
         except ValueError as exc:
-            if not self.case_sensitive and isinstance(value, str):
-                try:
-                    return check_controller(value.lower())
-                except ValueError:
-                    pass
             self.fail(str(exc), param, ctx)
+        supervise(controller_label(ctrl))  # a Python law: flown in a watched child process
+        return ctrl
 
 
 CTRL = ControllerType(case_sensitive=False)

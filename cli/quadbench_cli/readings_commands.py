@@ -122,7 +122,9 @@ def readings(
     except CheckpointError as exc:
         raise click.ClickException(short(str(exc))) from exc
     except ValueError as exc:
-        raise click.UsageError(short(str(exc))) from exc
+        from .errors import usage_error
+
+        raise usage_error(exc, short(str(exc))) from exc
     except KeyboardInterrupt as exc:
         click.echo(f"\n{getattr(exc, 'message', 'interrupted')}", err=True)
         again = command_line(ctx) + ("" if resume else " --resume")

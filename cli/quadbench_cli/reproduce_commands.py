@@ -108,7 +108,9 @@ def reproduce(
     except (GainsError, CheckpointError) as exc:
         raise click.ClickException(short(str(exc))) from exc
     except ValueError as exc:
-        raise click.UsageError(short(str(exc))) from exc
+        from .errors import usage_error
+
+        raise usage_error(exc, short(str(exc))) from exc
     except KeyboardInterrupt as exc:
         # The tuner checkpoints every generation: the same command with --resume continues.
         click.echo(f"\n{getattr(exc, 'message', 'interrupted')}", err=True)

@@ -90,7 +90,9 @@ def _study_command(ctx: click.Context, study: Callable[..., Any], write, table, 
             command=command_line(ctx),
         )
     except ValueError as exc:
-        raise click.UsageError(str(exc)) from exc
+        from .errors import usage_error
+
+        raise usage_error(exc) from exc
     paths = write(res, kw["out_dir"], figures=not kw["no_figures"])
     click.echo(tables.to_markdown(table(res)))
     _print_written(paths, kw["out_dir"])

@@ -1,0 +1,112 @@
+"""A Python law is the user's code run inside quadbench. What the command line does so
+that, whatever the law does, a command ends with a message and its exit status:
+
+- ``supervise(label)``: the first time a command names a Python law (``--ctrl FILE.py:CLASS``),
+  the process forks. The child runs the command, with ``faulthandler`` on; the parent only
+  waits and passes on the child's exit status. A child that ends without finishing the
+  command - ``os._exit`` in the law, a crash (SIGSEGV, SIGABRT), a kill - is reported by the
+  parent in one or two lines, exit status 1. A fork costs a few milliseconds; nothing forks
+  without a Python law, where ``fork`` is missing, or when stdout or stderr is not a file
+  (a test runner capturing them).
+- ``law_output_to_stderr()``: while a command prints machine-readable output (``--json``),
+  what a law prints - ``print``, ``sys.stdout``, ``os.write(1, ...)``, C code writing to
+  file descriptor 1 - goes to stderr, so stdout is exactly the JSON.
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import faulthandler
+import os
+import signal
+import sys
+from collections.abc import Iterator
+
+#: Signals after which faulthandler has printed the Python stack of the crash.
+_CRASHES = frozenset({signal.SIGSEGV, signal.SIGBUS, signal.SIGFPE, signal.SIGABRT, signal.SIGILL})
+_supervised = False
+
+
+def _real_stdio() -> bool:
+    try:
+        sys.stdout.fileno()
+        sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):
+        return False
+    return True
+
+
+def supervise(label: str) -> None:
+    """Fork once (see the module's text); returns in the child, never in the parent."""
+    global _supervised
+    if _supervised or not hasattr(os, "fork") or not _real_stdio():
+        return
+    _supervised = True
+    sys.stdout.flush()
+    sys.stderr.flush()
+    done_r, done_w = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child runs the command; it says so when it ends normally
+        os.close(done_r)
+        faulthandler.enable(file=sys.stderr)
+        atexit.register(os.write, done_w, b"1")
+        return
+    os.close(done_w)
+    os._exit(_wait(pid, done_r, label))
+
+
+def _wait(pid: int, done_r: int, label: str) -> int:
+    """The parent: the child's exit status, or 1 with a message if it did not finish."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the child, which reports it
+    signal.signal(signal.SIGTERM, lambda signum, frame: os.kill(pid, signum))
+    _, status = os.waitpid(pid, 0)
+    os.set_blocking(done_r, False)
+    try:
+        finished = os.read(done_r, 1) == b"1"
+    except BlockingIOError:  # a grandchild still holds the pipe open: not finished
+        finished = False
+    code = os.waitstatus_to_exitcode(status)
+    if finished and code >= 0:
+        return code
+    sys.stderr.write(f"Error: {abrupt_end_message(label, code)}\n")
+    sys.stderr.flush()
+    return 1
+
+
+def abrupt_end_message(label: str, code: int) -> str:
+    """What the parent says of a child that ended with ``code`` (negative: killed by
+    signal -code) before the command finished."""
+    who = f"the process flying the Python law {label!r}"
+    if code < 0:
+        sig = signal.Signals(-code)
+        text = signal.strsignal(sig) or sig.name
+        hint = " (faulthandler's report of where is above)" if sig in _CRASHES else ""
+        return f"{who} was killed by {sig.name} ({text}){hint}; the command did not finish"
+    return (
+        f"{who} ended abruptly with exit status {code} (os._exit, or exit() in C code) "
+        "before the command finished; nothing after that point was done"
+    )
+
+
+@contextlib.contextmanager
+def law_output_to_stderr(active: bool = True) -> Iterator[None]:
+    """While active, stdout (Python's and, when it is a real file, descriptor 1) goes to
+    stderr; restored on exit."""
+    if not active:
+        yield
+        return
+    sys.stdout.flush()
+    saved = None
+    if _real_stdio():
+        saved = os.dup(sys.stdout.fileno())
+        os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
+    try:
+        with contextlib.redirect_stdout(sys.stderr):
+            yield
+    finally:
+        sys.stderr.flush()
+        if saved is not None:
+            sys.stdout.flush()
+            os.dup2(saved, sys.stdout.fileno())
+            os.close(saved)
