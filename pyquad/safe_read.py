@@ -87,7 +87,7 @@ def _stat(path: PathLike, what: str) -> os.stat_result:
     try:
         return os.stat(path)
     except FileNotFoundError:
-        raise FileMissingError(f"{path}: {what} does not exist") from None
+        raise FileMissingError(f"{path}: cannot read {what}: no such file") from None
     except OSError as exc:
         raise FileReadError(f"{path}: cannot read {what}: {exc.strerror or exc}") from None
 

@@ -32,6 +32,13 @@ from .._core import __version__
 from ..digests import DIGEST_FIELD, document_digest
 from ..fileio import atomic_write_bytes
 from ..optim import Optimizer
+from ..safe_read import (
+    MAX_CHECKPOINT_ARRAYS_BYTES,
+    MAX_CHECKPOINT_JSON_BYTES,
+    FileReadError,
+    read_bytes,
+    read_json,
+)
 from .errors import CheckpointError
 from .validate import MATCHED_FIELDS, check_rng_replay, replayed_rng_state, validate_checkpoint
 
@@ -105,24 +112,15 @@ _REQUIRED = (
 _HINT = "delete the run directory or choose another --out to start afresh"
 
 
-def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in pairs:
-        if k in out:
-            raise ValueError(f"duplicate key {k!r}")
-        out[k] = v
-    return out
-
-
 def _read_document(
     jpath: Path, fmt: str = CHECKPOINT_FORMAT, what: str = "quadbench tuning checkpoint"
 ) -> dict[str, Any]:
     """The checkpoint's JSON, its format (``fmt``), version and digest checked (in that
     order), the digest removed. CheckpointError for anything else."""
-    try:
-        doc = json.loads(jpath.read_bytes().decode("utf-8"), object_pairs_hook=_no_duplicates)
-    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
-        raise CheckpointError(f"{jpath}: corrupt checkpoint ({exc}); {_HINT}") from exc
+    try:  # a regular file (never a FIFO), its size, UTF-8, depth and repeated keys
+        doc = read_json(jpath, what=what, max_bytes=MAX_CHECKPOINT_JSON_BYTES, allow_nan=True)
+    except FileReadError as exc:
+        raise CheckpointError(f"{exc}; {_HINT}") from None
     if not isinstance(doc, dict) or doc.get("format") != fmt:
         raise CheckpointError(f"{jpath}: not a {what}; {_HINT}")
     if doc.get("version") != CHECKPOINT_VERSION:
@@ -155,23 +153,25 @@ def _read_document(
 
 def _read_arrays(directory: Path, sha256: str) -> dict[str, np.ndarray]:
     npath = directory / "checkpoint.npz"
+    limit = MAX_CHECKPOINT_ARRAYS_BYTES
     try:
-        data = npath.read_bytes()
-    except OSError as exc:
+        data: bytes | None = read_bytes(npath, what="checkpoint arrays", max_bytes=limit)
+    except FileReadError as exc:
         data = None
-        failure: OSError | None = exc
+        failure: FileReadError | None = exc
     else:
         failure = None
     if data is None or hashlib.sha256(data).hexdigest() != sha256:
         # A write interrupted between the JSON's rename and the arrays' (write_checkpoint).
         nxt = directory / NEXT_ARRAYS
-        pending = nxt.read_bytes() if nxt.is_file() else None
+        try:
+            pending = read_bytes(nxt, what="checkpoint arrays", max_bytes=limit)
+        except FileReadError:
+            pending = None
         if pending is not None and hashlib.sha256(pending).hexdigest() == sha256:
             data = pending
     if data is None:
-        raise CheckpointError(
-            f"{npath}: cannot read the checkpoint's arrays ({failure}); {_HINT}"
-        ) from failure
+        raise CheckpointError(f"cannot read the checkpoint's arrays: {failure}; {_HINT}") from None
     if hashlib.sha256(data).hexdigest() != sha256:
         raise CheckpointError(
             f"{npath}: corrupt checkpoint (its arrays do not match "
