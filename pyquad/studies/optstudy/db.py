@@ -36,6 +36,7 @@ from typing import Any, Union
 from ..._core import __version__
 from ...digests import value_digest
 from ...locks import StoreBusy, exclusive
+from ...safe_read import check_regular_file
 from .errors import StudyError
 from .rows import RUN_COLUMNS, check_bounds_row, check_run, definition_problem, row_digest
 
@@ -125,7 +126,7 @@ class StudyDB:
     @classmethod
     def read(cls, path: PathLike) -> StudyDB:
         p = Path(path)
-        if not p.is_file():
+        if not _regular(p):
             raise StudyError(f"{p}: no study database there (run `quadbench study --db {p}`)")
         db = cls(p, _connect(p, create=False))
         try:
@@ -365,7 +366,17 @@ def one_writer(db_path: PathLike) -> Iterator[None]:
         raise StudyError(str(exc)) from None
 
 
+def _regular(path: Path) -> bool:
+    """Whether a regular file is at ``path`` (False: nothing); StudyError for a FIFO, device,
+    socket or directory, which sqlite would block on or fail in."""
+    try:
+        return check_regular_file(path, "study database")
+    except ValueError as exc:
+        raise StudyError(str(exc)) from None
+
+
 def _connect(path: Path, create: bool) -> sqlite3.Connection:
+    _regular(path)  # before sqlite3.connect opens it
     try:
         if create:
             path.parent.mkdir(parents=True, exist_ok=True)
