@@ -23,7 +23,7 @@ import numpy as np
 from ..engine import CONTROLLERS, param_spec, resolve_scenario
 from ..fileio import OutputPathError, check_output_dir
 from ..names import check_controller, controller_label
-from ..optim.nsga import Nsga2, knee_index, nondominated
+from ..optim.nsga import Nsga2, knee_index
 from ..parallel import MAX_WORKERS, Evaluator, WorkerError
 from ..progress import progress_bar
 from ..results.pareto import ParetoFront
@@ -38,6 +38,7 @@ from ..tuning.options import (
     check_scenarios,
 )
 from . import pareto_store as store
+from . import pareto_validate
 
 #: Default budget: population x (generations + 1) = 80 x 101 = 8080 evaluations, Table 2's
 #: population for a tenth of its iterations (docs/pareto.md gives the wall times).
@@ -170,9 +171,7 @@ class ControllerObjectives:
         ok = (np.asarray(res.status) == "ok") & np.isfinite(cost) & np.isfinite(effort)
         cv = np.where(ok, 0.0, 2.0 - np.clip(np.asarray(res.t_end) / self.duration, 0, 1))
         raw = np.column_stack([cost, effort])
-        search = np.log10(np.maximum(raw, 1e-300))
-        search = np.where(np.isfinite(search), search, 1e300)  # infeasible rows: CV decides
-        return search, cv, raw
+        return pareto_validate.search_objectives(raw), cv, raw
 
 
 def initial_gains(controller: str, start: str) -> np.ndarray | None:
@@ -196,9 +195,7 @@ def initial_gains(controller: str, start: str) -> np.ndarray | None:
 def front_indices(archive: store.Archive) -> np.ndarray:
     """Archive rows on the front: feasible, non-dominated in the raw objectives, one per
     distinct objective vector, sorted by the second objective (effort)."""
-    feasible = np.flatnonzero(archive.cv == 0)
-    idx = feasible[nondominated(archive.f[feasible])]
-    return idx[np.lexsort((archive.f[idx, 0], archive.f[idx, 1]))]
+    return pareto_validate.front_indices(archive.f, archive.cv)
 
 
 def search(
@@ -303,7 +300,8 @@ def pareto(
     settings = opts.settings(opt)
     run_dir = opts.run_dir
     if opts.resume:
-        state = store.resume(run_dir, settings, opt, opts.generations)
+        searched = pareto_validate.search_objectives
+        state = store.resume(run_dir, settings, opt, opts.generations, searched)
     elif store.holds_a_run(run_dir):
         raise CheckpointError(
             f"{run_dir} already holds a Pareto run; pass --resume to continue it, or choose "

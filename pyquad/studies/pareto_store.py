@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -19,6 +19,7 @@ from .._core import __version__
 from ..optim.nsga import STATE_ARRAYS, Nsga2
 from ..tuning.errors import CheckpointError
 from ..tuning.store import CHECKPOINT_VERSION, read_checkpoint, write_checkpoint
+from .pareto_validate import ARCHIVE, _is_int, validate
 
 FORMAT = "quadbench-pareto-checkpoint"
 WHAT = "quadbench pareto checkpoint"
@@ -87,29 +88,17 @@ def _refuse(run_dir: Path, what: str) -> CheckpointError:
     return CheckpointError(f"{run_dir / 'checkpoint.json'}: corrupt checkpoint ({what}); {_HINT}")
 
 
-def _check_archive(run_dir: Path, arrays: dict[str, np.ndarray], p: int, m: int, g: int) -> Archive:
-    try:
-        a = Archive(
-            np.asarray(arrays["archive_x"], dtype=float),
-            np.asarray(arrays["archive_f"], dtype=float),
-            np.asarray(arrays["archive_cv"], dtype=float),
-            np.asarray(arrays["archive_gen"]),
-        )
-    except (KeyError, ValueError, TypeError) as exc:
-        raise _refuse(run_dir, f"archive: {exc}") from None
-    n = len(a.cv)
-    if a.x.shape != (n, p) or a.f.shape != (n, m) or a.gen.shape != (n,):
-        raise _refuse(run_dir, "archive shapes")
-    if a.gen.dtype.kind not in "iu" or (n and (a.gen.min() < 0 or a.gen.max() >= g)):
-        raise _refuse(run_dir, "archive generations")
-    if not (np.all(np.isfinite(a.x)) and np.all(a.cv >= 0) and not np.any(np.isnan(a.f))):
-        raise _refuse(run_dir, "archive values")
-    return a
-
-
-def resume(run_dir: Path, settings: dict[str, Any], opt: Nsga2, generations: int) -> ParetoState:
-    """The checkpoint's state, after matching ``settings`` (every key but ``generations``);
-    ``opt`` gets NSGA-II's population. CheckpointError, nothing changed, otherwise."""
+def resume(
+    run_dir: Path,
+    settings: dict[str, Any],
+    opt: Nsga2,
+    generations: int,
+    searched: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> ParetoState:
+    """The checkpoint's state, after matching ``settings`` (every key but ``generations``)
+    and checking every field (``pareto_validate``; ``searched``: how the run turns raw
+    objectives into the search's); ``opt`` gets NSGA-II's population. CheckpointError,
+    nothing changed, otherwise."""
     ckpt = run_dir / "checkpoint.json"
     if not ckpt.exists():
         raise CheckpointError(f"--resume: no checkpoint in {run_dir}; run without --resume")
@@ -125,19 +114,17 @@ def resume(run_dir: Path, settings: dict[str, Any], opt: Nsga2, generations: int
                 f"another --out"
             )
     g = doc["generation"]
-    if isinstance(g, bool) or not isinstance(g, int) or g < 0:
-        raise _refuse(run_dir, "generation")
-    if generations + 1 < g:
+    if _is_int(g) and generations + 1 < g:
         raise CheckpointError(
             f"{ckpt}: the checkpoint already has {g - 1} generations after the initial "
             f"population, more than generations={generations}; ask for at least that many"
         )
+    shape = (opt.lower, opt.upper, opt.population)
+    validate(ckpt, doc, arrays, settings, shape, generations, searched)
     try:
         opt.set_state(doc["optimizer_state"], {k: arrays[k] for k in STATE_ARRAYS if g})
     except (KeyError, ValueError, TypeError) as exc:
         raise _refuse(run_dir, f"population: {exc}") from None
-    archive = _check_archive(run_dir, arrays, opt.lower.size, opt.n_obj, g)
-    history = doc["history"]
-    if not isinstance(history, list) or len(history) != g or len(archive) != doc["evaluations"]:
-        raise _refuse(run_dir, "history or evaluations")
-    return ParetoState(archive, [dict(r) for r in history], float(doc["wall_time"]))
+    archive = Archive(*(np.array(arrays[k]) for k in ARCHIVE))
+    history = [dict(r) for r in doc["history"]]
+    return ParetoState(archive, history, float(doc["wall_time"]))
