@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from ..fileio import atomic_write_bytes, dumps_json, json_safe
+from ..safe_read import MAX_CHECKPOINT_JSON_BYTES, read_json
 from ..tuning.errors import CheckpointError
 from ..tuning.store import DIGEST_FIELD, document_digest
 
@@ -55,11 +56,12 @@ class MapStore:
         return self._load()
 
     def _load(self) -> dict[str, list[dict]]:
-        try:
-            doc = json.loads(self.path.read_text())
-        except (OSError, UnicodeDecodeError, ValueError) as exc:
+        try:  # a regular file (never a FIFO), its size, UTF-8, depth, strict JSON
+            doc = read_json(self.path, what="map checkpoint", max_bytes=MAX_CHECKPOINT_JSON_BYTES)
+        except ValueError as exc:
+            why = str(exc).removeprefix(f"{self.path}: ")
             raise CheckpointError(
-                f"{self.path}: unreadable checkpoint ({exc}); use another --out"
+                f"{self.path}: unreadable checkpoint ({why}); use another --out"
             ) from None
         if (
             not isinstance(doc, dict)

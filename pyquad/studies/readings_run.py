@@ -30,6 +30,7 @@ from ..names import check_controllers, controller_label
 from ..parallel import Evaluator
 from ..progress import progress_bar
 from ..results import Budget, get_budget
+from ..safe_read import MAX_GAINS_BYTES, MAX_RESULT_BYTES, MAX_SCENARIO_BYTES, read_json, read_text
 from ..tuning import CheckpointStore, TuneOptions, tune
 from ..tuning.errors import CheckpointError
 from .montecarlo import seed_list
@@ -91,8 +92,8 @@ def _scenario_file(reading: Reading, which: str, folder: Path) -> str:
     path = folder / f"{which}.toml"
     if path.exists():
         try:
-            same = path.read_text(encoding="utf-8") == text
-        except (OSError, UnicodeDecodeError):
+            same = read_text(path, what="scenario file", max_bytes=MAX_SCENARIO_BYTES) == text
+        except ValueError:  # FileReadError: not a regular file, too big, not UTF-8
             same = False
         if not same:
             raise ValueError(
@@ -182,7 +183,7 @@ def _tuned(c: str, p: _Plan, b: Budget, settings, resume: bool, log) -> tuple[di
         tr = tune(c, **{**kw, "resume": resume and CheckpointStore(run_dir).holds_a_run()})
         log(f"tuned {c} for {p.tune_dir.name}: ITSE {tr.best_itse:.6g} in {tr.wall_time:.1f} s")
         ran = 1
-    doc = json.loads((run_dir / "gains.json").read_text())
+    doc = read_json(run_dir / "gains.json", what="tuned gains file", max_bytes=MAX_GAINS_BYTES)
     return doc, ran
 
 
@@ -232,13 +233,13 @@ def _key(r: Reading, b: Budget, ctrls, seeds, settings) -> dict[str, Any]:
 def _cached(path: Path, key: dict[str, Any]) -> ReadingResult | None:
     """The reading's earlier result if ``path`` holds one made with ``key``."""
     try:
-        doc = json.loads(path.read_text())
+        doc = read_json(path, what="reading result", max_bytes=MAX_RESULT_BYTES)
         if doc.get("format") != RESULT_FORMAT or doc.get("key") != json.loads(dumps_json(key)):
             return None
         laws = tuple(LawReading.from_dict(d) for d in doc["result"]["laws"])
         reading = Reading(**doc["result"]["reading"])
         return ReadingResult(reading, laws, doc["result"]["tuned_in"], doc["result"]["wall_time"])
-    except (OSError, ValueError, KeyError, TypeError):
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
         return None  # absent or unreadable: the reading is made again
 
 
