@@ -26,7 +26,7 @@ from .engine import (
     stable_itse_bound,
 )
 from .gains import example_gains, gains_dict, load_gains, save_gains
-from .tuning import tuned_gains
+from .shipped import tuned_gains
 
 __all__ = [
     "AXES",

@@ -17,8 +17,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from scipy.stats import kendalltau
-
 from ..engine import PAPER_CONTROLLERS
 from ..results import PAPER_ITSE
 from .readings import Reading
@@ -94,6 +92,8 @@ def agreement(
         if (nominal[a] - nominal[b]) * (paper_itse[a] - paper_itse[b]) > 0
     )
     if len(laws) >= 2:
+        from scipy.stats import kendalltau  # scipy.stats takes a second to import
+
         tau = float(kendalltau([nominal[c] for c in laws], [paper_itse[c] for c in laws])[0])
     else:
         tau = math.nan

@@ -9,19 +9,30 @@
 ``tuned_gains`` gives the gains shipped in the package (``pyquad.shipped``).
 """
 
+from ..lazy import lazy_exports
 from ..shipped import tuned_gains
-from .cost import combined_cost, evaluate_generation
-from .errors import TuningError, TuningInterrupted
-from .loop import GenerationLoop, TuneResult, tune
-from .options import (
-    TuneOptions,
-    check_max_rotor_speed,
-    check_scenarios,
-    resume_command,
-    scenario_setting,
-)
-from .outputs import plot_convergence
-from .store import CheckpointStore, RunState, read_checkpoint, write_checkpoint
+
+# name -> the module that defines it, imported on first use (pyquad.lazy)
+_EXPORTS = {
+    "combined_cost": "cost",
+    "evaluate_generation": "cost",
+    "TuningError": "errors",
+    "TuningInterrupted": "errors",
+    "GenerationLoop": "loop",
+    "TuneResult": "loop",
+    "tune": "loop",
+    "TuneOptions": "options",
+    "check_max_rotor_speed": "options",
+    "check_scenarios": "options",
+    "resume_command": "options",
+    "scenario_setting": "options",
+    "plot_convergence": "outputs",
+    "CheckpointStore": "store",
+    "RunState": "store",
+    "read_checkpoint": "store",
+    "write_checkpoint": "store",
+}
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
 
 __all__ = [
     "CheckpointStore",
