@@ -44,6 +44,7 @@ from typing import Any, Union
 import numpy as np
 
 from . import _core
+from .safe_read import check_regular_file
 
 ControllerError = _core.ControllerError
 
@@ -66,7 +67,11 @@ def _load_file(path: Path) -> Any:
     path = path.resolve()
     if path in _file_modules:
         return _file_modules[path]
-    if not path.is_file():
+    try:
+        regular = check_regular_file(path, "controller file")
+    except ValueError as exc:  # a FIFO, device or directory: never read, never blocks
+        raise ControllerError(f"controller: {exc}") from None
+    if not regular:
         raise ControllerError(f"controller: no such file {str(path)!r}")
     digest = hashlib.sha1(str(path).encode()).hexdigest()[:12]
     stem = re.sub(r"\W", "_", path.stem)
