@@ -62,8 +62,18 @@ def _load(controller: str, gains_file: Path | None, tuned: bool) -> np.ndarray:
 @click.option(
     "--scenario", type=SCENARIO, default="nominal", show_default=True, help="Scenario to fly."
 )
-@click.option("--duration", type=float, default=20.0, show_default=True, help="Simulated time, s.")
-@click.option("--dt", type=float, default=0.001, show_default=True, help="Step, seconds.")
+@click.option(
+    "--duration",
+    type=float,
+    default=None,
+    help="Simulated time, s. Default: the scenario's [run] duration (20 s in the built-ins).",
+)
+@click.option(
+    "--dt",
+    type=float,
+    default=None,
+    help="Step, seconds. Default: the scenario's [run] dt (0.001 s in the built-ins).",
+)
 @seed_option("Disturbance seed (robust scenario).")
 @click.option(
     "--max-rotor-speed",
@@ -84,8 +94,8 @@ def simulate(
     gains_file: Path | None,
     tuned: bool,
     scenario: str,
-    duration: float,
-    dt: float,
+    duration: float | None,
+    dt: float | None,
     seed: int,
     max_rotor_speed: float | None,
     as_json: bool,

@@ -15,15 +15,16 @@ def single_run(
     controller: str,
     gains: np.ndarray,
     scenario: str = "nominal",
-    duration: float = 20.0,
-    dt: float = 0.001,
+    duration: float | None = None,
+    dt: float | None = None,
     seed: int = 0,
     *,
     max_rotor_speed: float | None = None,
     gains_source: str = "",
 ) -> tuple[SimResult, dict[str, Any]]:
     """The run, and a flat summary of it: ITSE, how it ended and its tracking cost
-    (peak and RMS of U1..U4, thrust-to-weight, peak rotor speed, peak tilt)."""
+    (peak and RMS of U1..U4, thrust-to-weight, peak rotor speed, peak tilt). ``duration``
+    and ``dt`` default to the scenario's ``[run]`` values."""
     res = simulate(controller, gains, scenario, duration, dt, seed, max_rotor_speed=max_rotor_speed)
     summary = {
         "controller": controller_label(controller),
