@@ -13,7 +13,6 @@ interrupted one continues with ``resume``.
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -23,14 +22,13 @@ from typing import Any, Callable
 import numpy as np
 
 from ..engine import CONTROLLERS
-from ..fileio import OutputPathError, atomic_write_bytes, check_output_dir, dumps_json
-from ..gains import load_gains
+from ..fileio import OutputPathError, atomic_write_bytes, check_output_dir
 from ..gains_sets import PathLike
 from ..names import check_controllers, controller_label
 from ..parallel import Evaluator
 from ..progress import progress_bar
 from ..results import Budget, get_budget
-from ..safe_read import MAX_GAINS_BYTES, MAX_RESULT_BYTES, MAX_SCENARIO_BYTES, read_json, read_text
+from ..safe_read import MAX_SCENARIO_BYTES, read_text
 from ..tuning import CheckpointStore, TuneOptions, tune
 from ..tuning.errors import CheckpointError
 from .montecarlo import seed_list
@@ -43,11 +41,11 @@ from .readings import (
     tuning_owner,
 )
 from .readings_agreement import LawReading, ReadingResult
+from .readings_store import load_reading, save_reading, verified_gains
 
 #: Disturbance seeds 0..K-1 of every robust verdict.
 DEFAULT_READING_SEEDS = 10
 RESULT_FILE = "reading.json"
-RESULT_FORMAT = "quadbench-reading"
 
 
 @dataclass(frozen=True)
@@ -142,14 +140,21 @@ def tuning_state(controller: str, **tune_kw: Any) -> str:
     """ "done" (finished: gains.json and a checkpoint of every generation), "partial" (a
     checkpoint to resume) or "none", after checking every option and, if there is one,
     the checkpoint against them (TuningError, CheckpointError)."""
+    return _tuning(controller, **tune_kw)[0]
+
+
+def _tuning(controller: str, **tune_kw: Any) -> tuple[str, TuneOptions, Any]:
+    """``tuning_state``, the checked options and the optimizer (holding the checkpoint's
+    state if there is one)."""
     opts = TuneOptions.build(controller, **{**tune_kw, "resume": False})
     opt = opts.make_optimizer()
     store = CheckpointStore(opts.run_dir)
     if not store.holds_a_run():
-        return "none"
+        return "none", opts, opt
     store.resume(opts.settings(opt), opt)
     done = opt.generation >= opts.iterations + 1
-    return "done" if done and (opts.run_dir / "gains.json").is_file() else "partial"
+    state = "done" if done and (opts.run_dir / "gains.json").is_file() else "partial"
+    return state, opts, opt
 
 
 def _check_tunings(plans: Sequence[_Plan], ctrls, b: Budget, settings, resume: bool) -> int:
@@ -172,8 +177,9 @@ def _check_tunings(plans: Sequence[_Plan], ctrls, b: Budget, settings, resume: b
     return sum(1 for s in seen.values() if s != "done")
 
 
-def _tuned(c: str, p: _Plan, b: Budget, settings, resume: bool, log) -> tuple[dict, int]:
-    """The gains.json of law ``c``'s tuning under ``p`` (tuned now unless finished) and
+def _tuned(c: str, p: _Plan, b: Budget, settings, resume: bool, log) -> tuple[dict, Any, int]:
+    """The gains.json of law ``c``'s tuning under ``p`` (tuned now unless finished) and its
+    gains, verified against the run's checkpoint (``readings_store.verified_gains``), and
     how many tuning runs that started (0 or 1)."""
     kw = _tune_kw(p, b, settings)
     run_dir = p.tune_dir / controller_label(c)
@@ -183,8 +189,11 @@ def _tuned(c: str, p: _Plan, b: Budget, settings, resume: bool, log) -> tuple[di
         tr = tune(c, **{**kw, "resume": resume and CheckpointStore(run_dir).holds_a_run()})
         log(f"tuned {c} for {p.tune_dir.name}: ITSE {tr.best_itse:.6g} in {tr.wall_time:.1f} s")
         ran = 1
-    doc = read_json(run_dir / "gains.json", what="tuned gains file", max_bytes=MAX_GAINS_BYTES)
-    return doc, ran
+    state, opts, opt = _tuning(c, **kw)
+    if state != "done":
+        raise CheckpointError(f"{run_dir}: the tuning run did not finish; rerun with --resume")
+    doc, gains = verified_gains(run_dir, opts, opt)
+    return doc, gains, ran
 
 
 def robust_runs(
@@ -230,27 +239,24 @@ def _key(r: Reading, b: Budget, ctrls, seeds, settings) -> dict[str, Any]:
     }
 
 
-def _cached(path: Path, key: dict[str, Any]) -> ReadingResult | None:
-    """The reading's earlier result if ``path`` holds one made with ``key``."""
+def _cached(path: Path, key: dict[str, Any], reading: Reading, log) -> ReadingResult | None:
+    """The reading's earlier result if ``path`` holds one made with ``key`` that passes
+    every check (``readings_store.load_reading``); None otherwise, logging why a file that
+    is there was refused (the reading is then made again)."""
     try:
-        doc = read_json(path, what="reading result", max_bytes=MAX_RESULT_BYTES)
-        if doc.get("format") != RESULT_FORMAT or doc.get("key") != json.loads(dumps_json(key)):
-            return None
-        laws = tuple(LawReading.from_dict(d) for d in doc["result"]["laws"])
-        reading = Reading(**doc["result"]["reading"])
-        return ReadingResult(reading, laws, doc["result"]["tuned_in"], doc["result"]["wall_time"])
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
-        return None  # absent or unreadable: the reading is made again
+        return load_reading(path, key, f"readings/{tuning_owner(reading).name}")
+    except CheckpointError as exc:
+        log(str(exc))
+        return None
 
 
 def _one_reading(p: _Plan, out: Path, ctrls, b, seeds, settings, ev_kw, resume, log):
     t0 = time.perf_counter()
     laws, ran = [], 0
     for c in ctrls:
-        doc, n = _tuned(c, p, b, settings, resume, log)
+        doc, gains, n = _tuned(c, p, b, settings, resume, log)
         ran += n
         gfile = p.tune_dir / controller_label(c) / "gains.json"
-        _, gains = load_gains(gfile, c)
         itse, status = robust_runs(
             c, gains, p.robust, seeds, p.reading.duration, max_rotor_speed=p.reading.rotor_limit,
             **ev_kw,
@@ -271,14 +277,15 @@ def _one_reading(p: _Plan, out: Path, ctrls, b, seeds, settings, ev_kw, resume, 
     return ReadingResult(p.reading, tuple(laws), tuned_in, time.perf_counter() - t0), ran
 
 
-def _with_earlier(results, skipped, asked, out: Path, b, ctrls, seeds, settings):
+def _with_earlier(results, skipped, asked, out: Path, b, ctrls, seeds, settings, log):
     """``results`` and the readings not asked for that an earlier run left in ``out`` with
     the same settings, in the table's order: the tables cover everything done there."""
     by_name = {r.reading.name: r for r in results}
     for r in READINGS:
         if r in asked:
             continue
-        done = _cached(out / "readings" / r.name / RESULT_FILE, _key(r, b, ctrls, seeds, settings))
+        key = _key(r, b, ctrls, seeds, settings)
+        done = _cached(out / "readings" / r.name / RESULT_FILE, key, r, log)
         if done is not None:
             by_name[r.name] = done
             skipped = (*skipped, r.name)
@@ -324,28 +331,27 @@ def run_readings(
     # could; a local pool would only add its start-up (seconds) per law and reading.
     ev_kw = dict(workers=1, dask_address=dask_address)
     plans = _plans(rs, out)
-    todo = [
-        p
+    cached = {
+        p.reading.name: _cached(
+            p.folder / RESULT_FILE, _key(p.reading, b, ctrls, seeds, settings), p.reading, log
+        )
         for p in plans
-        if _cached(p.folder / RESULT_FILE, _key(p.reading, b, ctrls, seeds, settings)) is None
-    ]
+    }
+    todo = [p for p in plans if cached[p.reading.name] is None]
     _check_tunings(todo, ctrls, b, settings, resume)
     results, skipped, ran = [], [], 0
     bar = progress_bar(len(plans), "readings", "reading", progress)
     try:
         for p in plans:
             key = _key(p.reading, b, ctrls, seeds, settings)
-            done = _cached(p.folder / RESULT_FILE, key)
+            done = cached[p.reading.name]
             if done is not None:
                 skipped.append(p.reading.name)
                 log(f"reading {p.reading.name}: done before, skipped")
             else:
                 done, n = _one_reading(p, out, ctrls, b, seeds, settings, ev_kw, resume, log)
                 ran += n
-                doc = {"format": RESULT_FORMAT, "version": 1, "key": key, "result": done.as_dict()}
-                p.folder.mkdir(parents=True, exist_ok=True)
-                text = dumps_json(doc, indent=2) + "\n"
-                atomic_write_bytes(p.folder / RESULT_FILE, text.encode())
+                save_reading(p.folder / RESULT_FILE, key, done)
                 a = done.agreement
                 log(
                     f"reading {p.reading.name}: Table 3 pairs {a.pairs}/{a.pairs_total}, "
@@ -355,6 +361,6 @@ def run_readings(
             bar.update(1)
     finally:
         bar.close()
-    results, skipped = _with_earlier(results, skipped, rs, out, b, ctrls, seeds, settings)
+    results, skipped = _with_earlier(results, skipped, rs, out, b, ctrls, seeds, settings, log)
     wall = time.perf_counter() - t0
     return ReadingsResult(out, b, seeds, ctrls, tuple(results), wall, tuple(skipped), ran, command)
