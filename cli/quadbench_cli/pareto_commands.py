@@ -43,6 +43,13 @@ def _controllers(values: tuple[str, ...]) -> tuple[str, ...]:
                 out.append(check_controller(v))
             except ValueError as exc:
                 raise click.BadParameter(str(exc), param_hint="--ctrl") from None
+    laws = [c for c in out if c not in pyquad.CONTROLLERS]
+    if laws:
+        from pyquad.names import controller_label
+
+        from .lawguard import supervise
+
+        supervise(controller_label(laws[0]))  # a Python law: flown in a watched child process
     return tuple(out)
 
 
@@ -89,14 +96,17 @@ def _print_front(front: ParetoFront, out: Path) -> None:
     type=click.IntRange(min=5, max=MAX_POPULATION),
     default=POPULATION,
     show_default=True,
-    help="NSGA-II population (Table 2's).",
+    help="NSGA-II population (Table 2's), at most 100000; population x (generations + 1) "
+    "is bounded too: the archive of every point evaluated may take at most 4 GiB (about 8 "
+    "million evaluations of an 18-gain law; docs/pareto.md).",
 )
 @click.option(
     "--generations",
     type=click.IntRange(min=0, max=MAX_GENERATIONS),
     default=GENERATIONS,
     show_default=True,
-    help="Generations after the initial population (population x (generations + 1) runs).",
+    help="Generations after the initial population (population x (generations + 1) runs, "
+    "bounded as --population says).",
 )
 @seed_option("Seed of NSGA-II (and of the robust scenario's disturbance).")
 @click.option(

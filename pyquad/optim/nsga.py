@@ -20,6 +20,35 @@ import numpy as np
 
 #: The state arrays (their names in a checkpoint), in survival's order.
 STATE_ARRAYS = ("X", "F", "CV", "rank", "crowding")
+#: The most pairwise distances the duplicate check holds at once (64 MiB of float64).
+DUPLICATE_BLOCK = 2**23
+
+
+def _duplicate_elimination() -> Any:
+    """pymoo's default duplicate elimination (a point within 1e-16, Euclidean, of an
+    earlier point of its batch or of a given population is dropped), computed a block of
+    rows at a time: the same decisions, bit for bit, with memory O(population) instead of
+    pymoo's population-squared distance matrix (74.5 GiB at a population of 100,000)."""
+    from pymoo.core.duplicate import DefaultDuplicateElimination
+    from scipy.spatial.distance import cdist
+
+    class BlockedDuplicateElimination(DefaultDuplicateElimination):
+        def _do(self, pop: Any, other: Any, is_duplicate: np.ndarray) -> np.ndarray:
+            X = np.asarray(self.func(pop), dtype=float)
+            Y = X if other is None else np.asarray(self.func(other), dtype=float)
+            rows = max(1, DUPLICATE_BLOCK // max(len(Y), 1))
+            for a in range(0, len(X), rows):
+                b = min(a + rows, len(X))
+                if other is None:  # row i against the rows before it only
+                    D = cdist(X[a:b], Y[:b])
+                    D[np.arange(a, b)[:, None] <= np.arange(b)[None, :]] = np.inf
+                else:
+                    D = cdist(X[a:b], Y)
+                D[np.isnan(D)] = np.inf
+                is_duplicate[a:b][np.any(D <= self.epsilon, axis=1)] = True
+            return is_duplicate
+
+    return BlockedDuplicateElimination()
 
 
 def _problem(lower: np.ndarray, upper: np.ndarray, n_obj: int) -> Any:
@@ -77,7 +106,7 @@ class Nsga2:
             sampling=self._initial_population(initial),
             crossover=SBX(eta=crossover_eta, prob=crossover_prob),
             mutation=PM(eta=mutation_eta),
-            eliminate_duplicates=True,
+            eliminate_duplicates=_duplicate_elimination(),
         )
         self.algorithm.termination = NoTermination()  # the caller counts generations
         self.algorithm.setup(_problem(self.lower, self.upper, self.n_obj), seed=self.seed)

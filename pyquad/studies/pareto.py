@@ -48,6 +48,32 @@ POPULATION, GENERATIONS = 80, 100
 STARTS = ("tuned", "uniform")
 #: The largest number of generations a run takes (its archive grows by one population each).
 MAX_GENERATIONS = 100_000
+#: The most memory a run's archive of every point evaluated may take: it is held, grown by
+#: one population a generation and written to the checkpoint after each, about three copies
+#: of 8 bytes x (gains + objectives + 2) per evaluation. Population x (generations + 1)
+#: beyond it is refused before anything runs (NSGA-II's own arrays are linear in the
+#: population, about 0.5 GiB at its maximum, plus 64 MiB for the duplicate check).
+MAX_ARCHIVE_BYTES = 4 * 2**30
+
+
+def archive_bytes(n_params: int, population: int, generations: int, n_obj: int = 2) -> int:
+    """The memory (bytes) the archive of a run of these sizes peaks at (see above)."""
+    return 3 * 8 * (n_params + n_obj + 2) * population * (generations + 1)
+
+
+def check_archive(controller: Any, population: int, generations: int) -> None:
+    """TuningError naming the sizes when their archive would exceed MAX_ARCHIVE_BYTES."""
+    p = len(param_spec(controller).names)
+    need = archive_bytes(p, population, generations)
+    if need > MAX_ARCHIVE_BYTES:
+        most = MAX_ARCHIVE_BYTES // archive_bytes(p, 1, 0)
+        raise TuningError(
+            f"population x (generations + 1): {population} x {generations + 1} = "
+            f"{population * (generations + 1):,} evaluations would need about "
+            f"{need / 2**30:,.1f} GiB for the archive of every point; allowed: at most "
+            f"{MAX_ARCHIVE_BYTES // 2**30} GiB, {most:,} evaluations for {p} gains"
+        )
+
 
 #: (n x p) gains -> (search objectives n x m, violations n, raw objectives n x m)
 Objectives = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
@@ -103,6 +129,7 @@ class ParetoOptions:
         start = check_choice("start", start, STARTS)
         population = check_int("population", population, 5, MAX_POPULATION)
         generations = check_int("generations", generations, 0, MAX_GENERATIONS)
+        check_archive(controller, population, generations)
         seed = check_int("seed", seed, 0, MAX_SEED)
         workers = check_int("workers", workers, 1, MAX_WORKERS)
         run = resolve_scenario(scenario).data["run"]
