@@ -342,8 +342,9 @@ def evaluate(
     once its running ITSE exceeds its threshold - a losing candidate stops early.
     ``controller`` is as for ``simulate``: a Python law runs one instance per row.
     ``engine``: "auto" flies built-in laws in the batched SIMD engine (docs/performance.md)
-    and Python laws in the scalar one; "scalar" forces the reference engine; "batched"
-    insists on the SIMD one.
+    when the batch has at least ``AUTO_BATCHED_MIN_ROWS`` rows, else (and Python laws) in the
+    scalar one; "scalar" forces the reference engine; "batched" insists on the SIMD one.
+    The two engines agree bit for bit, so the choice changes the time, never a result.
     """
     ctrl = engine_controller(controller)
     sc = resolve_scenario(scenario)
@@ -352,6 +353,7 @@ def evaluate(
         batch = batch.reshape(0, len(param_spec(controller)))
     th = None if thresholds is None else real_array("thresholds", thresholds, finite=False)
     duration, dt, seed, limit = _run_settings(sc, duration, dt, seed, max_rotor_speed)
+    engine = chosen_engine(engine, len(batch) if batch.ndim == 2 else 1)
     d = _core.evaluate(ctrl, batch, _engine_scenario(sc), duration, dt, seed, th, limit, engine)
     return EvalResult(
         itse=d["itse"],
@@ -361,6 +363,19 @@ def evaluate(
         steps=d["steps"],
         effort={k: d[k] for k in EFFORTS},
     )
+
+
+#: The fewest rows "auto" flies in the batched engine: one row alone would leave all but one
+#: of the kernel's lanes parked, 1.1 to 1.3 times slower than the scalar engine (two rows
+#: already take the batched engine half the scalar one's time; docs/performance.md).
+AUTO_BATCHED_MIN_ROWS = 2
+
+
+def chosen_engine(engine: str, rows: int) -> str:
+    """The engine ``evaluate`` asks for with ``engine`` and a batch of ``rows`` rows: "auto"
+    becomes "scalar" below ``AUTO_BATCHED_MIN_ROWS`` (the C++ side then still flies Python
+    laws and the laws without a batched kernel in the scalar engine)."""
+    return "scalar" if engine == "auto" and rows < AUTO_BATCHED_MIN_ROWS else engine
 
 
 def integrate_plant(

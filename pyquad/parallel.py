@@ -17,15 +17,21 @@ with ``WorkerError`` after ``Evaluator.NO_WORKER_GRACE`` seconds instead of a wa
 from __future__ import annotations
 
 import time
-from concurrent.futures import CancelledError, Executor, Future, ProcessPoolExecutor
+from concurrent.futures import (
+    CancelledError,
+    Executor,
+    Future,
+    ProcessPoolExecutor,
+    ThreadPoolExecutor,
+)
 from concurrent.futures import TimeoutError as FutureTimeout
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 import numpy as np
 
-from .engine import EvalResult, evaluate
-from .pools import SerialExecutor, connect, process_pool
+from .engine import CONTROLLERS, EvalResult, evaluate
+from .pools import SerialExecutor, connect, process_pool, thread_pool
 
 
 def evaluate_chunk(
@@ -73,6 +79,20 @@ def evaluate_calls(controller: str, calls: list[tuple], duration: float, dt: flo
 MAX_WORKERS = 256
 
 
+#: How a local batch is spread over ``workers``: threads of this process for the built-in
+#: laws (the engine releases the GIL for a whole batch, so threads start at no cost and run
+#: in parallel) or processes (a Python law holds the GIL at every step; and supervision tests
+#: that kill workers); "auto" picks by the law.
+POOLS = ("auto", "threads", "processes")
+
+#: The most rows one thread's task holds, so that Ctrl-C (which waits for the running engine
+#: calls) is seen within a fraction of a second; results do not depend on the split.
+THREAD_CHUNK_ROWS = 256
+
+
+_LOCAL = (ProcessPoolExecutor, ThreadPoolExecutor)  # local pools, which can cancel what is queued
+
+
 class WorkerError(RuntimeError):
     """Workers kept dying or hanging on a batch: the batch could not be evaluated."""
 
@@ -83,6 +103,8 @@ class Evaluator:
     ``workers`` is the number of chunks a batch is split into (contiguous rows), one per
     worker; results are concatenated in order, so they never depend on the worker count.
     ``max_rotor_speed`` (rad/s, None for no limit) is the rotor-speed limit of every run.
+    ``pool`` (``POOLS``) says whether local workers are threads or processes; "auto" runs a
+    built-in law on threads and a Python law on processes.
     Use as a context manager: the pool (or Dask client) is created once and closed at exit.
 
     Supervision: a chunk whose worker dies or does not answer within the batch timeout is
@@ -111,7 +133,12 @@ class Evaluator:
         retries: int = 2,
         timeout: float | None = None,
         min_timeout: float = 120.0,
+        pool: str = "auto",
     ) -> None:
+        if pool not in POOLS:
+            raise ValueError(f"pool: {pool!r} is not allowed; allowed: {', '.join(POOLS)}")
+        builtin = isinstance(controller, str) and controller in CONTROLLERS
+        self.pool = ("threads" if builtin else "processes") if pool == "auto" else pool
         if (
             isinstance(workers, bool)
             or not isinstance(workers, (int, np.integer))
@@ -150,7 +177,9 @@ class Evaluator:
     def kind(self) -> str:
         if self.dask_address is not None:
             return "dask"
-        return "serial" if self.workers == 1 else "process pool"
+        if self.workers == 1:
+            return "serial"
+        return "thread pool" if self.pool == "threads" else "process pool"
 
     def open(self) -> None:
         if self._executor is not None:
@@ -161,6 +190,8 @@ class Evaluator:
             self._executor = self._client.get_executor(pure=False)
         elif self.workers == 1:
             self._executor = SerialExecutor()
+        elif self.pool == "threads":
+            self._executor = thread_pool(self.workers)
         else:
             self._executor = process_pool(self.workers)
 
@@ -179,7 +210,7 @@ class Evaluator:
                 pass
         if self._executor is not None:
             try:
-                if isinstance(self._executor, ProcessPoolExecutor):
+                if isinstance(self._executor, _LOCAL):
                     self._executor.shutdown(wait=False, cancel_futures=True)
                 else:  # Dask: cancels what is still queued or running on the cluster
                     self._executor.shutdown(wait=False)
@@ -191,7 +222,7 @@ class Evaluator:
         """Ends the pool: waits for its workers, or, with ``cancel`` (an error or Ctrl-C is
         on its way), kills them, since one of them may be the reason and never finish."""
         if self._executor is not None:
-            if isinstance(self._executor, ProcessPoolExecutor):
+            if isinstance(self._executor, _LOCAL):
                 if cancel:
                     self._kill_pool()
                     return self.close()
@@ -222,8 +253,12 @@ class Evaluator:
         seed = self.seed if seed is None else int(seed)
         x = np.ascontiguousarray(gains, dtype=float)
         th = None if thresholds is None else np.asarray(thresholds, dtype=float)
-        bounds = np.linspace(0, len(x), min(self.workers, max(len(x), 1)) + 1).astype(int)
+        n = min(self.workers, max(len(x), 1))
+        if self.kind == "thread pool":
+            n = max(n, -(-len(x) // THREAD_CHUNK_ROWS))
+        bounds = np.linspace(0, len(x), n + 1).astype(int)
         chunks = list(zip(bounds[:-1], bounds[1:]))
+        per_worker = -(-len(x) // min(self.workers, max(len(x), 1)))  # rows a worker flies
         args = [
             (
                 self.controller,
@@ -237,7 +272,7 @@ class Evaluator:
             )
             for a, b in chunks
         ]
-        parts = self._run_supervised(args, rows=max((b - a for a, b in chunks), default=0))
+        parts = self._run_supervised(args, rows=per_worker if len(x) else 0)
         return EvalResult(
             itse=np.concatenate([p["itse"] for p in parts]),
             cost=np.concatenate([p["cost"] for p in parts]),

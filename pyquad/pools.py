@@ -1,12 +1,22 @@
 """Executors for parallel work: a local process pool whose workers die with their parent,
-a serial stand-in for ``workers=1``, and a Dask cluster's executor.
+a thread pool for the built-in laws (the engine releases the GIL for a whole batch), a
+serial stand-in for ``workers=1``, and a Dask cluster's executor.
 
 ``Evaluator`` (pyquad.parallel) runs its chunks on them, and the studies that submit whole
 tasks (margins, the optimizer study) get theirs from ``task_executor``.
+
+A spawned worker starts from this module, never from the parent's ``__main__``:
+multiprocessing's spawn re-runs the parent's main module in every worker
+(``multiprocessing.spawn.prepare``), which for ``quadbench`` would import the command line
+and everything it imports before the first task. Workers need nothing of it - they are
+handed module-level functions of pyquad and plain data, a Python law by its file
+(``pyquad.controller_key``) - so the main module is hidden while they start, and each
+worker imports the engine in its initializer; ``process_pool`` returns once all are ready.
 """
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import ctypes.util
 import multiprocessing
@@ -15,14 +25,20 @@ import signal
 import sys
 import threading
 import time
-from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from collections.abc import Iterator
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, ThreadPoolExecutor
 from typing import Any, Callable
 
 _PR_SET_PDEATHSIG = 1
 
+#: seconds ``process_pool`` waits for its workers to be ready (a worker that fails to start
+#: is then the first batch's supervision's to find)
+READY_TIMEOUT = 30.0
 
-def worker_init(parent: int) -> None:
-    """Pool worker start-up: ignore Ctrl-C, and die with the parent process."""
+
+def worker_init(parent: int, ready: Any = None) -> None:
+    """Pool worker start-up: ignore Ctrl-C, die with the parent process, import the engine,
+    then wait at ``ready`` (a barrier shared with the parent) until every worker is up."""
     # Ctrl-C goes to the whole process group; only the parent handles it, between
     # batches or tasks, so workers must not die of it mid-task.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -36,6 +52,30 @@ def worker_init(parent: int) -> None:
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
     if os.getppid() != parent:  # the parent died before prctl took effect
         os._exit(1)
+    import pyquad.engine  # noqa: F401 - numpy and the compiled engine, before the first task
+
+    if ready is not None:
+        with contextlib.suppress(threading.BrokenBarrierError):
+            ready.wait(READY_TIMEOUT)
+
+
+def _started() -> None:
+    """The task that makes a pool start a worker (each submission starts one)."""
+
+
+@contextlib.contextmanager
+def _main_hidden() -> Iterator[None]:
+    """While processes are spawned, they are told of no main module to re-run (spawn reads
+    ``__main__.__spec__`` and ``__main__.__file__`` when it starts a process)."""
+    main = sys.modules["__main__"]
+    saved = {k: main.__dict__[k] for k in ("__spec__", "__file__") if k in main.__dict__}
+    main.__dict__["__spec__"] = None
+    main.__dict__.pop("__file__", None)
+    try:
+        yield
+    finally:
+        main.__dict__.pop("__spec__", None)
+        main.__dict__.update(saved)
 
 
 def _watch_parent(parent: int) -> None:
@@ -60,11 +100,25 @@ class SerialExecutor(Executor):
 
 def process_pool(workers: int) -> ProcessPoolExecutor:
     """``workers`` spawned processes (a clean interpreter each, safe even if this process
-    runs threads) that ignore Ctrl-C and die with this process."""
+    runs threads) that ignore Ctrl-C and die with this process, started from this module
+    (not the parent's ``__main__``) and all ready to work when this returns."""
     ctx = multiprocessing.get_context("spawn")
-    return ProcessPoolExecutor(
-        workers, mp_context=ctx, initializer=worker_init, initargs=(os.getpid(),)
+    ready = ctx.Barrier(workers + 1)
+    pool = ProcessPoolExecutor(
+        workers, mp_context=ctx, initializer=worker_init, initargs=(os.getpid(), ready)
     )
+    with _main_hidden():
+        for _ in range(workers):
+            pool.submit(_started)
+    with contextlib.suppress(threading.BrokenBarrierError):
+        ready.wait(READY_TIMEOUT)
+    return pool
+
+
+def thread_pool(workers: int) -> ThreadPoolExecutor:
+    """``workers`` threads of this process: no start-up cost, for work that releases the
+    GIL for its whole length (a built-in law's batch in the engine)."""
+    return ThreadPoolExecutor(workers, thread_name_prefix="quadbench-worker")
 
 
 def connect(address: str) -> Any:

@@ -49,7 +49,7 @@ def same(a: pyquad.EvalResult, b: pyquad.EvalResult) -> None:
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_a_worker_killed_at_a_random_moment_is_replaced(seed):
     g = batch(9000, seed)  # about 1 s of work for two workers (batched engine)
-    with Evaluator("bsc", duration=5.0, workers=2) as ev:
+    with Evaluator("bsc", duration=5.0, workers=2, pool="processes") as ev:
         ev(g[:4])  # starts the pool
         victim = random.Random(seed).choice(ev.worker_pids())
         delay = random.Random(seed).uniform(0.05, 0.3)
@@ -64,7 +64,7 @@ def test_a_worker_killed_at_a_random_moment_is_replaced(seed):
 
 def test_a_stopped_worker_times_out_and_its_chunk_is_rerun():
     g = batch(200)
-    with Evaluator("bsc", duration=5.0, workers=2, timeout=3.0) as ev:
+    with Evaluator("bsc", duration=5.0, workers=2, pool="processes", timeout=3.0) as ev:
         ev(g[:4])
         victims = ev.worker_pids()
         for pid in victims:  # every worker, so that none can take the stopped one's chunk
@@ -78,7 +78,7 @@ def test_a_stopped_worker_times_out_and_its_chunk_is_rerun():
 
 
 def test_closing_after_an_error_does_not_wait_for_a_stopped_worker():
-    ev = Evaluator("bsc", duration=5.0, workers=2)
+    ev = Evaluator("bsc", duration=5.0, workers=2, pool="processes")
     ev(batch(4))
     victims = ev.worker_pids()
     os.kill(victims[0], signal.SIGSTOP)
@@ -93,7 +93,7 @@ def test_closing_after_an_error_does_not_wait_for_a_stopped_worker():
 
 def test_out_of_retries_is_a_clear_error():
     g = batch(1500)
-    with Evaluator("bsc", duration=5.0, workers=2, retries=0) as ev:
+    with Evaluator("bsc", duration=5.0, workers=2, pool="processes", retries=0) as ev:
         ev(g[:4])
         threading.Timer(0.05, os.kill, (ev.worker_pids()[0], signal.SIGKILL)).start()
         with pytest.raises(WorkerError, match=r"a worker died .*retries allowed: 0"):
@@ -105,14 +105,14 @@ def test_out_of_retries_is_a_clear_error():
 def test_engine_errors_are_not_worker_faults():
     bad = batch(4)
     bad[0, 0] = -1.0  # outside Table 2's bounds
-    with Evaluator("bsc", duration=5.0, workers=2) as ev:
+    with Evaluator("bsc", duration=5.0, workers=2, pool="processes") as ev:
         with pytest.raises(ValueError, match="x.a1"):
             ev(bad)
         assert ev.restarts == 0
 
 
 def test_timeout_follows_the_measured_time_per_run():
-    with Evaluator("bsc", duration=5.0, workers=2, min_timeout=0.001) as ev:
+    with Evaluator("bsc", duration=5.0, workers=2, pool="processes", min_timeout=0.001) as ev:
         first = ev.batch_timeout(100)
         ev(batch(100))
         measured = ev.batch_timeout(100)
@@ -133,7 +133,7 @@ PARENT = textwrap.dedent(
     import pyquad
     from pyquad.parallel import Evaluator
 
-    ev = Evaluator("bsc", workers=2)
+    ev = Evaluator("bsc", workers=2, pool="processes")
     g = np.tile(pyquad.example_gains("bsc"), (4, 1))
     ev(g)
     tracker = resource_tracker._resource_tracker._pid

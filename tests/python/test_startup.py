@@ -9,10 +9,16 @@ import subprocess
 import sys
 
 import click
+import numpy as np
 import pytest
 from click.testing import CliRunner
 from quadbench_cli.main import COMMANDS, cli, load_command
 
+import pyquad
+from pyquad.engine import AUTO_BATCHED_MIN_ROWS, chosen_engine
+from pyquad.parallel import Evaluator
+
+ENGINES = ("auto", "scalar", "batched")
 HEAVY = ("scipy", "matplotlib", "pymoo", "distributed", "dask", "cma")
 
 PROBE = """
@@ -85,3 +91,66 @@ def test_help_shows_each_command_as_click_would():
 def test_an_unknown_command_is_a_usage_error():
     run = CliRunner().invoke(cli, ["tuen"])
     assert run.exit_code == 2 and "No such command 'tuen'" in run.output
+
+
+WORKER_SCRIPT = """
+import json
+import quadbench_cli.main  # what the quadbench console script imports before it runs
+from pyquad.pools import process_pool
+
+if __name__ == "__main__":
+    with process_pool(2) as pool:
+        seen = [pool.submit(eval, "sorted(__import__('sys').modules)").result() for _ in range(4)]
+    print(json.dumps(sorted(set().union(*map(set, seen)))))
+"""
+
+
+def test_pool_workers_start_from_the_engine_not_the_command_line(tmp_path):
+    script = tmp_path / "main_script.py"  # a __main__ with a file, as the console script has
+    script.write_text(WORKER_SCRIPT)
+    out = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, timeout=120, check=True
+    ).stdout
+    mods = set(json.loads(out))
+    assert not [m for m in mods if m.startswith("quadbench_cli")], sorted(mods)
+    assert "pyquad._core" in mods  # the engine was loaded before the first task
+    assert not heavy(mods), heavy(mods)
+
+
+def test_built_in_laws_evaluate_on_threads_and_python_laws_on_processes():
+    assert Evaluator("bsc", workers=2).kind == "thread pool"
+    assert Evaluator("bsc", workers=2, pool="processes").kind == "process pool"
+    assert Evaluator("examples/pd.py:PD", workers=2).kind == "process pool"
+    assert Evaluator("bsc", workers=1).kind == "serial"
+    with pytest.raises(ValueError, match="pool: 'fibers' is not allowed; allowed: auto"):
+        Evaluator("bsc", pool="fibers")
+
+
+def test_threads_processes_and_one_process_give_the_same_result():
+    rng = np.random.default_rng(7)
+    spec = pyquad.param_spec("bsc")
+    g = spec.lower + (spec.upper - spec.lower) * rng.random((600, len(spec.lower)))
+    th = np.full(len(g), 50.0)
+    results = []
+    for workers, pool in ((1, "auto"), (2, "threads"), (2, "processes")):
+        with Evaluator("bsc", duration=1.0, workers=workers, pool=pool) as ev:
+            results.append(ev(g, th))
+    assert len(np.unique(results[0].status)) > 1  # a mix of ok, diverged and abandoned
+    for r in results[1:]:
+        np.testing.assert_array_equal(r.itse, results[0].itse)
+        np.testing.assert_array_equal(r.status, results[0].status)
+        np.testing.assert_array_equal(r.steps, results[0].steps)
+
+
+def test_auto_flies_one_row_in_the_scalar_engine_and_more_in_the_batched_one():
+    assert chosen_engine("auto", 1) == "scalar"
+    assert chosen_engine("auto", AUTO_BATCHED_MIN_ROWS) == "auto"
+    assert chosen_engine("batched", 1) == "batched"  # asked for explicitly: kept
+    for ctrl in ("bsc", "geo"):
+        one = pyquad.tuned_gains(ctrl)[None, :]
+        runs = {e: pyquad.evaluate(ctrl, one, "robust", 2.0, engine=e) for e in ENGINES}
+        for e in ENGINES[1:]:  # the choice never changes a result
+            np.testing.assert_array_equal(runs[e].itse, runs["auto"].itse)
+            np.testing.assert_array_equal(runs[e].steps, runs["auto"].steps)
+            for k, v in runs[e].effort.items():
+                np.testing.assert_array_equal(v, runs["auto"].effort[k])
