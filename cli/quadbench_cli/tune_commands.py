@@ -115,6 +115,12 @@ from .options import (
     help="Run every trial to the end (same results, more RK4 steps).",
 )
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
+@click.option(
+    "--plot",
+    is_flag=True,
+    help="Also write convergence.png, best and median cost against evaluations (matplotlib "
+    "adds about a second to the run). Default: off; history.csv has the same numbers.",
+)
 def tune(
     controller: str,
     scenarios: tuple[str, ...],
@@ -132,12 +138,13 @@ def tune(
     dask_address: str | None,
     no_early_abandon: bool,
     no_progress: bool,
+    plot: bool,
 ) -> None:
     """Tune a controller's gains by minimising ITSE (the paper's FPA-GA by default).
 
     Writes DIR/CTRL/gains.json (for 'quadbench simulate --gains'), history.csv,
-    convergence.png, metadata.json and a checkpoint (at most once a second and at
-    every stop, Ctrl-C included).
+    metadata.json, convergence.png with --plot, and a checkpoint (at most once a second
+    and at every stop, Ctrl-C included).
     """
     usable_out(out_dir)
     try:
@@ -158,6 +165,7 @@ def tune(
             dask_address=dask_address,
             early_abandon=not no_early_abandon,
             progress=not no_progress,
+            plot=plot,
         )
     except TuningInterrupted as exc:
         click.echo(f"\n{exc.message}", err=True)

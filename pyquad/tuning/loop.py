@@ -4,7 +4,7 @@
 
 - ``gains.json``: the best gains, loadable by ``quadbench simulate --gains``, with provenance;
 - ``history.csv``: generation, evaluations, best and median cost of the population;
-- ``convergence.png``: best and median cost against evaluations (log scale);
+- ``convergence.png`` (with ``plot``): best and median cost against evaluations (log scale);
 - ``metadata.json``: seed, budget, optimizer settings, version, wall time, speed figures;
 - ``checkpoint.json`` + ``checkpoint.npz``: the state after the last full generation
   (JSON with the RNG state, arrays in npz; never pickle), written atomically at most once
@@ -237,7 +237,8 @@ def tune(
     ``options`` are those of ``TuneOptions.build``, checked there, with the same names and
     defaults: scenario, population (80), iterations (1000), seed, workers (2), optimizer
     ("fpa-ga"), out_dir ("runs"), resume, duration and dt (the scenario's), max_rotor_speed,
-    max_effort, dask_address, early_abandon, progress, optimizer_settings, command.
+    max_effort, dask_address, early_abandon, progress, plot (write convergence.png; off),
+    optimizer_settings, command.
 
     ``scenario`` is a name, a file or a sequence of distinct ones: several are tuned at once
     by minimising the sum of their costs, each flown with the run's seed; a diverged scenario

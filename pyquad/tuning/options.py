@@ -190,6 +190,7 @@ class TuneOptions:
     dask_address: str | None = None
     early_abandon: bool = True
     progress: bool = True
+    plot: bool = False  # convergence.png (matplotlib: about a second, more than a short run)
     optimizer_settings: Mapping[str, Any] = field(default_factory=dict)
     command: str | None = None  # recorded in gains.json; None: the equivalent quadbench tune
 
@@ -213,6 +214,7 @@ class TuneOptions:
         dask_address: str | None = None,
         early_abandon: bool = True,
         progress: bool = True,
+        plot: bool = False,
         optimizer_settings: Mapping[str, Any] | None = None,
         command: str | None = None,
     ) -> TuneOptions:
@@ -262,6 +264,7 @@ class TuneOptions:
             dask_address=dask_address,
             early_abandon=bool(early_abandon),
             progress=bool(progress),
+            plot=bool(plot),
             optimizer_settings=dict(optimizer_settings or {}),
             command=command,
         )

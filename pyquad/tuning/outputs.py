@@ -1,6 +1,6 @@
 """The files a finished tuning run leaves in its directory: ``gains.json`` (with provenance),
-``history.csv``, ``convergence.png`` and ``metadata.json``. All four are written into a
-staging directory first and renamed into place together, so a failure (a full disk, a
+``history.csv``, ``metadata.json`` and, when asked for, ``convergence.png``. All are written
+into a staging directory first and renamed into place together, so a failure (a full disk, a
 figure that cannot be drawn) leaves the earlier files as they were and no temporary file."""
 
 from __future__ import annotations
@@ -143,7 +143,8 @@ def write_outputs(
     best: tuple[np.ndarray, float],
     wall: float,
 ) -> None:
-    """gains.json, history.csv, convergence.png and metadata.json of the finished run."""
+    """gains.json, history.csv, metadata.json and, with ``opts.plot``, convergence.png of the
+    finished run."""
     best_x, best_cost = best
     checked = check_runs(opts, best_x)
     check_doc, by_scenario = checked
@@ -189,12 +190,13 @@ def _write_all(
     )
     write_history(run_dir / "history.csv", state.history)
     limit = opts.max_rotor_speed
-    plot_convergence(
-        state.history,
-        run_dir / "convergence.png",
-        f"{opts.controller}, {opts.optimizer}, {opts.scenario}"
-        + ("" if limit is None else f", rotors <= {limit:.0f} rad/s")
-        + f": best {best_cost:.4g}",
-    )
+    if opts.plot:  # asked for: matplotlib's import and savefig outlast a short tune
+        plot_convergence(
+            state.history,
+            run_dir / "convergence.png",
+            f"{opts.controller}, {opts.optimizer}, {opts.scenario}"
+            + ("" if limit is None else f", rotors <= {limit:.0f} rad/s")
+            + f": best {best_cost:.4g}",
+        )
     text = dumps_json(meta, indent=2) + "\n"  # as json.dumps, but never NaN or Infinity
     atomic_write_bytes(run_dir / "metadata.json", text.encode())

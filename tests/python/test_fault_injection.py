@@ -388,7 +388,7 @@ def test_a_disk_that_fills_up_during_the_outputs(base, tmp_path):
     with tmpfs(tmp_path / "disk", "size=256k") as disk:
         filler = fill(disk, 24 * 1024)  # room for the checkpoints, not for the figure
         out = disk / "runs"
-        r = CliRunner().invoke(cli, [*ARGS, "--out", str(out)])
+        r = CliRunner().invoke(cli, [*ARGS, "--out", str(out), "--plot"])
         outcome_of(r, disk)
         assert r.exit_code == 1 and "No space left on device" in r.output, r.output
         assert "convergence.png" in r.output and "resume with: quadbench tune" in r.output

@@ -50,8 +50,17 @@ def assert_same_run(a, b) -> None:
     assert a.best_itse == b.best_itse
 
 
+def test_the_convergence_figure_is_written_only_when_asked_for(tmp_path):
+    plain = small(tmp_path, "plain")
+    assert not (plain.out_dir / "convergence.png").exists()
+    assert (plain.out_dir / "history.csv").is_file()
+    drawn = small(tmp_path, "drawn", plot=True)
+    assert (drawn.out_dir / "convergence.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert plain.history == drawn.history  # the figure changes nothing else
+
+
 def test_outputs_are_complete_and_consistent(tmp_path):
-    res = small(tmp_path, "run")
+    res = small(tmp_path, "run", plot=True)
     assert res.out_dir == tmp_path / "run" / "bsc"
     names = {p.name for p in res.out_dir.iterdir()}
     assert {
