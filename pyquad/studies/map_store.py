@@ -16,10 +16,10 @@ import math
 from pathlib import Path
 from typing import Any
 
+from ..digests import DIGEST_FIELD, document_digest
 from ..fileio import atomic_write_bytes, dumps_json, json_safe
 from ..safe_read import MAX_CHECKPOINT_JSON_BYTES, read_json
 from ..tuning.errors import CheckpointError
-from ..tuning.store import DIGEST_FIELD, document_digest
 
 CHECKPOINT = "map_checkpoint.json"
 FORMAT, VERSION = "quadbench-map-checkpoint", 1

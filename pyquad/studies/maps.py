@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +28,7 @@ from ..parallel import Evaluator
 from ..progress import progress_bar
 from ..results.maps import ControllerMap, MapAxis, MapResult
 from ..scenarios import Scenario
+from ..tuning.store import one_writer
 from . import map_grid as mg
 from .map_store import MapStore
 from .margin_common import (
@@ -158,27 +160,30 @@ def robustness_map(
         store = MapStore(checkpoint_dir, _settings(entries, sc, xa, ya, seed_list, run))
     rows = store.start(resume) if store is not None else {}
     rows = {controller_label(c): list(rows.get(controller_label(c), [])) for c, _ in entries}
-    total = len(entries) * len(ya.values)
-    with progress_bar(total, "map", "row", progress, sum(len(v) for v in rows.values())) as bar:
-        for c, e in entries:
-            done = rows[controller_label(c)]
-            if len(done) == len(ya.values):
-                continue
-            with make_evaluator(
-                c, sc, float(run["duration"]), float(run["dt"]), workers=workers,
-                dask_address=dask_address,
-            ) as ev:  # fmt: skip
-                for j in range(len(done), len(ya.values)):
-                    done.append(
-                        fly_row(
-                            ev, np.asarray(e.gains, float), _row_cells(sc, xa, ya, j), seed_list
+    # One writer per checkpoint folder (flock, released when the process ends).
+    lock = one_writer(Path(checkpoint_dir), "map") if store is not None else nullcontext()
+    with lock:
+        total = len(entries) * len(ya.values)
+        with progress_bar(total, "map", "row", progress, sum(len(v) for v in rows.values())) as bar:
+            for c, e in entries:
+                done = rows[controller_label(c)]
+                if len(done) == len(ya.values):
+                    continue
+                with make_evaluator(
+                    c, sc, float(run["duration"]), float(run["dt"]), workers=workers,
+                    dask_address=dask_address,
+                ) as ev:  # fmt: skip
+                    for j in range(len(done), len(ya.values)):
+                        done.append(
+                            fly_row(
+                                ev, np.asarray(e.gains, float), _row_cells(sc, xa, ya, j), seed_list
+                            )
                         )
-                    )
-                    if store is not None:
-                        store.save(rows)
-                    bar.update(1)
-                    if on_row is not None:
-                        on_row(controller_label(c), j)
+                        if store is not None:
+                            store.save(rows)
+                        bar.update(1)
+                        if on_row is not None:
+                            on_row(controller_label(c), j)
     maps = tuple(
         _controller_map(controller_label(c), rows[controller_label(c)]) for c, _ in entries
     )

@@ -336,34 +336,34 @@ def pareto(
         )
     else:
         state = store.ParetoState(store.Archive.empty(len(spec.lower), 2))
-    run_dir.mkdir(parents=True, exist_ok=True)
-    mass = resolve_scenario(opts.scenario).data["plant"]["mass"]
-    evaluator = Evaluator(
-        opts.controller, opts.scenario, opts.duration, opts.dt, opts.seed,
-        workers=opts.workers, dask_address=opts.dask_address,
-    )  # fmt: skip
-    desc = f"{controller_label(opts.controller)} pareto"
-    try:
-        with evaluator as evaluate_batch:
-            objectives = ControllerObjectives(evaluate_batch, opts.effort, mass, opts.duration)
-            wall = search(
-                opt, objectives, opts.generations, run_dir, settings, state,
-                progress=opts.progress, desc=desc,
-            )  # fmt: skip
-    except KeyboardInterrupt as exc:
-        cmd = opts.command_line() + " --resume"
-        raise TuningInterrupted(
-            f"interrupted after {len(state.history)} generations; the checkpoint in {run_dir} "
-            f"is valid. Resume with:\n  {cmd}",
-            cmd,
-            len(state.history),
-        ) from exc
-    except (WorkerError, OSError) as exc:
-        exc.resume_command = opts.command_line() + " --resume"  # type: ignore[attr-defined]
-        raise
-    front = make_front(state.archive, opts, tuple(spec.names), wall, settings)
-    if write:
-        from ..render.pareto_tables import write_front
+    with store.one_writer(run_dir, "Pareto run"):  # one writer; creates run_dir
+        mass = resolve_scenario(opts.scenario).data["plant"]["mass"]
+        evaluator = Evaluator(
+            opts.controller, opts.scenario, opts.duration, opts.dt, opts.seed,
+            workers=opts.workers, dask_address=opts.dask_address,
+        )  # fmt: skip
+        desc = f"{controller_label(opts.controller)} pareto"
+        try:
+            with evaluator as evaluate_batch:
+                objectives = ControllerObjectives(evaluate_batch, opts.effort, mass, opts.duration)
+                wall = search(
+                    opt, objectives, opts.generations, run_dir, settings, state,
+                    progress=opts.progress, desc=desc,
+                )  # fmt: skip
+        except KeyboardInterrupt as exc:
+            cmd = opts.command_line() + " --resume"
+            raise TuningInterrupted(
+                f"interrupted after {len(state.history)} generations; the checkpoint in {run_dir} "
+                f"is valid. Resume with:\n  {cmd}",
+                cmd,
+                len(state.history),
+            ) from exc
+        except (WorkerError, OSError) as exc:
+            exc.resume_command = opts.command_line() + " --resume"  # type: ignore[attr-defined]
+            raise
+        front = make_front(state.archive, opts, tuple(spec.names), wall, settings)
+        if write:
+            from ..render.pareto_tables import write_front
 
-        write_front(front, opts.controller, run_dir, figures=figures)
+            write_front(front, opts.controller, run_dir, figures=figures)
     return front

@@ -18,7 +18,7 @@ import numpy as np
 from .._core import __version__
 from ..optim.nsga import STATE_ARRAYS, Nsga2
 from ..tuning.errors import CheckpointError
-from ..tuning.store import CHECKPOINT_VERSION, read_checkpoint, write_checkpoint
+from ..tuning.store import CHECKPOINT_VERSION, one_writer, read_checkpoint, write_checkpoint
 from .pareto_validate import ARCHIVE, _is_int, validate
 
 FORMAT = "quadbench-pareto-checkpoint"
@@ -78,6 +78,9 @@ def save(run_dir: Path, settings: dict[str, Any], opt: Nsga2, state: ParetoState
         "package_version": __version__,
     }
     write_checkpoint(run_dir, doc, arrays)
+
+
+__all__ = ["Archive", "ParetoState", "holds_a_run", "one_writer", "resume", "save"]
 
 
 def holds_a_run(run_dir: Path) -> bool:

@@ -31,6 +31,7 @@ from ..results import Budget, get_budget
 from ..safe_read import MAX_SCENARIO_BYTES, read_text
 from ..tuning import CheckpointStore, TuneOptions, tune
 from ..tuning.errors import CheckpointError
+from ..tuning.store import one_writer
 from .montecarlo import seed_list
 from .readings import (
     BASELINE,
@@ -330,37 +331,38 @@ def run_readings(
     # A robust run is a one-row batch per seed, which one worker flies as fast as a pool
     # could; a local pool would only add its start-up (seconds) per law and reading.
     ev_kw = dict(workers=1, dask_address=dask_address)
-    plans = _plans(rs, out)
-    cached = {
-        p.reading.name: _cached(
-            p.folder / RESULT_FILE, _key(p.reading, b, ctrls, seeds, settings), p.reading, log
-        )
-        for p in plans
-    }
-    todo = [p for p in plans if cached[p.reading.name] is None]
-    _check_tunings(todo, ctrls, b, settings, resume)
-    results, skipped, ran = [], [], 0
-    bar = progress_bar(len(plans), "readings", "reading", progress)
-    try:
-        for p in plans:
-            key = _key(p.reading, b, ctrls, seeds, settings)
-            done = cached[p.reading.name]
-            if done is not None:
-                skipped.append(p.reading.name)
-                log(f"reading {p.reading.name}: done before, skipped")
-            else:
-                done, n = _one_reading(p, out, ctrls, b, seeds, settings, ev_kw, resume, log)
-                ran += n
-                save_reading(p.folder / RESULT_FILE, key, done)
-                a = done.agreement
-                log(
-                    f"reading {p.reading.name}: Table 3 pairs {a.pairs}/{a.pairs_total}, "
-                    f"Table 4 verdicts {a.verdicts}/{a.verdicts_total} ({done.wall_time:.0f} s)"
-                )
-            results.append(done)
-            bar.update(1)
-    finally:
-        bar.close()
+    with one_writer(out, "readings folder"):  # one writer at a time (flock)
+        plans = _plans(rs, out)
+        cached = {
+            p.reading.name: _cached(
+                p.folder / RESULT_FILE, _key(p.reading, b, ctrls, seeds, settings), p.reading, log
+            )
+            for p in plans
+        }
+        todo = [p for p in plans if cached[p.reading.name] is None]
+        _check_tunings(todo, ctrls, b, settings, resume)
+        results, skipped, ran = [], [], 0
+        bar = progress_bar(len(plans), "readings", "reading", progress)
+        try:
+            for p in plans:
+                key = _key(p.reading, b, ctrls, seeds, settings)
+                done = cached[p.reading.name]
+                if done is not None:
+                    skipped.append(p.reading.name)
+                    log(f"reading {p.reading.name}: done before, skipped")
+                else:
+                    done, n = _one_reading(p, out, ctrls, b, seeds, settings, ev_kw, resume, log)
+                    ran += n
+                    save_reading(p.folder / RESULT_FILE, key, done)
+                    a = done.agreement
+                    log(
+                        f"reading {p.reading.name}: Table 3 pairs {a.pairs}/{a.pairs_total}, "
+                        f"Table 4 verdicts {a.verdicts}/{a.verdicts_total} ({done.wall_time:.0f} s)"
+                    )
+                results.append(done)
+                bar.update(1)
+        finally:
+            bar.close()
     results, skipped = _with_earlier(results, skipped, rs, out, b, ctrls, seeds, settings, log)
     wall = time.perf_counter() - t0
     return ReadingsResult(out, b, seeds, ctrls, tuple(results), wall, tuple(skipped), ran, command)

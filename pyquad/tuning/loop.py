@@ -37,7 +37,7 @@ from .cost import evaluate_generation
 from .errors import TuningInterrupted
 from .options import TuneOptions
 from .outputs import write_outputs
-from .store import CheckpointStore, RunState
+from .store import CheckpointStore, RunState, one_writer
 
 
 @dataclass
@@ -260,17 +260,17 @@ def tune(
     opt = opts.make_optimizer()
     store = CheckpointStore(opts.run_dir)
     state = store.start(opts.settings(opt), opt, resume=opts.resume)
-    opts.run_dir.mkdir(parents=True, exist_ok=True)
-    loop = GenerationLoop(opts, opt, store, state, callback)
-    try:
-        wall = loop.run()
-        best_x, best_cost = np.array(opt.best_x), float(opt.best_cost)
-        write_outputs(opts, loop.settings, state, (best_x, best_cost), wall)
-    except (WorkerError, OSError) as exc:
-        # The checkpoint of the last completed generation stays valid: say how to go on.
-        if opt.resumable and store.holds_a_run():
-            exc.resume_command = opts.command_line(opts.out_dir) + " --resume"  # type: ignore[attr-defined]
-        raise
+    with one_writer(opts.run_dir, "tuning run"):  # creates run_dir; one writer at a time
+        loop = GenerationLoop(opts, opt, store, state, callback)
+        try:
+            wall = loop.run()
+            best_x, best_cost = np.array(opt.best_x), float(opt.best_cost)
+            write_outputs(opts, loop.settings, state, (best_x, best_cost), wall)
+        except (WorkerError, OSError) as exc:
+            # The checkpoint of the last completed generation stays valid: say how to go on.
+            if opt.resumable and store.holds_a_run():
+                exc.resume_command = opts.command_line(opts.out_dir) + " --resume"  # type: ignore[attr-defined]
+            raise
     return TuneResult(
         controller=opts.controller,
         scenario=opts.scenario,

@@ -31,6 +31,7 @@ import numpy as np
 from .._core import __version__
 from ..digests import DIGEST_FIELD, document_digest
 from ..fileio import atomic_write_bytes
+from ..locks import StoreBusy, exclusive
 from ..optim import Optimizer
 from ..safe_read import (
     MAX_CHECKPOINT_ARRAYS_BYTES,
@@ -110,6 +111,19 @@ _REQUIRED = (
     "resumable",
 )
 _HINT = "delete the run directory or choose another --out to start afresh"
+
+
+@contextlib.contextmanager
+def one_writer(directory: Path, what: str) -> Iterator[None]:
+    """Hold ``directory``'s writer lock (``pyquad.locks``: flock, released when the process
+    ends) for the block, creating the directory; CheckpointError at once if another process
+    writes it. ``what`` names the store in the message ("tuning run", "map", ...)."""
+    Path(directory).mkdir(parents=True, exist_ok=True)
+    try:
+        with exclusive(directory, f"{what} {directory}"):
+            yield
+    except StoreBusy as exc:
+        raise CheckpointError(str(exc)) from None
 
 
 def _read_document(
