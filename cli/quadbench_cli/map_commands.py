@@ -94,7 +94,8 @@ def _span(text: str | None, option: str) -> tuple[float, float] | None:
     type=click.IntRange(min=1),
     default=DEFAULT_MARGIN_SEEDS,
     show_default=True,
-    help="Disturbance/noise seeds 0..K-1; a cell is stable only if every seed's run is.",
+    help="Disturbance/noise seeds 0..K-1, K at most 100,000; a cell is stable only if every "
+    "seed's run is.",
 )
 @click.option(
     "--resume",

@@ -55,7 +55,8 @@ def _ranges(texts: tuple[str, ...]) -> dict[str, tuple[float, float]]:
     type=click.IntRange(min=1),
     default=DEFAULT_MARGIN_SEEDS,
     show_default=True,
-    help="Disturbance/noise seeds 0..K-1; a value is stable only if every seed's run is.",
+    help="Disturbance/noise seeds 0..K-1, K at most 100,000; a value is stable only if every "
+    "seed's run is.",
 )
 @click.option(
     "--performance",

@@ -49,7 +49,7 @@ def _failed(exc: Exception) -> click.ClickException:
     type=click.IntRange(min=1, max=10_000),
     default=15,
     show_default=True,
-    help="Independent runs per (controller, optimizer): seeds 0..N-1.",
+    help="Independent runs per (controller, optimizer): seeds 0..N-1, N at most 10,000.",
 )
 @click.option(
     "--budget",
