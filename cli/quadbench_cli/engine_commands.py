@@ -188,15 +188,31 @@ def simulate(
     help="Instruction set of the batched engine: auto (the CPU's best) or one this CPU "
     "has, to measure a narrower machine.",
 )
+@click.option(
+    "--startup",
+    is_flag=True,
+    help="Time what a short command pays instead: quadbench --help against Python importing "
+    "numpy, the worker pool's start, an 8-generation tune on 1 and 2 workers, a one-row "
+    "evaluate in each engine (best of 5, as ratios). Default: off.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 def bench(
-    repeat: int, batch: int, controllers: tuple[str, ...], scenario: str, simd: str, as_json: bool
+    repeat: int,
+    batch: int,
+    controllers: tuple[str, ...],
+    scenario: str,
+    simd: str,
+    startup: bool,
+    as_json: bool,
 ) -> None:
     """Engine speed on one core: 20 s runs per second in the scalar and the batched engine.
 
     Every run flies the example gains the whole 20 s (no early abandon); the speed-up is
-    the batched engine's runs per second over the scalar engine's.
+    the batched engine's runs per second over the scalar engine's. With --startup, the
+    start-up costs of the command line, the worker pool and a short tune instead.
     """
+    if startup:
+        return _bench_startup(as_json)
     from pyquad.studies.bench import run_bench
 
     from .lawguard import law_output_to_stderr
@@ -228,3 +244,25 @@ def bench(
             + (f"{r['batched_ns_per_step']:>17.1f}" if b else f"{'-':>17}")
         )
     sys.stdout.flush()
+
+
+def _bench_startup(as_json: bool) -> None:
+    from pyquad.studies.startup import startup_bench
+
+    figures = startup_bench()
+    if as_json:
+        click.echo(dumps_json(figures, indent=2))
+        return
+    f = figures
+    rows = [
+        ("python -c 'import numpy'", f["import_numpy"], ""),
+        ("quadbench --help", f["help"], f"{f['help_over_numpy']:.2f}x numpy's"),
+        ("2 worker processes ready", f["pool_ready"], "built-in laws use threads instead"),
+        ("tune, 8 generations, 1 worker", f["tune_1_worker"], ""),
+        ("tune, 8 generations, 2 workers", f["tune_2_workers"], f"{f['tune_2_over_1']:.2f}x 1's"),
+        ("evaluate one row, scalar", f["one_row_scalar"], ""),
+        ("evaluate one row, auto", f["one_row_auto"], f"{f['one_row_auto_over_scalar']:.2f}x"),
+    ]
+    click.echo("start-up, best of 5 (wall time of whole commands; compare the ratios)")
+    for what, seconds, ratio in rows:
+        click.echo(f"{what:<32}{seconds:>9.4f} s  {ratio}".rstrip())

@@ -154,3 +154,15 @@ def test_auto_flies_one_row_in_the_scalar_engine_and_more_in_the_batched_one():
             np.testing.assert_array_equal(runs[e].steps, runs["auto"].steps)
             for k, v in runs[e].effort.items():
                 np.testing.assert_array_equal(v, runs["auto"].effort[k])
+
+
+def test_the_startup_benchmark_measures_every_figure():
+    from pyquad.studies.startup import startup_bench
+
+    f = startup_bench(repeat=1)
+    assert f["help_over_numpy"] == f["help"] / f["import_numpy"]
+    assert f["tune_2_over_1"] == f["tune_2_workers"] / f["tune_1_worker"]
+    assert f["one_row_auto_over_scalar"] == f["one_row_auto"] / f["one_row_scalar"]
+    assert all(v > 0 for v in f.values()), f
+    with pytest.raises(ValueError, match="repeat: 0 is not allowed"):
+        startup_bench(repeat=0)
