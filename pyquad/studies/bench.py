@@ -27,6 +27,12 @@ def _timed(fn, repeat: int = 3) -> float:
     return best
 
 
+#: Runs per engine call. A call runs with the GIL released, where Ctrl-C is not seen, so
+#: the runs are timed in slices of this many (about 0.3 s of scalar 20 s runs; a multiple
+#: of every SIMD width) and Ctrl-C stops a bench between two slices.
+SLICE = 64
+
+
 def _engine_row(ctrl, scenario, duration, dt, repeat: int, engine: str) -> dict | None:
     """Runs per second of ``repeat`` identical runs (no early abandon) in one engine."""
     many = np.repeat(example_gains(ctrl)[None, :], repeat, axis=0)
@@ -34,17 +40,26 @@ def _engine_row(ctrl, scenario, duration, dt, repeat: int, engine: str) -> dict 
     def run(gains: np.ndarray):
         return evaluate(ctrl, gains, scenario, duration=duration, dt=dt, engine=engine)
 
+    def run_all() -> tuple[int, str]:
+        """Every run, a slice at a time: the steps flown and the first run's status."""
+        steps, status = 0, ""
+        for a in range(0, repeat, SLICE):
+            res = run(many[a : a + SLICE])
+            steps += int(res.steps.sum())
+            status = status or str(res.status[0])
+        return steps, status
+
     try:
         run(many[:1])  # warm-up (and: is this engine available for this law?)
     except ValueError:
         return None
-    res = run(many)
-    seconds = _timed(lambda: run(many))
+    steps, status = run_all()
+    seconds = _timed(run_all)
     return {
         "sims_per_s": repeat / seconds,
         "ms_per_sim": 1e3 * seconds / repeat,
-        "ns_per_step": 1e9 * seconds / int(res.steps.sum()),
-        "status": str(res.status[0]),
+        "ns_per_step": 1e9 * seconds / steps,
+        "status": status,
     }
 
 
