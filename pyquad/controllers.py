@@ -64,13 +64,13 @@ def builtin_names() -> tuple[str, ...]:
 
 def _load_file(path: Path) -> Any:
     """The module of a Python file, executed once per process (cached by resolved path)."""
+    try:
+        regular = check_regular_file(path, "controller file")  # the path as given, named
+    except ValueError as exc:  # a FIFO, device or directory: never read, never blocks
+        raise ControllerError(f"controller: {exc}") from None
     path = path.resolve()
     if path in _file_modules:
         return _file_modules[path]
-    try:
-        regular = check_regular_file(path, "controller file")
-    except ValueError as exc:  # a FIFO, device or directory: never read, never blocks
-        raise ControllerError(f"controller: {exc}") from None
     if not regular:
         raise ControllerError(f"controller: no such file {str(path)!r}")
     digest = hashlib.sha1(str(path).encode()).hexdigest()[:12]

@@ -210,9 +210,11 @@ def parse_json(
     except json.JSONDecodeError as exc:
         where = f"line {exc.lineno} column {exc.colno}"
         raise FileReadError(f"{path}: {what} is not valid JSON ({exc.msg} at {where})") from None
-    except (ValueError, RecursionError) as exc:
-        raise FileReadError(f"{path}: {what} is not strict JSON ({exc}); allowed: JSON "
-                            "without NaN, Infinity or repeated keys") from None  # fmt: skip
+    except (ValueError, RecursionError) as exc:  # the hooks, an integer of > 4300 digits
+        raise FileReadError(
+            f"{path}: {what} refused ({exc}); allowed: strict JSON (no NaN or Infinity, no "
+            "repeated key, integers of at most 4300 digits)"
+        ) from None
 
 
 def read_json(
@@ -239,6 +241,8 @@ def read_toml(path: PathLike, *, what: str, max_bytes: int) -> dict[str, Any]:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise FileReadError(f"{path}: {what} is malformed TOML: {exc}") from None
+    except ValueError as exc:  # an integer of more than 4300 digits
+        raise FileReadError(f"{path}: {what} refused ({exc})") from None
     except RecursionError:
         raise FileReadError(
             f"{path}: {what} is nested too deeply; allowed: at most {MAX_DEPTH} levels"
@@ -256,6 +260,9 @@ def read_csv(
         text = text[1:]
     reader = csv.reader(io.StringIO(text, newline=""))
     rows: list[tuple[int, list[str]]] = []
+    # csv's own limit (128 KiB) would stop a long field before it is seen; it is lifted
+    # while this file is read, so that the check below names the field's row and column.
+    previous = csv.field_size_limit(max(csv.field_size_limit(), len(text) + 1))
     try:
         for row in reader:
             for col, field in enumerate(row, start=1):
@@ -267,12 +274,9 @@ def read_csv(
             if row:
                 rows.append((reader.line_num, row))
     except csv.Error as exc:
-        if "field limit" in str(exc):
-            raise FileReadError(
-                f"{path}: {what} line {reader.line_num}: a field over {csv.field_size_limit()} "
-                f"characters; allowed: at most {max_field}"
-            ) from None
         raise FileReadError(
             f"{path}: {what} line {reader.line_num}: malformed CSV ({exc})"
         ) from None
+    finally:
+        csv.field_size_limit(previous)
     return rows

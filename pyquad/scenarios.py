@@ -107,7 +107,7 @@ def _table(where: str, section: str, raw: Any, schema: Mapping[str, Key]) -> dic
 def _required(where: str, section: str, values: Mapping[str, Any], schema: Mapping[str, Key]):
     for key, spec in schema.items():
         if spec.default is None and values[key] is None and key not in ("file", "points"):
-            raise ScenarioError(f"{where}: {section}.{key} is required ({spec.allowed})")
+            raise ScenarioError(f"{where}: {section}.{key} is required; allowed: {spec.allowed}")
 
 
 def _kinded(where: str, section: str, raw: Any, kinds: Mapping[str, Mapping[str, Key]]) -> dict:
@@ -189,7 +189,10 @@ def _step_list(where: str, steps: Any) -> list[dict[str, Any]]:
 
 def _waypoint_rows(where: str, traj: dict[str, Any], base: Path | None) -> list[list[float]]:
     if (traj["points"] is None) == (traj["file"] is None):
-        raise ScenarioError(f"{where}: trajectory (waypoints) needs exactly one of points, file")
+        raise ScenarioError(
+            f"{where}: trajectory (waypoints) has {'both' if traj['file'] else 'neither'} of "
+            "trajectory.points and trajectory.file; allowed: exactly one of them"
+        )
     if traj["file"] is not None:
         rows = _read_waypoint_csv(where, traj["file"], base)
     else:
@@ -208,14 +211,21 @@ def _waypoint_rows(where: str, traj: dict[str, Any], base: Path | None) -> list[
             raise _fail(where, f"trajectory.points[{i}].t", values[0], "times that increase")
         checked.append(values)
     if len(checked) < 2:
-        raise ScenarioError(f"{where}: trajectory (waypoints) needs at least 2 points")
+        raise ScenarioError(
+            f"{where}: trajectory.points has {len(checked)} point(s); allowed: at least 2 "
+            "rows [t, x, y, z, psi] with increasing t"
+        )
     return checked
+
+
+def _csv_path(name: str, base: Path | None) -> Path:
+    return Path(name) if base is None or Path(name).is_absolute() else base / name
 
 
 def _read_waypoint_csv(where: str, name: Any, base: Path | None) -> list[list[float]]:
     if not isinstance(name, str):
         raise _fail(where, "trajectory.file", name, "a path to a CSV file")
-    path = Path(name) if base is None or Path(name).is_absolute() else base / name
+    path = _csv_path(name, base)
     try:
         lines = read_csv(path, what="trajectory.file")
     except FileReadError as exc:
@@ -313,36 +323,50 @@ def scenario_path(name_or_path: PathLike) -> Path:
     )
 
 
-_cache: dict[tuple, Scenario] = {}
+# (file, mtime, size) -> the scenario and the same of the waypoint CSV it read, if any.
+_cache: dict[tuple, tuple[Scenario, tuple | None]] = {}
+
+
+def _stamp(path: Path) -> tuple | None:
+    try:
+        st = path.stat()
+        return (str(path.resolve()), st.st_mtime_ns, st.st_size)
+    except OSError:
+        return None
+
+
+def _waypoint_file(raw: Any, base: Path) -> Path | None:
+    traj = raw.get("trajectory") if isinstance(raw, dict) else None
+    name = traj.get("file") if isinstance(traj, dict) else None
+    return _csv_path(name, base) if isinstance(name, str) else None
 
 
 def load_scenario(name_or_path: PathLike) -> Scenario:
     """A built-in scenario or a TOML file, validated; ScenarioError says what is wrong.
-    A file read before is not parsed again unless it changed (size or modification time)."""
+    A file read before is not parsed again unless it or its waypoint CSV changed (size or
+    modification time)."""
     if isinstance(name_or_path, Scenario):
         return name_or_path
     path = scenario_path(name_or_path)
-    try:
-        st = path.stat()
-        key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
-    except OSError:
-        key = None
+    key = _stamp(path)
     if key in _cache:
-        return _cache[key]
-    sc = _load(path)
+        sc, csv_stamp = _cache[key]
+        if csv_stamp is None or _stamp(Path(csv_stamp[0])) == csv_stamp:
+            return sc
+    sc, csv = _load(path)
     if key is not None:
-        _cache[key] = sc
+        _cache[key] = (sc, None if csv is None else _stamp(csv))
     return sc
 
 
-def _load(path: Path) -> Scenario:
+def _load(path: Path) -> tuple[Scenario, Path | None]:
     try:
         raw = read_toml(path, what="scenario file", max_bytes=MAX_SCENARIO_BYTES)
     except FileReadError as exc:
         raise ScenarioError(str(exc)) from None
     data = validate_scenario(raw, str(path), path.parent)
     name = data["name"] or path.stem
-    return Scenario(name=name, source=str(path), data=data)
+    return Scenario(name=name, source=str(path), data=data), _waypoint_file(raw, path.parent)
 
 
 def scenario_text(name_or_path: PathLike) -> str:

@@ -160,7 +160,7 @@ def test_csv_field_limit_names_row_and_column(tmp_path):
     with pytest.raises(FileReadError, match=r"row 3 \(line 3\), column 2: a field of 4097"):
         read_csv(path, what="w")
     path.write_text('t,x\n0,"' + "1" * 200_000 + '"\n')  # over csv's own 128 KiB limit
-    with pytest.raises(FileReadError, match=f"line 2: a field over .*at most {MAX_CSV_FIELD}"):
+    with pytest.raises(FileReadError, match=f"column 2: a field of 200000 .*most {MAX_CSV_FIELD}"):
         read_csv(path, what="w")
 
 
