@@ -276,7 +276,7 @@ class StudyDB:
         that fails refused with StudyError naming its key, as is history without a run."""
         definition, bounds = self.definition(signed=signed), self.bounds()
         out = []
-        for stored, history, digest in self.stored_runs(signed=signed):
+        for stored, history, digest in self.stored_runs(signed=signed, orphans=False):
             if signed and digest != row_digest(stored, history):
                 raise StudyError(
                     f"{self.path}: run {stored[:3]} refused: its row or history does not match "
@@ -284,11 +284,14 @@ class StudyDB:
                 )
             gains, settings = check_run(self.path, stored, history, definition, bounds)
             out.append(_record(stored, gains, settings, tuple(history)))
+        self.stored_runs(signed=signed, orphans=True)
         return out
 
-    def stored_runs(self, *, signed: bool = True) -> list[tuple[tuple, list[tuple], Any]]:
+    def stored_runs(
+        self, *, signed: bool = True, orphans: bool = False
+    ) -> list[tuple[tuple, list[tuple], Any]]:
         """Every run as stored: (its ``RUN_COLUMNS``, its history rows, its digest or None
-        without ``signed``); StudyError for history rows without a run."""
+        without ``signed``); with ``orphans``, StudyError for history rows without a run."""
         with self._guard():
             hist: dict[tuple, list] = {}
             for c, o, s, *h in self.conn.execute(
@@ -302,7 +305,7 @@ class StudyDB:
             ).fetchall()
         n = len(RUN_COLUMNS)
         out = [(tuple(r[:n]), hist.pop(tuple(r[:3]), []), r[n] if signed else None) for r in rows]
-        if hist:
+        if hist and orphans:
             raise StudyError(
                 f"{self.path}: history rows of run {next(iter(hist))} without its run; the "
                 f"database was edited or damaged"

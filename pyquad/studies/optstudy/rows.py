@@ -165,13 +165,14 @@ def check_run(
         raise refuse(key, "package_version", version, "a version string")
     if not _iso_time(finished):
         raise refuse(key, "finished", finished, "an ISO 8601 time")
-    _check_history(refuse, key, values, history)
+    _check_history(refuse, key, values, history, definition["population"])
     return gains, settings
 
 
-def _check_history(refuse, key: tuple, run: dict[str, Any], history: list[tuple]) -> None:
-    """One row per generation 0..g-1; evaluations rising to the run's; the best so far
-    finite, never rising, ending at the run's best cost; each median at least its best."""
+def _check_history(refuse, key: tuple, run: dict[str, Any], history: list[tuple], n: int) -> None:
+    """One row per generation 0..g-1; evaluations rising from the initial population's
+    ``n`` to the run's; the best so far finite, never rising, ending at the run's best cost;
+    each median at least its best."""
     if len(history) != run["generations"]:
         raise refuse(key, "history", f"{len(history)} rows", f"{run['generations']} rows")
     before_evals, before_best = 0, math.inf
@@ -179,8 +180,11 @@ def _check_history(refuse, key: tuple, run: dict[str, Any], history: list[tuple]
         where = f"history[{i}]"
         if gen != i or not _int(gen):
             raise refuse(key, f"{where}.generation", gen, f"generation {i}")
-        if not (_int(evals) and before_evals < evals <= run["evaluations"]):
-            raise refuse(key, f"{where}.evaluations", evals, f"> {before_evals}, rising")
+        if not (_int(evals) and before_evals < evals <= run["evaluations"]) or (
+            i == 0 and evals != n
+        ):
+            allowed = f"the population {n}" if i == 0 else f"> {before_evals}, rising"
+            raise refuse(key, f"{where}.evaluations", evals, allowed)
         if not (_real(best) and best <= before_best):
             raise refuse(key, f"{where}.best", best, f"a finite number <= {before_best}")
         if not (_real(median) and median >= best):
