@@ -307,18 +307,23 @@ def check_output(out: Any) -> Any:
     elif kind is np.ndarray:
         if out.dtype.kind in "iuf":
             return out
-        return _Refused(out, f"an array of dtype {out.dtype}, not of real numbers")
+        if out.dtype.kind != "O":  # an object array's elements are checked one by one
+            return _Refused(out, f"an array of dtype {out.dtype}, not of real numbers")
     elif isinstance(out, (str, bytes, dict, set, frozenset)) or not hasattr(out, "__len__"):
         return _Refused(out, f"a {kind.__name__}, not a sequence of real numbers")
     try:
-        items = list(out)
+        n = len(out)
+        items = list(out) if n <= len(_OUTPUT_NAMES) else None
     except Exception:
         return _Refused(out, f"a {kind.__name__} that cannot be iterated")
+    if items is None:  # too long: the engine says so; never copied
+        return _Refused(out, f"{n} values")
     for i, v in enumerate(items):
         if not _is_real(v):
             name = _OUTPUT_NAMES[i] if i < len(_OUTPUT_NAMES) else f"element {i}"
             return _Refused(out, f"{name} is a {type(v).__name__}, not a real number")
-    return out
+    # A plain list of the numbers: the engine never calls into a law's own container.
+    return out if kind in _PLAIN_SEQUENCES or kind is np.ndarray else items
 
 
 class _Guarded:
@@ -352,13 +357,13 @@ class _GuardedRun:
         def update(t: float, state: np.ndarray, reference: np.ndarray) -> Any:
             try:
                 out = raw(t, state, reference)
+                if type(out) in _PLAIN_SEQUENCES and _FAST_TYPES.issuperset(map(type, out)):
+                    return out  # the common case, checked inline: this runs once per step
+                return check_output(out)  # may run the law's own __len__, __iter__, __repr__
             except (Exception, KeyboardInterrupt):
                 raise
             except BaseException as exc:
                 raise _escaped(exc) from exc
-            if type(out) in _PLAIN_SEQUENCES and _FAST_TYPES.issuperset(map(type, out)):
-                return out  # the common case, checked inline: this runs once per step
-            return check_output(out)
 
         self.update = update
 

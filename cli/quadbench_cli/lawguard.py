@@ -18,10 +18,13 @@ from __future__ import annotations
 import atexit
 import contextlib
 import faulthandler
+import math
 import os
 import signal
 import sys
+import time
 from collections.abc import Iterator
+from typing import Any
 
 #: Signals after which faulthandler has printed the Python stack of the crash.
 _CRASHES = frozenset({signal.SIGSEGV, signal.SIGBUS, signal.SIGFPE, signal.SIGABRT, signal.SIGILL})
@@ -51,16 +54,29 @@ def supervise(label: str) -> None:
         os.close(done_r)
         faulthandler.enable(file=sys.stderr)
         atexit.register(os.write, done_w, b"1")
+        signal.signal(signal.SIGINT, _one_interrupt_per_press)
         return
     os.close(done_w)
     os._exit(_wait(pid, done_r, label))
 
 
+_last_interrupt = [-math.inf]
+
+
+def _one_interrupt_per_press(signum: int, frame: Any) -> None:
+    """The child's SIGINT handler: KeyboardInterrupt, but once for two signals within half
+    a second - a ``kill`` of the whole process group reaches the child directly and again
+    through the parent, which cannot tell it from a ``kill`` of its own pid."""
+    now = time.monotonic()
+    if now - _last_interrupt[0] < 0.5:
+        return
+    _last_interrupt[0] = now
+    raise KeyboardInterrupt
+
+
 def _wait(pid: int, done_r: int, label: str) -> int:
     """The parent: the child's exit status, or 1 with a message if it did not finish."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the child, which reports it
-    signal.signal(signal.SIGTERM, lambda signum, frame: os.kill(pid, signum))
-    _, status = os.waitpid(pid, 0)
+    status = _relay_signals_until_exit(pid)
     os.set_blocking(done_r, False)
     try:
         finished = os.read(done_r, 1) == b"1"
@@ -72,6 +88,24 @@ def _wait(pid: int, done_r: int, label: str) -> int:
     sys.stderr.write(f"Error: {abrupt_end_message(label, code)}\n")
     sys.stderr.flush()
     return 1
+
+
+def _relay_signals_until_exit(pid: int) -> int:
+    """Wait for the child, passing on SIGINT and SIGTERM sent to this process by another
+    (``kill``): the child reports them (exit 130, checkpoints). A SIGINT from the terminal
+    (Ctrl-C, ``si_code`` SI_KERNEL) went to the child as well, so it is not sent twice."""
+    relayed = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+    signal.pthread_sigmask(signal.SIG_BLOCK, relayed | {signal.SIGCHLD})
+    while True:
+        got, status = os.waitpid(pid, os.WNOHANG)
+        if got:
+            return status
+        info = signal.sigtimedwait(relayed | {signal.SIGCHLD}, 1.0)
+        if info is None or info.si_signo == signal.SIGCHLD:
+            continue
+        if info.si_signo == signal.SIGINT and info.si_code > 0:  # from the terminal
+            continue
+        os.kill(pid, info.si_signo)
 
 
 def abrupt_end_message(label: str, code: int) -> str:
