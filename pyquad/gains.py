@@ -54,10 +54,25 @@ def parse_gains(
             f"{source}: unknown controller {named!r}; allowed: {', '.join(CONTROLLERS)} "
             "(for a Python law, pass its class or key as controller)"
         )
+    values = data["gains"]
+    for name, v in values.items() if isinstance(values, dict) else ():
+        if isinstance(v, int) and not isinstance(v, bool) and not _fits_a_double(v):
+            raise ValueError(
+                f"{source}: gains: {name} = an integer of {len(str(abs(v)))} digits is not "
+                "allowed; allowed: a real number within its bounds"
+            )
+    try:  # every value a finite real within its bounds, named with the file
+        return controller_label(ctrl), checked_gains(ctrl, values)
+    except (ValueError, OverflowError) as exc:
+        raise ValueError(f"{source}: {exc}") from None
+
+
+def _fits_a_double(v: int) -> bool:
     try:
-        return controller_label(ctrl), gains_vector(ctrl, data["gains"])
-    except ValueError as exc:
-        raise ValueError(f"{source}: {exc}") from exc
+        float(v)
+    except OverflowError:
+        return False
+    return True
 
 
 def load_gains(path: PathLike, controller: ControllerLike | None = None) -> tuple[str, np.ndarray]:

@@ -104,12 +104,12 @@ def _choice(*names: str) -> Callable:
 
 
 def _tilt() -> Callable:
-    """Degrees, 0 < limit < 90, and below pi/2 once converted as the engine converts it."""
+    """Degrees, 0 < limit < 90, and within (0, pi/2) once converted as the engine does."""
     degrees = _real(0.0, 90.0, lo_open=True, hi_open=True)
 
     def check(v: Any) -> float:
         x = degrees(v)
-        if not x * math.pi / 180.0 < math.pi / 2:
+        if not 0.0 < x * math.pi / 180.0 < math.pi / 2:  # 5e-324 deg is 0 rad
             raise Bad
         return x
 

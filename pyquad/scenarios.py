@@ -22,6 +22,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Union
 
+from . import _core
 from .safe_read import (
     MAX_SCENARIO_BYTES,
     FileReadError,
@@ -365,8 +366,29 @@ def _load(path: Path) -> tuple[Scenario, Path | None]:
     except FileReadError as exc:
         raise ScenarioError(str(exc)) from None
     data = validate_scenario(raw, str(path), path.parent)
+    engine_check(data, str(path))
     name = data["name"] or path.stem
     return Scenario(name=name, source=str(path), data=data), _waypoint_file(raw, path.parent)
+
+
+def engine_check(data: Mapping[str, Any], where: str = "scenario") -> None:
+    """The engine's own checks of a validated scenario - its setup (references, initial
+    state, sensors, disturbances) and first steps, abandoned at once - so that nothing the
+    file check accepts fails later: ScenarioError naming ``where`` for what the schema's
+    ranges let through (e.g. a trajectory whose speed overflows), about 0.1 ms."""
+    spec = _core.param_spec("bsc")  # any law and gains within bounds: the scenario is tested
+    gains = [[(lo + hi) / 2 for lo, hi in zip(spec["lower"], spec["upper"])]]
+    run, limit = data["run"], data["plant"]["max_rotor_speed"]
+    try:
+        _core.evaluate(
+            "bsc", gains, dict(data), run["duration"], run["dt"], run["seed"], [1e-300], limit,
+            "scalar",
+        )  # fmt: skip
+    except ValueError as exc:
+        raise ScenarioError(
+            f"{where}: the engine refuses this scenario ({exc}); allowed: values whose "
+            "trajectory, initial state and rates stay finite"
+        ) from None
 
 
 def scenario_text(name_or_path: PathLike) -> str:

@@ -241,6 +241,44 @@ def test_deep_nesting_and_long_values_in_a_scenario(tmp_path):
     tally("scenario value (nesting, length)", runs)
 
 
+def test_every_gains_value_refuses_every_wrong_value(tmp_path):
+    """A gains file's values go through the same kind of family: every parameter of a law
+    x wrong types, non-finite, huge, out of its bounds; and the document's shape."""
+    import pyquad
+
+    runs = []
+    for ctrl in ("bsc", "pid"):
+        spec = pyquad.param_spec(ctrl)
+        good = {n: float(v) for n, v in zip(spec.names, pyquad.example_gains(ctrl))}
+        for name, lo, hi in zip(spec.names, spec.lower, spec.upper):
+            bad = ["1.0", True, None, [1.0], {"v": 1}, HUGE_INT, -HUGE_INT, 1e400, -1e400]
+            bad += [math.nextafter(float(lo), -math.inf), math.nextafter(float(hi), math.inf)]
+            for v in bad:
+                text = json.dumps({"controller": ctrl, "gains": {**good, name: "@"}})
+                runs.append(
+                    (f"{ctrl} {name}={v!r:.30}", _gains_case(tmp_path, ctrl, text, v, name))
+                )
+        for doc in [[], "x", {"controller": ctrl}, {"controller": [ctrl], "gains": good},
+                    {"controller": ctrl, "gains": [1.0]}, {"controller": ctrl, "gains": "x"},
+                    {"controller": ctrl, "gains": {**good, "zz": 1.0}},
+                    {"controller": ctrl, "gains": dict(list(good.items())[1:])}]:  # fmt: skip
+            text = json.dumps(doc)
+            runs.append((f"{ctrl} document {text:.40}", _gains_case(tmp_path, ctrl, text)))
+    tally("gains file value (every parameter x wrong values)", runs)
+
+
+def _gains_case(tmp: Path, ctrl: str, text: str, v: Any = None, name: str = "") -> Callable:
+    def case() -> str | None:
+        path = tmp / "g.json"
+        infinite = isinstance(v, float) and math.isinf(v)  # written as JSON reads it back
+        raw = ("1e400" if v > 0 else "-1e400") if infinite else json.dumps(v)
+        path.write_text(text.replace('"@"', raw))
+        r = invoke(["simulate", "--ctrl", ctrl, "--gains", str(path)])
+        return problem(r, str(path), name) or (None if r.exit_code == 2 else f"exit {r.exit_code}")
+
+    return case
+
+
 def _sim(path: Path) -> list[str]:
     return ["simulate", "--ctrl", "bsc", "--scenario", str(path)]
 

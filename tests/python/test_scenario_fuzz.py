@@ -1,0 +1,139 @@
+"""Random scenario documents (hypothesis): every one is either refused by the file check
+(the schema, then the engine's own setup: ``load_scenario``) with a ScenarioError naming the
+file, or accepted and then flown by the engine without any further error - no value passes
+the file check to fail later in Python or C++ (issue 24, class 1). A small sample by
+default, a large one with ``-m slow``; the schema alone let through, and this test found,
+``tilt_limit = 5e-324`` (0 rad) and a lemniscate's ``omega = 9e307`` (an infinite speed)."""
+
+from __future__ import annotations
+
+import math
+import tempfile
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import tomli_w
+from conftest import record_fault
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import pyquad
+from pyquad.scenario_schema import DISTURBANCES, SECTIONS, TRAJECTORIES
+from pyquad.scenarios import Scenario, ScenarioError, engine_check, validate_scenario
+
+SPECIAL = [0.0, 1.0, -1.0, 0.001, 0.002, 0.01, 20.0, 45.0, 89.999, 90.0, 1e-9, 5e-324, 1e308]
+SPECIAL += [2**63, 2**64, -(2**63), int("9" * 400), "none", "filtered", "exact", "rad/s", "Hz"]
+SPECIAL += ["paper", "once", "shared-step", "per-axis-step", ""]
+
+leaf = st.one_of(
+    st.booleans(),
+    st.integers(min_value=-(2**70), max_value=2**70),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.floats(min_value=0.0, max_value=50.0),
+    st.sampled_from(SPECIAL),
+    st.text(max_size=6),
+)
+value = st.recursive(
+    leaf,
+    lambda inner: st.one_of(
+        st.lists(inner, max_size=13),
+        st.dictionaries(st.text(min_size=1, max_size=4), inner, max_size=3),
+    ),
+    max_leaves=16,
+)
+
+
+def near_valid(check: Any) -> st.SearchStrategy:
+    """Values on and inside the rule ``check`` carries (scenario_schema's tags), extremes
+    included: most are allowed, so that the engine is reached with them."""
+    kind = getattr(check, "kind", None)
+    if kind == "optional":
+        return st.one_of(st.just("none"), near_valid(check.inner))
+    if kind == "real":
+        lo, hi = max(check.lo, -1e308), min(check.hi, 1e308)
+        edges = [lo, hi, math.nextafter(lo, math.inf), math.nextafter(hi, -math.inf)]
+        return st.one_of(st.floats(lo, hi), st.sampled_from(edges))
+    if kind == "integer":
+        return st.integers(check.lo, check.hi)
+    if kind == "choice":
+        return st.sampled_from(check.names)
+    if kind == "vector":
+        return st.lists(near_valid(check.element), min_size=check.n, max_size=check.n)
+    return value
+
+
+def table(keys: dict[str, Any]) -> st.SearchStrategy[dict[str, Any]]:
+    """Some of a section's keys (and now and then an unknown one), each a random value or,
+    more often, one on or inside its rule."""
+    key = st.sampled_from([*keys, "unknown_key"])
+
+    def one(k: str) -> st.SearchStrategy:
+        rule = getattr(keys.get(k), "check", None)
+        return st.one_of(value, near_valid(rule), near_valid(rule)) if rule else value
+
+    return st.lists(key, max_size=3, unique=True).flatmap(
+        lambda ks: st.fixed_dictionaries({k: one(k) for k in ks})
+    )
+
+
+def kinded(kinds: dict[str, dict[str, Any]]) -> st.SearchStrategy[dict[str, Any]]:
+    return st.sampled_from(sorted(kinds)).flatmap(
+        lambda k: table(kinds[k]).map(lambda body: {"kind": k, **body})
+    )
+
+
+document = st.fixed_dictionaries(
+    {},
+    optional={
+        **{section: table(keys) for section, keys in SECTIONS.items()},
+        "disturbance": st.lists(kinded(DISTURBANCES), max_size=2),
+        "trajectory": kinded(TRAJECTORIES),
+        "name": value,
+    },
+)
+
+
+def check(doc: dict[str, Any], base: Path) -> str:
+    """'refused' or 'flown'; fails on anything else."""
+    try:
+        text = tomli_w.dumps(doc)
+    except (TypeError, ValueError):
+        return "not TOML"  # tomli_w cannot write it (e.g. a table inside an inline array)
+    raw = tomllib.loads(text)
+    try:
+        data = validate_scenario(raw, "fuzz.toml", base)
+        engine_check(data, "fuzz.toml")  # as load_scenario does after the schema
+    except ScenarioError as exc:
+        assert str(exc).startswith("fuzz.toml: "), exc
+        assert len(str(exc)) < 1000 and "\n" not in str(exc), exc
+        record_fault("scenario value (random documents)", "clean error")
+        return "refused"
+    sc = Scenario("fuzz", "fuzz.toml", data)
+    gains = pyquad.example_gains("bsc")[None, :]
+    try:
+        res = pyquad.evaluate("bsc", gains, sc, thresholds=[1e-300], engine="scalar")
+    except ValueError as exc:
+        raise AssertionError(f"accepted, then refused by the engine: {exc}\n{text}") from exc
+    assert res.status[0] in ("ok", "diverged", "abandoned")
+    assert not math.isnan(float(np.asarray(res.itse)[0])) or res.status[0] != "ok"
+    return "flown"  # a valid document: not a fault, not counted
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=list(HealthCheck))
+@given(doc=document)
+def test_random_scenarios_are_refused_or_flown(doc):
+    with tempfile.TemporaryDirectory() as base:
+        check(doc, Path(base))
+
+
+@pytest.mark.slow
+@settings(max_examples=3000, deadline=None, suppress_health_check=list(HealthCheck))
+@given(doc=document)
+def test_many_random_scenarios_are_refused_or_flown(doc, request):
+    if "slow" not in (request.config.getoption("markexpr") or ""):
+        pytest.skip("a larger sample: run with -m slow")
+    with tempfile.TemporaryDirectory() as base:
+        check(doc, Path(base))
