@@ -290,7 +290,7 @@ class _Refused:
     __slots__ = ("text",)
 
     def __init__(self, value: Any, why: str) -> None:
-        self.text = f"{_short.repr(value)} ({why})"
+        self.text = " ".join(f"{_short.repr(value)} ({why})".split())  # one line
 
     def __repr__(self) -> str:
         return self.text
@@ -305,6 +305,8 @@ def check_output(out: Any) -> Any:
         if _FAST_TYPES.issuperset(map(type, out)):
             return out
     elif kind is np.ndarray:
+        if out.ndim != 1:
+            return _Refused(out, f"an array of shape {out.shape}, not of 4 or 6 numbers")
         if out.dtype.kind in "iuf":
             return out
         if out.dtype.kind != "O":  # an object array's elements are checked one by one

@@ -55,6 +55,9 @@ def supervise(label: str) -> None:
         faulthandler.enable(file=sys.stderr)
         atexit.register(os.write, done_w, b"1")
         signal.signal(signal.SIGINT, _one_interrupt_per_press)
+        # Python restores SIG_DFL as it shuts down: a relayed SIGINT arriving then would
+        # kill the child after it reported the first one.
+        atexit.register(signal.signal, signal.SIGINT, signal.SIG_IGN)
         return
     os.close(done_w)
     os._exit(_wait(pid, done_r, label))
