@@ -73,7 +73,11 @@ class ControllerType(click.ParamType):
                 ctrl = check_controller(value)
         except ValueError as exc:
             self.fail(str(exc), param, ctx)
-        supervise(controller_label(ctrl))  # a Python law: flown in a watched child process
+        try:
+            label = controller_label(ctrl)
+        except ValueError:
+            label = str(value)
+        supervise(label)  # a Python law: flown in a watched child process
         return ctrl
 
 
