@@ -5,6 +5,7 @@ CSV field limit; and the loaders that use it (results, readings, the study datab
 from __future__ import annotations
 
 import contextlib
+import inspect
 import json
 import os
 import random
@@ -184,9 +185,11 @@ def test_a_reading_result_that_is_not_a_regular_file_is_refused_at_once(tmp_path
     from pyquad.studies.readings_store import load_reading
     from pyquad.tuning.errors import CheckpointError
 
+    # The file is read before anything else of the call is used: the rest may be None.
+    rest = [None] * (len(inspect.signature(load_reading).parameters) - 2)
     for kind, path in not_regular(tmp_path).items():
         with deadline(), pytest.raises(CheckpointError, match=kind):
-            load_reading(path, {}, "readings/x")
+            load_reading(path, {}, *rest)
 
 
 def test_study_database_path_must_be_a_regular_file(tmp_path):
