@@ -76,6 +76,11 @@ class MapStore:
                 f"{self.path}: corrupt checkpoint (its content does not match its digest: the "
                 "file was edited or cut); use another --out"
             )
+        if doc.get("settings_digest") != document_digest({"settings": doc.get("settings")}):
+            raise CheckpointError(
+                f"{self.path}: corrupt checkpoint (field settings does not match "
+                "settings_digest); use another --out"
+            )
         if doc.get("settings_digest") != self.settings_digest:
             saved = doc.get("settings", {})
             for k, v in self.settings.items():

@@ -245,7 +245,7 @@ def _cached(path: Path, key: dict[str, Any], reading: Reading, log) -> ReadingRe
     every check (``readings_store.load_reading``); None otherwise, logging why a file that
     is there was refused (the reading is then made again)."""
     try:
-        return load_reading(path, key, f"readings/{tuning_owner(reading).name}")
+        return load_reading(path, key, reading, f"readings/{tuning_owner(reading).name}")
     except CheckpointError as exc:
         log(str(exc))
         return None

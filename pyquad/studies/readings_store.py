@@ -24,6 +24,7 @@ import numpy as np
 from ..digests import digest_problem, signed
 from ..fileio import atomic_write_bytes, dumps_json
 from ..gains import load_gains
+from ..names import controller_label
 from ..safe_read import MAX_GAINS_BYTES, MAX_RESULT_BYTES, read_json
 from ..tuning.errors import CheckpointError
 from .readings import Reading
@@ -60,8 +61,10 @@ def save_reading(path: Path, key: dict[str, Any], result: ReadingResult) -> None
     )
 
 
-def load_reading(path: Path, key: dict[str, Any], tuned_in: str) -> ReadingResult | None:
-    """The reading's earlier result in ``path`` if it was made with ``key`` (None if there
+def load_reading(
+    path: Path, key: dict[str, Any], reading: Reading, tuned_in: str
+) -> ReadingResult | None:
+    """``reading``'s earlier result in ``path`` if it was made with ``key`` (None if there
     is none, or it was made with other settings); CheckpointError if it cannot be trusted."""
     if not path.exists():
         return None
@@ -77,7 +80,7 @@ def load_reading(path: Path, key: dict[str, Any], tuned_in: str) -> ReadingResul
         raise _refuse(path, "format", doc.get("format"), f"{RESULT_FORMAT} version 1")
     if doc["key"] != json.loads(dumps_json(key)):
         return None  # made with other settings: made again
-    return _checked(path, doc["result"], key, tuned_in)
+    return _checked(path, doc["result"], key, reading, tuned_in)
 
 
 def _real(v: Any, allow_inf: bool = False) -> bool:
@@ -87,14 +90,14 @@ def _real(v: Any, allow_inf: bool = False) -> bool:
     return ok and not math.isnan(v) and (allow_inf or math.isfinite(v)) and v >= 0
 
 
-def _checked(path: Path, res: Any, key: dict[str, Any], tuned_in: str) -> ReadingResult:
+def _checked(
+    path: Path, res: Any, key: dict[str, Any], expected: Reading, tuned_in: str
+) -> ReadingResult:
     if not isinstance(res, dict) or set(res) != _RESULT_KEYS:
         raise _refuse(path, "result", res, f"an object of {sorted(_RESULT_KEYS)}")
-    reading = res["reading"]
-    if not isinstance(reading, dict) or not isinstance(reading.get("text"), str):
-        raise _refuse(path, "result.reading", reading, "the reading's definition")
-    if {k: v for k, v in reading.items() if k != "text"} != key["reading"]:
-        raise _refuse(path, "result.reading", reading, f"{key['reading']}")
+    reading, want = res["reading"], json.loads(dumps_json(expected.as_dict()))
+    if reading != want:
+        raise _refuse(path, "result.reading", reading, f"the reading's definition {want}")
     if res["tuned_in"] != tuned_in:
         raise _refuse(path, "result.tuned_in", res["tuned_in"], repr(tuned_in))
     if not _real(res["wall_time"]):
@@ -142,9 +145,9 @@ def _law(path: Path, i: int, d: Any, ctrl: str, seeds: list, tuned_in: str) -> L
     for name, ok, allowed in checks:
         if not ok:
             raise _refuse(path, f"{where}.{name}", d[name], allowed)
-    gfile = d["gains_file"]
-    if not isinstance(gfile, str) or not gfile.startswith(tuned_in + "/"):
-        raise _refuse(path, f"{where}.gains_file", gfile, f"a file under {tuned_in}")
+    gfile = f"{tuned_in}/{controller_label(ctrl)}/gains.json"
+    if d["gains_file"] != gfile:
+        raise _refuse(path, f"{where}.gains_file", d["gains_file"], repr(gfile))
     return LawReading.from_dict(d)
 
 

@@ -22,15 +22,25 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 from conftest import record_fault
 from quadbench_cli.main import cli
-from test_fault_injection import flipped, outcome_of, plausible, wrong_type
+from test_fault_injection import flipped, json_edits, outcome_of, plausible, wrong_type
 
+from pyquad.digests import signed
+from pyquad.gains_sets import load_gains_set
 from pyquad.locks import StoreBusy, exclusive
+from pyquad.results import get_budget
+from pyquad.studies.map_store import CHECKPOINT
+from pyquad.studies.maps import robustness_map
 from pyquad.studies.optstudy import StudyError, run_study
 from pyquad.studies.optstudy.rows import RUN_COLUMNS, row_digest
+from pyquad.studies.pareto import pareto
+from pyquad.studies.readings_run import run_readings
+from pyquad.tuning import read_checkpoint, write_checkpoint
+from pyquad.tuning.errors import CheckpointError
 
 STUDY = dict(budget=20, population=10, duration=1.0, workers=1, progress=False)
 STUDY_ARGS = ["--ctrl", "bsc", "--optimizers", "fpa-ga,random", "--seeds", "2"]
@@ -461,5 +471,376 @@ def test_a_second_writer_of_each_store_is_refused_at_once(tmp_path, kind):
         assert r.elapsed < 60  # type: ignore[attr-defined]
     finally:
         _kill(holder)
-    r = _second_writer(args, tmp_path)  # the lock went with its process
-    assert r.returncode == 0, (r.stdout, r.stderr)
+    with exclusive(path, "probe"):  # the lock went with its process
+        pass
+
+
+# --------------------------------------------------------------------------- Pareto checkpoint
+
+PARETO = dict(population=6, duration=1.0, workers=1, progress=False, write=False)
+CKPT = ("checkpoint.json", "checkpoint.npz")
+PARETO_FORMAT, PARETO_WHAT = "quadbench-pareto-checkpoint", "Pareto checkpoint"
+
+
+def _snapshot(d: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(d)): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def pareto_base(tmp_path_factory) -> dict[str, Any]:
+    """An uninterrupted 3-generation front and the checkpoint of a run cut after one."""
+    root = tmp_path_factory.mktemp("pareto")
+    ref = pareto("bsc", generations=3, out_dir=root / "ref", **PARETO)
+    pareto("bsc", generations=1, out_dir=root / "cut", **PARETO)
+    d = root / "cut" / "nominal" / "bsc"
+    return {"ref": ref, "files": {n: (d / n).read_bytes() for n in CKPT}, "dir": d}
+
+
+def pareto_outcome(base: dict, out: Path, files: dict[str, bytes]) -> str:
+    """Resume ``files`` as the cut run's checkpoint: "clean error" (CheckpointError of at
+    most two lines naming the file, nothing changed), "identical resume" or "different resume"."""
+    shutil.rmtree(out, ignore_errors=True)
+    d = out / "nominal" / "bsc"
+    d.mkdir(parents=True)
+    for name, data in files.items():
+        (d / name).write_bytes(data)
+    before = _snapshot(d)
+    try:
+        front = pareto("bsc", generations=3, out_dir=out, resume=True, **PARETO)
+    except CheckpointError as exc:
+        msg = str(exc)
+        assert len(msg.splitlines()) <= 2 and str(d) in msg, msg
+        assert _snapshot(d) == before, "a refused checkpoint must change nothing"
+        return "clean error"
+    ref = base["ref"]
+    same = (
+        np.array_equal(front.gains, ref.gains)
+        and np.array_equal(front.itse, ref.itse)
+        and np.array_equal(front.effort, ref.effort)
+        and front.evaluations == ref.evaluations
+    )
+    return "identical resume" if same else "different resume"
+
+
+def _pareto_signed(base: dict, doc: dict, arrays: dict, scratch: Path) -> dict[str, bytes]:
+    """``doc`` and ``arrays`` as a checkpoint re-signed by write_checkpoint (a forger)."""
+    shutil.rmtree(scratch, ignore_errors=True)
+    scratch.mkdir(parents=True)
+    body = {k: v for k, v in doc.items() if k not in ("digest", "arrays_sha256")}
+    write_checkpoint(scratch, body, arrays)
+    return {n: (scratch / n).read_bytes() for n in CKPT}
+
+
+def _pareto_read(base: dict) -> tuple[dict, dict]:
+    return read_checkpoint(base["dir"], PARETO_FORMAT, PARETO_WHAT)
+
+
+def array_edits(arrays: dict[str, np.ndarray], seed: str) -> list[tuple[str, dict]]:
+    """Every array: an element set to NaN, inf, -1 and a nearby value; a row added and one
+    removed; another dtype; another shape; the array removed; an unknown array added."""
+    rng = random.Random(seed)
+    out = []
+    for name, a in arrays.items():
+        edits: list[tuple[str, Any]] = []
+        if a.size:
+            i = rng.randrange(a.size)
+            for kind, v in (("NaN", np.nan), ("inf", np.inf), ("-1", -1), ("plausible", None)):
+                if a.dtype.kind in "iu" and kind in ("NaN", "inf"):
+                    continue
+                b = a.copy().reshape(-1)
+                b[i] = (
+                    b[i] * (1 + 1e-6) + 1e-9
+                    if v is None and b.dtype.kind == "f"
+                    else (b[i] + 1 if v is None else v)
+                )
+                edits.append((kind, b.reshape(a.shape)))
+            edits.append(("row added", np.concatenate([a, a[-1:]])))
+            edits.append(("row removed", a[:-1]))
+        with np.errstate(invalid="ignore"):  # inf cast to an integer
+            edits.append(("dtype", a.astype(np.int64 if a.dtype.kind == "f" else np.float64)))
+        edits.append(("shape", a.reshape(-1) if a.ndim > 1 else a[:, None]))
+        for kind, b in edits:
+            out.append((f"{name} {kind}", {**arrays, name: b}))
+        out.append((f"{name} removed", {k: v for k, v in arrays.items() if k != name}))
+    out.append(("unknown array", {**arrays, "extra": np.zeros(3)}))
+    return out
+
+
+# Re-signed edits no check can tell from another valid state without flying the run again:
+# the crowding distance of a ranked member (any number >= 0) and a past point of the archive
+# that is neither in the population nor on a history row's front.
+PARETO_UNVERIFIABLE = ("crowding plausible", "crowding inf", "archive_x plausible",
+                       "archive_f plausible", "archive_cv plausible")  # fmt: skip
+
+
+def _pareto_sweep(base: dict, tmp_path: Path, n: int | None) -> None:
+    doc, arrays = _pareto_read(base)
+    jdoc = json.loads(base["files"]["checkpoint.json"])
+    plain = sample(json_edits(jdoc), n, "pareto-json")
+    for name, edited in plain:
+        files = dict(base["files"], **{"checkpoint.json": (json.dumps(edited) + "\n").encode()})
+        outcome = pareto_outcome(base, tmp_path / "o", files)
+        record_fault("pareto checkpoint field edited", outcome)
+        assert outcome == "clean error", name
+    resigned = [(k, e) for k, e in json_edits(jdoc) if not k.startswith(("digest", "arrays_"))]
+    for name, edited in sample(resigned, n, "pareto-json-signed"):
+        files = _pareto_signed(base, edited, arrays, tmp_path / "scratch")
+        outcome = pareto_outcome(base, tmp_path / "o", files)
+        assert outcome != "different resume", name
+        record_fault("pareto checkpoint field edited and re-signed", outcome)
+    for name, edited in sample(array_edits(arrays, "pareto-arrays"), n, "pareto-arrays"):
+        files = _pareto_signed(base, doc, edited, tmp_path / "scratch")
+        outcome = pareto_outcome(base, tmp_path / "o", files)
+        if outcome == "different resume":
+            assert name in PARETO_UNVERIFIABLE, name
+        record_fault("pareto checkpoint array edited and re-signed", _tally(outcome))
+
+
+def _pareto_flips(base: dict, tmp_path: Path, n: int) -> None:
+    rng = random.Random("pareto-flips")
+    for name in CKPT:
+        data = base["files"][name]
+        for bit in rng.sample(range(len(data) * 8), n):
+            files = dict(base["files"], **{name: flipped(data, bit)})
+            outcome = pareto_outcome(base, tmp_path / "o", files)
+            assert outcome != "different resume", (name, bit)
+            record_fault(f"pareto {name} bit flip", outcome)
+
+
+def test_pareto_checkpoint_edits(pareto_base, tmp_path):
+    assert pareto_outcome(pareto_base, tmp_path / "o", pareto_base["files"]) == "identical resume"
+    _pareto_sweep(pareto_base, tmp_path, 25)
+    _pareto_flips(pareto_base, tmp_path, 10)
+
+
+@pytest.mark.slow
+def test_every_pareto_checkpoint_edit(pareto_base, tmp_path, request):
+    if not _slow(request):
+        pytest.skip("runs with -m slow")
+    _pareto_sweep(pareto_base, tmp_path, None)
+    _pareto_flips(pareto_base, tmp_path, 100)
+
+
+def test_a_re_signed_nan_crowding_is_refused_naming_the_field(pareto_base, tmp_path):
+    doc, arrays = _pareto_read(pareto_base)
+    crowding = arrays["crowding"].copy()
+    crowding[np.isfinite(crowding).argmax()] = np.nan
+    files = _pareto_signed(pareto_base, doc, {**arrays, "crowding": crowding}, tmp_path / "s")
+    with pytest.raises(CheckpointError, match="field checkpoint.npz:crowding"):
+        pareto("bsc", generations=3, out_dir=_placed(tmp_path / "o", files), resume=True, **PARETO)
+    r = CliRunner().invoke(
+        cli, ["pareto", "--ctrl", "bsc", "--population", "6", "--generations", "3",
+              "--duration", "1", "--workers", "1", "--out", str(tmp_path / "o"), "--resume"],
+    )  # fmt: skip
+    outcome_of(r)
+    assert r.exit_code == 1 and "crowding" in r.output, r.output
+    record_fault("pareto checkpoint array edited and re-signed", "clean error")
+
+
+def _placed(out: Path, files: dict[str, bytes]) -> Path:
+    d = out / "nominal" / "bsc"
+    d.mkdir(parents=True, exist_ok=True)
+    for name, data in files.items():
+        (d / name).write_bytes(data)
+    return out
+
+
+# --------------------------------------------------------------------------- map checkpoint
+
+MAP = dict(points=3, seeds=1, duration=1.0, workers=1)
+
+
+@pytest.fixture(scope="module")
+def map_base(tmp_path_factory) -> dict[str, Any]:
+    root = tmp_path_factory.mktemp("map")
+    gs = load_gains_set(controllers=["bsc"], example=True)
+    ref = robustness_map(gs, checkpoint_dir=root / "ref", **MAP)
+
+    def stop(controller: str, row: int) -> None:
+        if row == 0:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        robustness_map(gs, checkpoint_dir=root / "cut", on_row=stop, **MAP)
+    return {"ref": ref, "gs": gs, "file": (root / "cut" / CHECKPOINT).read_bytes()}
+
+
+def _maps(result) -> list:
+    return [(m.controller, m.stable.tolist(), np.nan_to_num(m.itse, nan=-1).tolist(), m.runs)
+            for m in result.maps]  # fmt: skip
+
+
+def map_outcome(base: dict, out: Path, data: bytes) -> str:
+    shutil.rmtree(out, ignore_errors=True)
+    out.mkdir(parents=True)
+    (out / CHECKPOINT).write_bytes(data)
+    try:
+        got = robustness_map(base["gs"], checkpoint_dir=out, resume=True, **MAP)
+    except CheckpointError as exc:
+        assert len(str(exc).splitlines()) <= 2 and str(out) in str(exc), str(exc)
+        assert (out / CHECKPOINT).read_bytes() == data
+        return "clean error"
+    return "identical resume" if _maps(got) == _maps(base["ref"]) else "different resume"
+
+
+def _map_sweep(base: dict, tmp_path: Path, n: int | None, flips: int) -> None:
+    doc = json.loads(base["file"])
+    edits = json_edits(doc)
+    for name, edited in sample(edits, n, "map-plain"):
+        outcome = map_outcome(base, tmp_path / "o", (json.dumps(edited) + "\n").encode())
+        record_fault("map checkpoint field edited", outcome)
+        assert outcome == "clean error", name
+    for name, edited in sample([e for e in edits if not e[0].startswith("digest")], n, "map"):
+        text = json.dumps(signed(edited)) + "\n"
+        outcome = map_outcome(base, tmp_path / "o", text.encode())
+        if outcome == "different resume":  # a finished row's values: only flying tells
+            assert name.startswith("rows.") and name.endswith(("plausible", "+row")), name
+        record_fault("map checkpoint field edited and re-signed", _tally(outcome))
+    data = base["file"]
+    for bit in random.Random("map-flips").sample(range(len(data) * 8), flips):
+        outcome = map_outcome(base, tmp_path / "o", flipped(data, bit))
+        assert outcome != "different resume", bit
+        record_fault("map checkpoint bit flip", outcome)
+
+
+def test_map_checkpoint_edits(map_base, tmp_path):
+    assert map_outcome(map_base, tmp_path / "o", map_base["file"]) == "identical resume"
+    _map_sweep(map_base, tmp_path, 25, 20)
+
+
+@pytest.mark.slow
+def test_every_map_checkpoint_edit(map_base, tmp_path, request):
+    if not _slow(request):
+        pytest.skip("runs with -m slow")
+    _map_sweep(map_base, tmp_path, None, 200)
+
+
+# --------------------------------------------------------------------------- readings folder
+
+READ = dict(controllers=["bsc"], seeds=1, workers=1, progress=False)
+
+
+def _reading(result) -> dict:
+    """A readings result without its wall times."""
+    d = result.results[0].as_dict()
+    d.pop("wall_time")
+    for law in d["laws"]:
+        law.pop("tune_wall_time")
+    return d
+
+
+@pytest.fixture(scope="module")
+def readings_base(tmp_path_factory) -> dict[str, Any]:
+    root = tmp_path_factory.mktemp("readings")
+    budget = get_budget("quick", 5, 1)
+    ref = run_readings(["tilt-30"], budget, root / "ref", log=lambda m: None, **READ)
+    shutil.copytree(root / "ref", root / "pristine")
+    return {
+        "ref": _reading(ref),
+        "dir": root / "ref",
+        "pristine": root / "pristine",
+        "budget": budget,
+    }
+
+
+def readings_outcome(base: dict, edit) -> tuple[str, list[str]]:
+    """The reference folder restored in place (its tuning checkpoints name their scenario
+    files by absolute path), ``edit(reading's folder)`` applied, the readings run again:
+    ("clean error" | "identical resume" | "different resume", its log)."""
+    out = base["dir"]
+    shutil.rmtree(out)
+    shutil.copytree(base["pristine"], out)
+    edit(out / "readings" / "tilt-30")
+    log: list[str] = []
+    try:
+        got = run_readings(["tilt-30"], base["budget"], out, log=log.append, **READ)
+    except CheckpointError as exc:
+        assert len(str(exc).splitlines()) <= 2 and str(out) in str(exc), str(exc)
+        return "clean error", log
+    return ("identical resume" if _reading(got) == base["ref"] else "different resume"), log
+
+
+def _write_json(path: Path, doc: Any) -> None:
+    path.write_text(json.dumps(doc, indent=2) + "\n")
+
+
+# reading.json fields a re-signed edit can change without any check noticing (the robust
+# runs are not flown again when a reading is reused; wall times and the text are bookkeeping)
+READING_UNVERIFIABLE = ("result.laws.0.robust_itse.0=plausible",
+                        "result.laws.0.tuned_itse=plausible")  # fmt: skip
+
+
+def _readings_sweep(base: dict, tmp_path: Path, n: int | None, flips: int) -> None:
+    rfile = base["dir"] / "readings" / "tilt-30" / "reading.json"
+    doc = json.loads(rfile.read_text())
+    edits = json_edits(doc)
+    for name, edited in sample(edits, n, "reading-plain"):
+        outcome, log = readings_outcome(
+            base, lambda f, e=edited: _write_json(f / "reading.json", e)
+        )
+        assert outcome == "identical resume", name  # refused, logged and made again
+        assert any("reading.json" in m and "made again" in m for m in log), (name, log)
+        record_fault("reading.json field edited", outcome)
+    signed_edits = [e for e in edits if not e[0].startswith("digest")]
+    for name, edited in sample(signed_edits, n, "reading-signed"):
+        outcome, _ = readings_outcome(
+            base, lambda f, e=edited: _write_json(f / "reading.json", signed(e))
+        )
+        if outcome == "different resume":
+            assert name in READING_UNVERIFIABLE, name
+        record_fault("reading.json field edited and re-signed", _tally(outcome))
+    data = rfile.read_bytes()
+    for bit in random.Random("reading-flips").sample(range(len(data) * 8), flips):
+        outcome, _ = readings_outcome(
+            base,
+            lambda f, b=bit: (f / "reading.json").write_bytes(flipped(data, b)),
+        )
+        assert outcome == "identical resume", bit
+        record_fault("reading.json bit flip", outcome)
+    gfile = base["dir"] / "readings" / "tilt-30" / "bsc" / "gains.json"
+    gdoc = json.loads(gfile.read_text())
+    for name, edited in sample(json_edits(gdoc), n, "gains"):
+
+        def edit(f: Path, e=edited) -> None:
+            (f / "reading.json").unlink()  # the reading is made again from the tuned gains
+            _write_json(f / "bsc" / "gains.json", e)
+
+        outcome, _ = readings_outcome(base, edit)
+        assert outcome != "different resume", name
+        record_fault("tuned gains.json in a readings folder edited", outcome)
+
+
+def test_readings_folder_edits(readings_base, tmp_path):
+    _readings_sweep(readings_base, tmp_path, 8, 4)
+
+
+@pytest.mark.slow
+def test_every_readings_folder_edit(readings_base, tmp_path, request):
+    if not _slow(request):
+        pytest.skip("runs with -m slow")
+    _readings_sweep(readings_base, tmp_path, None, 60)
+
+
+def test_an_edited_tuned_itse_is_refused(readings_base, tmp_path):
+    def edit(f: Path) -> None:
+        (f / "reading.json").unlink()
+        doc = json.loads((f / "bsc" / "gains.json").read_text())
+        _write_json(f / "bsc" / "gains.json", {**doc, "itse": doc["itse"] / 2})
+
+    outcome, _ = readings_outcome(readings_base, edit)
+    assert outcome == "clean error"
+    args = ["readings", "--reading", "tilt-30", "--ctrl", "bsc", "--seeds", "1", "--population"]
+    args += [
+        "5",
+        "--iterations",
+        "1",
+        "--workers",
+        "1",
+        "--quiet",
+        "--out",
+        str(readings_base["dir"]),
+    ]
+    r = CliRunner().invoke(cli, args)
+    outcome_of(r)
+    assert r.exit_code == 1 and "field itse" in r.output, r.output
+    record_fault("tuned gains.json in a readings folder edited", outcome)
