@@ -13,6 +13,7 @@ last saved row.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from contextlib import nullcontext
@@ -36,42 +37,43 @@ from .margin_common import (
     base_scenario,
     check_seeds,
     check_workers,
-    worst_over_seeds,
 )
+
+#: The most runs of a row handed to the Evaluator at once: a row is up to 401 cells x
+#: 100,000 seeds, which as one batch (gains, scenarios, seeds) would take some 10 GB.
+ROW_CHUNK = 2**16
 
 
 def fly_row(
     ev: Evaluator, gains: np.ndarray, cells: Sequence[Scenario | None], seeds: Sequence[int]
 ) -> dict[str, Any]:
     """One row: ``stable`` and worst ``itse`` (None where unstable) of every cell, and the
-    engine ``runs`` flown; a cell of None is known unstable and not flown."""
+    engine ``runs`` flown; a cell of None is known unstable and not flown. The runs go in
+    chunks of at most ROW_CHUNK and each cell keeps only whether all its runs ended "ok"
+    and the largest ITSE flown (``worst_over_seeds``), so memory does not grow with the
+    seeds."""
     th = stable_itse_bound(ev.duration)
-    statuses: list[list[str]] = [[] for _ in cells]
-    itses: list[list[float]] = [[] for _ in cells]
+    all_ok = [c is not None for c in cells]
+    worst: list[float | None] = [None] * len(cells)  # max() as worst_over_seeds takes it
     alive = [i for i, c in enumerate(cells) if c is not None]
     runs = 0
     for batch in (seeds[:1], seeds[1:]):
-        todo = [(i, s) for i in alive for s in batch]
-        if not todo:
-            continue
-        r = ev.each(
-            np.repeat(gains[None, :], len(todo), axis=0),
-            [cells[i] for i, _ in todo],
-            [int(s) for _, s in todo],
-            [th] * len(todo),
-        )
-        runs += len(todo)
-        for (i, _), st, v in zip(todo, r.status, r.itse):
-            statuses[i].append(str(st))
-            itses[i].append(float(v))
-        alive = [i for i in alive if all(st == "ok" for st in statuses[i])]
-    stable, itse = [], []
-    for i, c in enumerate(cells):
-        ok, worst, _ = worst_over_seeds(seeds, statuses[i], itses[i])
-        ok = ok and c is not None
-        stable.append(ok)
-        itse.append(worst if ok else None)
-    return {"stable": stable, "itse": itse, "runs": runs}
+        pairs = ((i, int(s)) for i in alive for s in batch)
+        while todo := list(itertools.islice(pairs, ROW_CHUNK)):
+            r = ev.each(
+                np.repeat(gains[None, :], len(todo), axis=0),
+                [cells[i] for i, _ in todo],
+                [s for _, s in todo],
+                [th] * len(todo),
+            )
+            runs += len(todo)
+            for (i, _), st, v in zip(todo, r.status, r.itse):
+                all_ok[i] = all_ok[i] and str(st) == "ok"
+                w, v = worst[i], float(v)
+                worst[i] = v if w is None or v > w else w
+        alive = [i for i in alive if all_ok[i]]
+    itse = [(0.0 if w is None else w) if ok else None for ok, w in zip(all_ok, worst)]
+    return {"stable": all_ok, "itse": itse, "runs": runs}
 
 
 def _row_cells(sc: Scenario, x: MapAxis, y: MapAxis, j: int) -> list[Scenario | None]:

@@ -298,6 +298,25 @@ def test_the_maximum_pareto_population_is_bounded_in_memory():
     record_fault("size over a limit", "clean error")
 
 
+def test_a_map_row_in_chunks_gives_the_row_flown_whole(monkeypatch):
+    """A map row goes to the Evaluator ROW_CHUNK runs at a time (its memory bounded at
+    100,000 seeds): any chunk size gives the same verdicts, worst ITSE and run count."""
+    from pyquad.engine import resolve_scenario
+    from pyquad.parallel import Evaluator
+    from pyquad.studies import maps
+
+    robust, heavy = resolve_scenario("robust"), resolve_scenario("payload")
+    cells = [robust, None, heavy, robust]
+    gains = pyquad.example_gains("ismc")
+    rows = []
+    with Evaluator("ismc", duration=1.0, workers=1) as ev:
+        for chunk in (1, 3, 7, maps.ROW_CHUNK):
+            monkeypatch.setattr(maps, "ROW_CHUNK", chunk)
+            rows.append(maps.fly_row(ev, gains, cells, [0, 1, 2, 3]))
+    assert all(r == rows[-1] for r in rows), rows
+    assert rows[-1]["runs"] > 4 and rows[-1]["stable"][1] is False
+
+
 def test_blocked_duplicate_elimination_decides_as_pymoo_does():
     """The duplicate check that replaced pymoo's population-squared matrix: the same
     decisions on random batches with exact and near duplicates and NaN, any block size."""
