@@ -49,6 +49,7 @@ add_library(quadbench STATIC
   ${QUADBENCH_KERNELS}
   cpp/batch/batch.cpp
   cpp/model/mixing.cpp
+  cpp/model/rigid_body.cpp
   cpp/model/kmath.cpp
   cpp/control/param_spec.cpp
   cpp/control/outer_loop.cpp

@@ -13,6 +13,7 @@
 #include "control/registry.hpp"
 #include "sim/cost.hpp"
 #include "model/mixing.hpp"
+#include "model/rigid_body.hpp"
 #include "sim/simulator.hpp"
 #include "python_law.hpp"
 #include "scenario_setup.hpp"
@@ -196,10 +197,12 @@ void bind_simulation(py::module_& m) {
         }
         const SimConfig& base = setup.config;
         // The batched engine flies every built-in law; Python laws keep the scalar path.
+        // The rigid-body plant has no batched kernel yet (docs/model.md): the scalar engine.
         const bool batched = engine != "scalar" && !c.python && batch_supported(c.name) &&
-                             simd_target() != "scalar";
+                             simd_target() != "scalar" && !sc.extras.rigid_body;
         if (engine == "batched" && !batched)
           bad("engine: 'batched' is not available for " + c.name + " (target " + simd_target() +
+              (sc.extras.rigid_body ? ", plant.model = rigid_body" : "") +
               "); allowed: auto, scalar");
         const double* rows = batch.data();
 
@@ -303,6 +306,53 @@ void bind_simulation(py::module_& m) {
       py::arg("disturbance") = py::none(),
       "The plant (Eq. 1 as corrected) and RK4 alone: inputs (n x 4) held step by step, Wr "
       "from their mixing, optional disturbance (n x 3, m/s^2). Returns (n + 1) x 12 states.");
+
+  m.def(
+      "integrate_rigid_body",
+      [](const Array& state0, const Array& rotor_speeds, double dt, double mass, double Jr) {
+        if (state0.ndim() != 1 || state0.size() != 12)
+          bad("state0: expected 12 values [x, y, z, phi, theta, psi, dx, ..., dpsi]");
+        if (rotor_speeds.ndim() != 2 || rotor_speeds.shape(1) != 4)
+          bad("rotor_speeds: expected an (n x 4) array of w1..w4 (rad/s)");
+        if (!std::isfinite(dt) || dt <= 0.0)
+          bad("dt: " + str(dt) + " is not allowed; allowed: a finite step > 0 s");
+        if (!std::isfinite(mass) || mass <= 0.0)
+          bad("mass: " + str(mass) + " is not allowed; allowed: a finite mass > 0 kg");
+        if (!std::isfinite(Jr) || Jr < 0.0)
+          bad("Jr: " + str(Jr) + " is not allowed; allowed: a finite inertia >= 0 kg m^2");
+        const py::ssize_t n = rotor_speeds.shape(0);
+        const std::vector<double> w(rotor_speeds.data(), rotor_speeds.data() + 4 * n);
+        for (double v : w)
+          if (!std::isfinite(v) || v < 0.0) bad("rotor_speeds: every value must be finite, >= 0");
+        const State s0 = Eigen::Map<const State>(state0.data());
+        if (!s0.allFinite()) bad("state0: every value must be finite");
+        std::vector<double> out;
+        out.reserve(17 * (n + 1));
+        {
+          py::gil_scoped_release release;
+          QuadParams p;
+          p.Jr = Jr;
+          const PlantExtras extras;  // no lag, no drag
+          RigidState s = rigid_from_state(s0, 0.0);
+          out.insert(out.end(), s.data(), s.data() + 17);
+          for (py::ssize_t k = 0; k < n; ++k) {
+            const Eigen::Vector4d wk = Eigen::Map<const Eigen::Vector4d>(w.data() + 4 * k);
+            ExtInput in;
+            in.U = inputs_from_speeds_squared(p, wk.cwiseAbs2());
+            in.wr = -wk[0] + wk[1] - wk[2] + wk[3];
+            s.tail<4>() = wk;
+            s = rk4_rigid_step(p, mass, extras, s, in, dt);
+            out.insert(out.end(), s.data(), s.data() + 17);
+          }
+        }
+        return to_array(out, 17);
+      },
+      py::arg("state0"), py::arg("rotor_speeds"), py::arg("dt") = 0.001, py::arg("mass") = 5.2,
+      py::arg("Jr") = 6e-5,
+      "The rigid-body plant (docs/model.md) and RK4 alone, Table 1's vehicle (mass and Jr as "
+      "given): rotor speeds (n x 4, rad/s) held step by step, no lag or drag, from the 12-state "
+      "state0. Returns (n + 1) x 17 states [x, y, z, vx, vy, vz, qw, qx, qy, qz, p, q, r, "
+      "w1..w4] (rotor columns: the speeds held over the step that ended there; 0 at the start).");
 
   m.def(
       "rotor_speeds_squared",

@@ -57,6 +57,7 @@ void read_plant(const py::dict& plant, double dt, Scenario& sc) {
         " s; allowed: 0 (rotors follow at once) or at least one step (RK4 does not resolve a "
         "faster lag)");
   sc.extras.drag = vec3(plant["linear_drag"]);
+  sc.extras.rigid_body = plant.contains("model") && plant["model"].cast<std::string>() == "rigid_body";
 }
 
 void read_disturbances(const py::list& list, Scenario& sc) {

@@ -141,6 +141,8 @@ SECTIONS: dict[str, dict[str, Key]] = {
         "seed": Key(0, _integer(0, U64_MAX), f"an integer 0 .. {U64_MAX}"),
     },
     "plant": {
+        # Eq. 1 (the paper's small-angle model) or the rigid-body equations (docs/model.md)
+        "model": Key("paper", _choice("paper", "rigid_body"), "paper, rigid_body"),
         "mass": Key(5.2, POSITIVE, "a number > 0", "kg"),
         "Jxx": Key(3.8e-3, POSITIVE, "a number > 0", "kg m^2"),
         "Jyy": Key(3.8e-3, POSITIVE, "a number > 0", "kg m^2"),

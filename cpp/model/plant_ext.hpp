@@ -19,6 +19,9 @@ using ExtState = Eigen::Matrix<double, 16, 1>;
 struct PlantExtras {
   double motor_tau = 0.0;                          // s; 0 = rotors follow commands at once
   Eigen::Vector3d drag = Eigen::Vector3d::Zero();  // N per m/s of air-relative speed, per axis
+  // The rigid-body equations (rigid_body.hpp) instead of Eq. 1's; rotor speeds then never
+  // fall below 0, so U is what the clamped rotors give even without a speed cap.
+  bool rigid_body = false;
 };
 
 // What one step holds fixed: the rotor speed commands (with rotor lag) or the inputs

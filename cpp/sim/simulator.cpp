@@ -10,6 +10,7 @@
 #include "sim/cost.hpp"
 #include "model/mixing.hpp"
 #include "model/plant_ext.hpp"
+#include "model/rigid_body.hpp"
 #include "model/rk4.hpp"
 #include "sim/random.hpp"
 
@@ -138,12 +139,16 @@ template <bool Featured, class Start>
     disturbance.emplace(sc);
   }
   [[maybe_unused]] const bool lag = sc.extras.motor_tau > 0.0;
+  [[maybe_unused]] const bool rigid = sc.extras.rigid_body;
   [[maybe_unused]] const bool extended = lag || !sc.extras.drag.isZero(0.0);
   [[maybe_unused]] ExtState xs = ExtState::Zero();
+  [[maybe_unused]] RigidState rs = RigidState::Zero();
   if (Featured) {
-    xs.head<12>() = cfg.initial_state;
     // Rotors start at the plant's hover speed: the vehicle is flying when the run starts.
-    xs.tail<4>().setConstant(std::sqrt(sc.plant_mass * p.g / (4.0 * p.kt)));
+    const double hover = std::sqrt(sc.plant_mass * p.g / (4.0 * p.kt));
+    xs.head<12>() = cfg.initial_state;
+    xs.tail<4>().setConstant(hover);
+    if (rigid) rs = rigid_from_state(cfg.initial_state, hover);
   }
 
   const double hover_thrust = sc.plant_mass * p.g;
@@ -179,7 +184,7 @@ template <bool Featured, class Start>
       // The law sees the sensors' view; the cost, the true state.
       const State& seen = sensors->measure(k, s);
       if (lag) {  // the gyroscopic term's Wr from the rotors' actual speeds
-        const auto w = xs.tail<4>();
+        const Eigen::Vector4d w = rigid ? Eigen::Vector4d(rs.tail<4>()) : Eigen::Vector4d(xs.tail<4>());
         wr_prev = -w[0] + w[1] - w[2] + w[3];
       }
       u = advance(law, ControlInput{t, seen, AngleTrig::of(seen), r, wr_prev});
@@ -194,7 +199,7 @@ template <bool Featured, class Start>
     for (int i = 0; i < 4; ++i) in.U[i] = u.U[i];
 
     Rotors rot = rotors_for(p, in.U, sc.max_rotor_speed);
-    if (limited) in.U = inputs_from_speeds_squared(p, rot.w.cwiseAbs2());
+    if (limited || (Featured && rigid)) in.U = inputs_from_speeds_squared(p, rot.w.cwiseAbs2());
     in.wr = rot.wr;
     wr_prev = rot.wr;
     [[maybe_unused]] DisturbanceSample ds;
@@ -203,7 +208,7 @@ template <bool Featured, class Start>
       ds = dset->sample(t);
       in.dist = ds.accel;
       if (lag) {  // what acts at this step's start: the rotors' actual speeds
-        rot.w = xs.tail<4>();
+        rot.w = rigid ? Eigen::Vector4d(rs.tail<4>()) : Eigen::Vector4d(xs.tail<4>());
         in.U = inputs_from_speeds_squared(p, rot.w.cwiseAbs2());
       }
     } else {
@@ -228,6 +233,18 @@ template <bool Featured, class Start>
     }
 
     if constexpr (Featured) {
+      if (rigid) {
+        ExtInput xin;
+        xin.w_cmd = w_cmd;
+        xin.U = in.U;
+        xin.wr = in.wr;
+        xin.wind = ds.wind;
+        xin.dist = ds.accel;
+        if (!lag) rs.tail<4>() = w_cmd;
+        rs = rk4_rigid_step(p, sc.plant_mass, sc.extras, rs, xin, dt);
+        s = state_from_rigid(rs, s[5]);
+        continue;
+      }
       if (extended) {
         ExtInput xin;
         xin.w_cmd = w_cmd;
