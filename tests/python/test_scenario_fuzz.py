@@ -96,6 +96,51 @@ document = st.fixed_dictionaries(
 )
 
 
+def filled(keys: dict[str, Any]) -> st.SearchStrategy[dict[str, Any]]:
+    """A kind's body: its required keys and any of the others, each on or inside its rule;
+    steps and waypoints as valid structures of extreme numbers."""
+    near = {k: near_valid(spec.check) for k, spec in keys.items()}
+    near["steps"], near["points"] = steps, waypoints
+    required = {k: near[k] for k, spec in keys.items() if spec.default is None and k != "file"}
+    return st.fixed_dictionaries(
+        required,
+        optional={k: v for k, v in near.items() if k in keys and k not in required and k != "file"},
+    )
+
+
+far = st.one_of(st.floats(-1e308, 1e308), st.sampled_from([0.0, 5e-324, -1e308, 1e308]))
+gap = st.one_of(st.floats(1e-6, 1e3), st.sampled_from([5e-324, 1e-300, 1e300]))
+
+
+def _cumulative(rows: list[tuple]) -> list[list[float]]:
+    t, out = 0.0, []
+    for dt_, *rest in rows:
+        t += dt_
+        out.append([t, *rest])
+    return out
+
+
+waypoints = st.lists(st.tuples(gap, far, far, far, far), min_size=2, max_size=5).map(_cumulative)
+steps = st.lists(st.tuples(gap, far, far, far, far), min_size=1, max_size=4).map(
+    lambda rows: [{"t": r[0], "position": r[1:4], "yaw": r[4]} for r in _cumulative(rows)]
+)
+extreme = st.one_of(
+    st.sampled_from(sorted(SECTIONS)).flatmap(
+        lambda s: st.sampled_from(sorted(SECTIONS[s])).flatmap(
+            lambda k: near_valid(SECTIONS[s][k].check).map(lambda v: {s: {k: v}})
+        )
+    ),
+    st.sampled_from(sorted(DISTURBANCES)).flatmap(
+        lambda k: filled(DISTURBANCES[k]).map(
+            lambda b: {"plant": {"linear_drag": 0.1}, "disturbance": [{"kind": k, **b}]}
+        )
+    ),
+    st.sampled_from(sorted(TRAJECTORIES)).flatmap(
+        lambda k: filled(TRAJECTORIES[k]).map(lambda b: {"trajectory": {"kind": k, **b}})
+    ),
+)
+
+
 def check(doc: dict[str, Any], base: Path) -> str:
     """'refused' or 'flown'; fails on anything else."""
     try:
@@ -133,6 +178,24 @@ def test_random_scenarios_are_refused_or_flown(doc):
 @settings(max_examples=3000, deadline=None, suppress_health_check=list(HealthCheck))
 @given(doc=document)
 def test_many_random_scenarios_are_refused_or_flown(doc, request):
+    if "slow" not in (request.config.getoption("markexpr") or ""):
+        pytest.skip("a larger sample: run with -m slow")
+    with tempfile.TemporaryDirectory() as base:
+        check(doc, Path(base))
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=list(HealthCheck))
+@given(doc=extreme)
+def test_extreme_allowed_values_are_refused_or_flown(doc):
+    """One key at a time on or inside its rule (most allowed): the engine gets extremes."""
+    with tempfile.TemporaryDirectory() as base:
+        check(doc, Path(base))
+
+
+@pytest.mark.slow
+@settings(max_examples=3000, deadline=None, suppress_health_check=list(HealthCheck))
+@given(doc=extreme)
+def test_many_extreme_allowed_values_are_refused_or_flown(doc, request):
     if "slow" not in (request.config.getoption("markexpr") or ""):
         pytest.skip("a larger sample: run with -m slow")
     with tempfile.TemporaryDirectory() as base:
