@@ -13,6 +13,7 @@ import datetime
 import functools
 import json
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +33,7 @@ RUN_COLUMNS = (
     "generations", "restarts", "diverged", "abandoned", "wall_time", "settings",
     "package_version", "finished",
 )  # fmt: skip
+_PYTHON_LAW = re.compile(r"[^:\x00]+:[A-Za-z_][A-Za-z0-9_]*")
 _REBUILD = "the database was edited or damaged; restore it, or rebuild it with `quadbench study`"
 
 
@@ -79,15 +81,17 @@ def definition_problem(d: dict[str, Any]) -> str | None:
 
 
 def check_bounds_row(path: Path, controller: Any, lower: Any, upper: Any) -> tuple[list, list]:
-    """A controllers row's bounds (JSON text) as two lists of floats; StudyError unless they
-    are equal-length lists of finite numbers with lower < upper, and, for a built-in law,
-    its parameter bounds."""
+    """A controllers row's bounds (JSON text) as two lists of floats; StudyError unless the
+    controller is a built-in law or a Python law's key (``FILE.py:Class``,
+    ``module:Class``) and the bounds are equal-length lists of finite numbers with
+    lower < upper, for a built-in law its parameter bounds."""
     try:
         lo, hi = json.loads(lower), json.loads(upper)
     except (TypeError, ValueError):
         lo = hi = None
     ok = (
         isinstance(controller, str)
+        and (controller in CONTROLLERS or _PYTHON_LAW.fullmatch(controller) is not None)
         and isinstance(lo, list)
         and isinstance(hi, list)
         and len(lo) == len(hi) > 0
@@ -99,8 +103,8 @@ def check_bounds_row(path: Path, controller: Any, lower: Any, upper: Any) -> tup
         ok = lo == list(spec.lower) and hi == list(spec.upper)
     if not ok:
         raise StudyError(
-            f"{path}: controllers row {controller!r}: its gain bounds are not allowed (allowed: "
-            f"equal-length finite lists, lower < upper, the law's own bounds); {_REBUILD}"
+            f"{path}: controllers row {controller!r} is not allowed (allowed: a known law, its "
+            f"gain bounds equal-length finite lists, lower < upper, the law's own); {_REBUILD}"
         )
     return [float(v) for v in lo], [float(v) for v in hi]
 
