@@ -25,7 +25,9 @@ from .options import (
 
 
 def _failed(exc: Exception) -> click.ClickException:
-    if isinstance(exc, StudyError):
+    from pyquad.controllers import ControllerError
+
+    if isinstance(exc, (StudyError, ControllerError)):  # a law failing while flying: 1
         return click.ClickException(short(str(exc)))
     return BadUsage(short(str(exc)))
 

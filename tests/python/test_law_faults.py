@@ -192,10 +192,22 @@ def test_one_law_error_one_status_and_one_line_in_every_command(laws, tmp_path):
         + ["--duration", "0.01", "--no-figures"],
         "nominal": ["nominal", "--ctrl", key, "--example-gains", "--duration", "0.01"]
         + ["--no-figures"],
+        "margins": ["margins", "--ctrl", key, "--example-gains", "--duration", "0.01"]
+        + ["--no-figures", "--workers", "1"],
+        "map": ["map", "--ctrl", key, "--example-gains", "--duration", "0.01", "--points", "2"]
+        + ["--seeds", "1", "--no-figures", "--workers", "1", "--no-progress"],
+        "pareto": ["pareto", "--ctrl", key, "--population", "6", "--generations", "1"]
+        + ["--duration", "0.01", "--workers", "1"],
+        "study": ["study", "--ctrl", key, "--seeds", "1", "--budget", "12", "--population", "6"]
+        + ["--duration", "0.01", "--workers", "1", "--no-progress"],
     }
     lines = set()
     for what, args in runs.items():
-        out = [] if what == "simulate" else ["--out", str(tmp_path / what.replace(" ", ""))]
+        out = ["--out", str(tmp_path / what.replace(" ", ""))]
+        if what == "simulate":
+            out = []
+        elif what == "study":
+            out = ["--db", str(tmp_path / "study.sqlite")]
         r = invoke([*args, *out])
         assert r.exit_code == 1, (what, r.output)
         lines.add(error_line(r.output))
