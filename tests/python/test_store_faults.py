@@ -851,3 +851,30 @@ def test_an_edited_tuned_itse_is_refused(readings_base, tmp_path):
     outcome_of(r)
     assert r.exit_code == 1 and "field itse" in r.output, r.output
     record_fault("tuned gains.json in a readings folder edited", outcome)
+
+
+# --------------------------------------------------------------------------- help and checks
+
+
+def test_the_help_states_the_limits_the_checks_enforce():
+    from pyquad.studies.margin_common import check_seeds
+    from pyquad.studies.montecarlo import MAX_MC_SEEDS
+    from pyquad.studies.optstudy.runner import MAX_SEEDS, _seed_list, study_definition
+
+    for command in ("map", "margins"):
+        text = " ".join(CliRunner().invoke(cli, [command, "--help"]).output.split())
+        assert f"K at most {MAX_MC_SEEDS:,}" in text, text
+    assert len(check_seeds(MAX_MC_SEEDS)) == MAX_MC_SEEDS
+    with pytest.raises(ValueError, match="seeds"):
+        check_seeds(MAX_MC_SEEDS + 1)
+    text = " ".join(CliRunner().invoke(cli, ["study", "--help"]).output.split())
+    assert f"N at most {MAX_SEEDS:,}" in text and "at least 2 x --population" in text, text
+    assert _seed_list(MAX_SEEDS)[-1] == MAX_SEEDS - 1
+    with pytest.raises(ValueError, match="seeds"):
+        _seed_list(MAX_SEEDS + 1)
+    scratch = Path("unused.runs")
+    with pytest.raises(ValueError, match="2 x population"):
+        study_definition("bsc", "nominal", 10, 10, None, None, None, scratch)
+    definition, _ = study_definition("bsc", "nominal", 20, 10, None, None, None, scratch)
+    assert definition["budget"] == 20
+    record_fault("help text against its check", "clean error")
