@@ -265,8 +265,8 @@ def run_study(
         ]  # fmt: skip
         bar = progress_bar(len(plan), "study", "run", progress, len(plan) - len(todo))
         _run_all(db, specs, workers, dask_address, bar, on_run)
-    if scratch.is_dir() and not any(scratch.iterdir()):
-        scratch.rmdir()
+        if scratch.is_dir() and not any(scratch.iterdir()):
+            scratch.rmdir()  # still under the lock: no other writer's runs are in it
     return {"planned": len(plan), "done_before": len(plan) - len(todo), "ran": len(todo)}
 
 
