@@ -32,12 +32,17 @@ def save_json(result: ScenarioResult | MonteCarloResult, path: PathLike) -> Path
 
 
 def load_result(path: PathLike) -> ScenarioResult | MonteCarloResult:
-    d = read_json(path, what="result file", max_bytes=MAX_RESULT_BYTES)
-    if not isinstance(d, dict):
-        raise ValueError(f"{path}: not a result file (a JSON object with its kind)")
-    if d.get("kind") == "montecarlo":
-        return MonteCarloResult.from_dict(d)
-    return ScenarioResult.from_dict(d)
+    """A scenario or Monte Carlo result JSON back (ValueError naming the file if it is not
+    one)."""
+    d = read_json(path, what="result file", max_bytes=MAX_RESULT_BYTES)  # FileReadError
+    try:
+        if not isinstance(d, dict):
+            raise ValueError("not a JSON object")
+        if d.get("kind") == "montecarlo":
+            return MonteCarloResult.from_dict(d)
+        return ScenarioResult.from_dict(d)
+    except (ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise ValueError(f"{path}: not a result file ({type(exc).__name__}: {exc})") from None
 
 
 def committed_result(name: str) -> ScenarioResult | MonteCarloResult:

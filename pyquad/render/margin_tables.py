@@ -112,11 +112,14 @@ def save_margins_json(result: MarginResult, path: PathLike) -> Path:
 
 
 def load_margins(path: PathLike) -> MarginResult:
-    d = read_json(path, what="margins result", max_bytes=MAX_RESULT_BYTES)
+    d = read_json(path, what="margins result", max_bytes=MAX_RESULT_BYTES)  # FileReadError
     if not isinstance(d, dict) or d.get("kind") != "margins":
         kind = d.get("kind") if isinstance(d, dict) else None
         raise ValueError(f"{path}: not a margins result (kind {kind!r})")
-    return MarginResult.from_dict(d)
+    try:
+        return MarginResult.from_dict(d)
+    except (ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise ValueError(f"{path}: not a margins result ({type(exc).__name__}: {exc})") from None
 
 
 def write_margins(result: MarginResult, out_dir: PathLike, *, figures: bool = True) -> list[Path]:

@@ -174,11 +174,14 @@ def test_result_loaders_refuse_what_is_not_a_regular_json_file(tmp_path):
         for load in (load_result, load_map, load_margins):
             with deadline(), pytest.raises(ValueError, match="regular file"):
                 load(path)
-    listed = tmp_path / "list.json"
-    listed.write_text("[1, 2]")
-    for load in (load_result, load_map, load_margins):
-        with pytest.raises(ValueError, match=str(listed)):
-            load(listed)
+    bad = tmp_path / "bad.json"
+    docs = [[1, 2], 1, "x", {}, {"kind": "montecarlo"}, {"kind": "margins"}, {"kind": "map"}]
+    docs += [{"kind": k, "rows": "x", "controllers": 1} for k in ("montecarlo", "margins", "map")]
+    for doc in docs:
+        bad.write_text(json.dumps(doc))
+        for load in (load_result, load_map, load_margins):
+            with pytest.raises(ValueError, match=str(bad)):  # never KeyError, TypeError, ...
+                load(bad)
 
 
 def test_a_reading_result_that_is_not_a_regular_file_is_refused_at_once(tmp_path):
