@@ -101,7 +101,7 @@ class MapStore:
         for done in rows.values() if ok else ():
             ok = ok and isinstance(done, list) and len(done) <= ny
             for r in done if ok else ():
-                ok = ok and _row_ok(r, nx)
+                ok = ok and _row_ok(r, nx, len(s.get("seeds", ())))
         if not ok:
             raise CheckpointError(
                 f"{self.path}: the checkpoint's rows do not fit its settings; use another --out"
@@ -121,12 +121,19 @@ class MapStore:
         atomic_write_bytes(self.path, (dumps_json(doc) + "\n").encode())
 
 
-def _row_ok(r: Any, nx: int) -> bool:
-    if not (isinstance(r, dict) and isinstance(r.get("runs"), int) and r["runs"] >= 0):
+def _row_ok(r: Any, nx: int, seeds: int) -> bool:
+    """A saved row: ``nx`` cells, each ``stable`` (a boolean) with its worst ITSE (finite,
+    >= 0) or unstable with none; at most ``nx`` x ``seeds`` runs flown."""
+    if not (isinstance(r, dict) and set(r) == {"stable", "itse", "runs"}):
         return False
-    st, itse = r.get("stable"), r.get("itse")
+    runs, st, itse = r["runs"], r["stable"], r["itse"]
+    if not (isinstance(runs, int) and not isinstance(runs, bool) and 0 <= runs <= nx * seeds):
+        return False
     if not (isinstance(st, list) and isinstance(itse, list) and len(st) == len(itse) == nx):
         return False
     return all(isinstance(b, bool) for b in st) and all(
-        v is None or (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0) for v in itse
-    )
+        (v is None) if not b else (
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= 0
+        )
+        for b, v in zip(st, itse)
+    )  # fmt: skip
