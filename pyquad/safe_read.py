@@ -61,10 +61,11 @@ class FileMissingError(FileReadError):
 
 
 def _size(n: int) -> str:
+    """``n`` bytes, exactly, and in the largest binary unit it reaches."""
     for unit, scale in (("GiB", GIB), ("MiB", MIB), ("KiB", KIB)):
         if n >= scale:
-            return f"{n / scale:.3g} {unit}"
-    return f"{n} bytes"
+            return f"{n:,} bytes ({n / scale:.4g} {unit})"
+    return f"{n:,} bytes"
 
 
 def _kind(mode: int) -> str:
@@ -119,7 +120,7 @@ def read_bytes(path: PathLike, *, what: str, max_bytes: int) -> bytes:
         if not stat.S_ISREG(st.st_mode):
             raise _refuse_kind(path, what, st.st_mode)
         if st.st_size > max_bytes:
-            raise _too_big(path, what, f"{_size(st.st_size)}", max_bytes)
+            raise _too_big(path, what, _size(st.st_size), max_bytes)
         chunks, got = [], 0
         while got <= max_bytes:
             chunk = os.read(fd, min(max_bytes + 1 - got, 16 * MIB))

@@ -87,12 +87,14 @@ def test_size_limit_exact_and_one_over(tmp_path):
     path.write_bytes(b"x" * 1000)
     assert read_bytes(path, what="f", max_bytes=1000) == b"x" * 1000
     path.write_bytes(b"x" * 1001)
-    with pytest.raises(FileReadError, match="allowed: at most 1000 bytes"):
+    with pytest.raises(FileReadError, match="is 1,001 bytes; allowed: at most 1,000 bytes"):
         read_bytes(path, what="f", max_bytes=1000)
     big = tmp_path / "sparse.json"
     with open(big, "wb") as fh:
         fh.truncate(safe_read.MAX_GAINS_BYTES + 1)  # sparse: nothing is read
-    with pytest.raises(FileReadError, match=r"allowed: at most 1 MiB"):
+    with pytest.raises(
+        FileReadError, match=r"is 1,048,577 bytes .*at most 1,048,576 bytes \(1 MiB\)"
+    ):
         read_json(big, what="gains file", max_bytes=safe_read.MAX_GAINS_BYTES)
 
 
