@@ -2,7 +2,8 @@
 that, whatever the law does, a command ends with a message and its exit status:
 
 - ``supervise(label)``: the first time a command names a Python law (``--ctrl FILE.py:CLASS``),
-  the process forks. The child runs the command, with ``faulthandler`` on; the parent only
+  the process forks. The child runs the command, with ``faulthandler`` on (in the pool
+  workers it spawns too, through ``PYTHONFAULTHANDLER``); the parent only
   waits and passes on the child's exit status. A child that ends without finishing the
   command - ``os._exit`` in the law, a crash (SIGSEGV, SIGABRT), a kill - is reported by the
   parent in one or two lines, exit status 1. A fork costs a few milliseconds; nothing forks
@@ -53,6 +54,7 @@ def supervise(label: str) -> None:
     if pid == 0:  # the child runs the command; it says so when it ends normally
         os.close(done_r)
         faulthandler.enable(file=sys.stderr)
+        os.environ["PYTHONFAULTHANDLER"] = "1"  # and in the pool workers it spawns
         atexit.register(os.write, done_w, b"1")
         signal.signal(signal.SIGINT, _one_interrupt_per_press)
         # Python restores SIG_DFL as it shuts down: a relayed SIGINT arriving then would

@@ -208,6 +208,8 @@ def write_laws(path: Path) -> Path:
     for case, stmt in PRINTS.items():
         parts.append(_law(f"Print_{case}", f"{stmt}\n        return {HOVER}"))
     parts.append(_law("Slow", f"time.sleep(0.01)\n        return {HOVER}"))
+    once = "if t == 0:\n            os.write(1, b'law says hello\\n')"
+    parts.append(_law("Print_once", f"{once}\n        return {HOVER}"))
     parts.append(_law("Fails", "raise ValueError('the law is broken')"))
     path.write_text("".join(parts))
     return path

@@ -57,12 +57,14 @@ def quadbench(args, timeout=60, **kw):
     return subprocess.run([QUADBENCH, *args], capture_output=True, timeout=timeout, **kw)
 
 
-def selected(cases, request, default_every: int):
-    """All cases with -m slow, else every ``default_every``-th (a fixed sample)."""
-    cases = list(cases)
-    if "slow" in (request.config.getoption("markexpr") or ""):
-        return cases
-    return cases[::default_every]
+def skip_unless_slow(request) -> None:
+    if "slow" not in (request.config.getoption("markexpr") or ""):
+        pytest.skip("a larger sample: run with -m slow")
+
+
+def sample(cases, every: int) -> list:
+    """Every ``every``-th case (a fixed sample for the default run; 1: all of them)."""
+    return list(cases)[::every]
 
 
 # --- bad return values ----------------------------------------------------------------
@@ -101,10 +103,9 @@ def test_every_bad_return_value_exits_1_with_the_same_line_in_simulate(laws):
         record_fault("law return value (simulate)", "clean error")
 
 
-@pytest.mark.parametrize("workers", ["1", "2"])
-def test_bad_return_values_in_tune_exit_1_naming_the_law(laws, tmp_path, request, workers):
+def _bad_returns_in_tune(laws, tmp_path, workers: str, every: int) -> None:
     bad = [c for c, (_, good) in return_cases().items() if not good]
-    for case in selected(bad, request, 12 if workers == "1" else 40):
+    for case in sample(bad, every):
         key = f"{laws}:Ret_{case}"
         out = tmp_path / f"{case}-{workers}"
         r = invoke(["tune", "--ctrl", key, *TINY_TUNE, "--workers", workers, "--out", str(out)])
@@ -112,6 +113,18 @@ def test_bad_return_values_in_tune_exit_1_naming_the_law(laws, tmp_path, request
         line = error_line(r.output)
         assert f"'ret_{case.lower()}' at t = 0 s: update" in line, line
         record_fault(f"law return value (tune, {workers} workers)", "clean error")
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_bad_return_values_in_tune_exit_1_naming_the_law(laws, tmp_path, workers):
+    _bad_returns_in_tune(laws, tmp_path, workers, 12 if workers == "1" else 40)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_every_bad_return_value_in_tune_exits_1_naming_the_law(laws, tmp_path, workers, request):
+    skip_unless_slow(request)
+    _bad_returns_in_tune(laws, tmp_path, workers, 1)
 
 
 # --- BaseException from update, the constructor, the import ------------------------------
@@ -233,13 +246,20 @@ def test_a_printing_law_leaves_stdout_exactly_the_json(laws, tmp_path):
     r = quadbench(["params", "--ctrl", f"{at_import}:Law", "--json"])
     assert r.returncode == 0 and json.loads(r.stdout)["parameters"], r.stdout
     record_fault("law printing under --json", "clean error")
+    r = quadbench(["bench", "--ctrl", f"{laws}:Print_once", "--repeat", "1", "--json"])
+    assert r.returncode == 0, r.stderr[-300:]
+    assert json.loads(r.stdout)[0]["controller"] == "print_once" and b"hello" in r.stderr
+    record_fault("law printing under --json", "clean error")
 
 
 # --- a law that ends its own process ------------------------------------------------------
 
 
-def test_a_law_ending_its_process_in_simulate_is_reported(laws, request):
-    for case in selected(PROCESS_ENDS, request, 2):
+@pytest.mark.parametrize("every", [pytest.param(1, marks=pytest.mark.slow), 2])
+def test_a_law_ending_its_process_in_simulate_is_reported(laws, every, request):
+    if every == 1:
+        skip_unless_slow(request)
+    for case in sample(PROCESS_ENDS, every):
         r = quadbench(["simulate", "--ctrl", f"{laws}:End_{case}", "--duration", "0.01"])
         err = r.stderr.decode()
         assert r.returncode == 1, (case, r.returncode, err)
