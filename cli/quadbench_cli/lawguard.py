@@ -90,6 +90,10 @@ def _wait(pid: int, done_r: int, label: str) -> int:
     code = os.waitstatus_to_exitcode(status)
     if finished and code >= 0:
         return code
+    if -code in (signal.SIGTERM, signal.SIGHUP):  # killed from outside: end the same way
+        signal.signal(-code, signal.SIG_DFL)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {-code})
+        os.kill(os.getpid(), -code)
     sys.stderr.write(f"Error: {abrupt_end_message(label, code)}\n")
     sys.stderr.flush()
     return 1

@@ -379,7 +379,7 @@ def test_blocked_duplicate_elimination_decides_as_pymoo_does():
 # --- Ctrl-C --------------------------------------------------------------------------------
 
 
-def _interrupt(args, wait: float, group: bool = False):
+def _interrupt(args, wait: float, group: bool = False, sig=signal.SIGINT):
     p = subprocess.Popen(
         [QUADBENCH, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
     )
@@ -387,9 +387,9 @@ def _interrupt(args, wait: float, group: bool = False):
     assert p.poll() is None, "the command ended before it was interrupted"
     t0 = time.monotonic()
     if group:
-        os.killpg(p.pid, signal.SIGINT)
+        os.killpg(p.pid, sig)
     else:
-        p.send_signal(signal.SIGINT)
+        p.send_signal(sig)
     _, err = p.communicate(timeout=30)
     return p.returncode, time.monotonic() - t0, err.decode()
 
@@ -406,4 +406,11 @@ def test_ctrl_c_stops_a_python_law_flown_in_the_watched_child(laws, group):
     code, took, err = _interrupt(args, wait=1.5, group=group)
     assert code == 130 and took < 2.0 and "interrupted" in err, (code, took, err)
     assert "Error:" not in err and "Traceback" not in err, err
+    record_fault("Ctrl-C", "clean error")
+
+
+def test_a_sigterm_to_the_watching_parent_ends_the_command_as_it_would_unwatched(laws):
+    args = ["simulate", "--ctrl", f"{laws}:Slow", "--duration", "20"]
+    code, took, err = _interrupt(args, wait=1.5, sig=signal.SIGTERM)
+    assert code == -signal.SIGTERM and took < 2.0 and "Traceback" not in err, (code, err)
     record_fault("Ctrl-C", "clean error")
