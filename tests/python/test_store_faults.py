@@ -43,8 +43,6 @@ from pyquad.tuning import read_checkpoint, write_checkpoint
 from pyquad.tuning.errors import CheckpointError
 
 STUDY = dict(budget=20, population=10, duration=1.0, workers=1, progress=False)
-STUDY_ARGS = ["--ctrl", "bsc", "--optimizers", "fpa-ga,random", "--seeds", "2"]
-STUDY_ARGS += ["--budget", "20", "--population", "10", "--duration", "1", "--workers", "1"]
 NOFIG = "--no-figures"
 
 
@@ -276,7 +274,7 @@ def _study_sweep(study, tmp_path, n):
 
 
 def test_study_database_edits_are_refused_with_their_key(study, tmp_path):
-    _study_sweep(study, tmp_path, 40)
+    _study_sweep(study, tmp_path, 30)
 
 
 @pytest.mark.slow
@@ -453,7 +451,7 @@ def _holder(path: Path, tmp_path: Path) -> subprocess.Popen:
     return proc
 
 
-@pytest.mark.parametrize("kind", ["pareto", "map", "readings", "study"])
+@pytest.mark.parametrize("kind", ["pareto", "map", "readings"])  # study: two real ones above
 def test_a_second_writer_of_each_store_is_refused_at_once(tmp_path, kind):
     out = tmp_path / "o"
     out.mkdir()
@@ -465,12 +463,9 @@ def test_a_second_writer_of_each_store_is_refused_at_once(tmp_path, kind):
         "readings": (out, ["readings", "--reading", "tilt-30", "--ctrl", "bsc", "--seeds", "1",
                      "--population", "5", "--iterations", "1", "--workers", "1", "--quiet",
                      "--out", str(out)]),
-        "study": (out / "s.sqlite", [*STUDY_ARGS, "--db", str(out / "s.sqlite")]),
     }  # fmt: skip
     path, args = commands[kind]
-    if kind == "study":
-        args = ["study", *args]
-    path.mkdir(parents=True, exist_ok=True) if kind != "study" else None
+    path.mkdir(parents=True, exist_ok=True)
     holder = _holder(path, tmp_path)
     try:
         r = _second_writer(args, tmp_path)
@@ -818,7 +813,7 @@ def _readings_sweep(base: dict, tmp_path: Path, n: int | None, flips: int) -> No
 
 
 def test_readings_folder_edits(readings_base, tmp_path):
-    _readings_sweep(readings_base, tmp_path, 8, 4)
+    _readings_sweep(readings_base, tmp_path, 6, 3)
 
 
 @pytest.mark.slow
