@@ -1,7 +1,9 @@
 """The optimizer study (docs/optimizers.md): every (controller, optimizer, seed) tuning run
-in one SQLite database (``db``), run and resumed by ``runner``, reported by ``report``."""
+in one SQLite database (``db``, every value checked on read by ``rows``, schema 1 brought to
+2 by ``migrate``), run and resumed by ``runner``, reported by ``report``."""
 
 from .db import RunRecord, StudyDB, StudyError
+from .migrate import migrate
 from .report import load_study, study_report
 from .runner import parse_optimizers, run_study, scratch_dir
 
@@ -10,6 +12,7 @@ __all__ = [
     "StudyDB",
     "StudyError",
     "load_study",
+    "migrate",
     "parse_optimizers",
     "run_study",
     "scratch_dir",

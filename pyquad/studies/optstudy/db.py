@@ -249,11 +249,6 @@ class StudyDB:
                     f"bounds than this quadbench's; give another --db"
                 )
 
-    def done(self) -> set[tuple[str, str, int]]:
-        with self._guard():
-            rows = self.conn.execute("SELECT controller, optimizer, seed FROM runs").fetchall()
-        return {(c, o, int(s)) for c, o, s in rows}
-
     def add_run(self, r: RunRecord) -> None:
         """The run and its history in one transaction (StudyError if it is already there)."""
         row, history = _stored(r)
