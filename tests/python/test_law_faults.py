@@ -400,6 +400,13 @@ def test_ctrl_c_stops_bench_within_two_seconds():
     record_fault("Ctrl-C", "clean error")
 
 
+def test_ctrl_c_stops_one_long_simulation_within_two_seconds():
+    """One 1800 s run (some 3 s, the engine's loop with the GIL released)."""
+    code, took, err = _interrupt(["simulate", "--ctrl", "bsc", "--duration", "1800"], wait=1.0)
+    assert code == 130 and took < 2.0 and "Traceback" not in err, (code, took, err)
+    record_fault("Ctrl-C", "clean error")
+
+
 @pytest.mark.parametrize("group", [False, True])
 def test_ctrl_c_stops_a_python_law_flown_in_the_watched_child(laws, group):
     args = ["simulate", "--ctrl", f"{laws}:Slow", "--duration", "20"]
