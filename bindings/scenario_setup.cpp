@@ -83,9 +83,10 @@ void read_disturbances(const py::list& list, Scenario& sc) {
       s.duration = num(d, "duration");
     } else if (kind == "gust") {
       s.kind = DisturbanceSpec::Kind::kGust;
-      s.intensity = num(d, "intensity");
-      s.length_scale = num(d, "length_scale");
-      s.airspeed = num(d, "airspeed");
+      s.intensity = vec3(d["intensity"]);
+      s.length_scale = vec3(d["length_scale"]);
+      s.airspeed = py::isinstance<py::str>(d["airspeed"]) ? 0.0 : num(d, "airspeed");  // 0: path
+      s.min_airspeed = num(d, "min_airspeed");
       s.mean_wind = vec3(d["mean_wind"]);
     } else {
       bad("scenario: unknown disturbance kind '" + kind + "'");

@@ -66,11 +66,13 @@ def _real(
     return _tagged(check, "real", lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open)
 
 
-def _optional(inner: Callable) -> Callable:
-    def check(v: Any) -> Any:
-        return None if isinstance(v, str) and v == "none" else inner(v)
+def _optional(inner: Callable, word: str = "none", means: Any = None) -> Callable:
+    """``inner``'s values, or the string ``word`` (read as ``means``)."""
 
-    return _tagged(check, "optional", inner=inner)
+    def check(v: Any) -> Any:
+        return means if isinstance(v, str) and v == word else inner(v)
+
+    return _tagged(check, "optional", inner=inner, word=word)
 
 
 def _integer(lo: int, hi: int) -> Callable:
@@ -208,9 +210,16 @@ DISTURBANCES: dict[str, dict[str, Key]] = {
     },
     "force": {"force": Key(None, VEC3, "3 numbers", "N")},
     "gust": {
-        "intensity": Key(None, POSITIVE, "a number > 0", "m/s"),
-        "length_scale": Key(None, POSITIVE, "a number > 0", "m"),
-        "airspeed": Key(5.0, POSITIVE, "a number > 0", "m/s"),
+        # along the wind axes u, v, w (docs/scenarios.md: MIL-F-8785C's low-altitude rules)
+        "intensity": Key(None, vector(3, POSITIVE), "a number > 0 or 3 of them (u, v, w)", "m/s"),
+        "length_scale": Key(None, vector(3, POSITIVE), "a number > 0 or 3 of them", "m"),
+        "airspeed": Key(
+            "path",
+            _optional(POSITIVE, "path", "path"),
+            'a speed > 0, or "path" (the path\'s own airspeed)',
+            "m/s",
+        ),
+        "min_airspeed": Key(1.0, POSITIVE, "a number > 0 (the floor of the path's)", "m/s"),
         "mean_wind": Key([0.0] * 3, VEC3, "a number or 3 of them", "m/s"),
     },
     "impulse": {

@@ -112,7 +112,7 @@ class Tables {
     ref_rows_.reset(new double[static_cast<std::size_t>(n_ + 1) * batch::kRefCols]);
     job.ref = ref_rows_.get();
     if (job.featured) {
-      dset_.emplace(featured_disturbances(sc), sc.plant_mass, cfg.dt, sc.seed);
+      dset_.emplace(featured_disturbances(sc), sc.plant_mass, cfg.dt, sc.seed, &ref);
       if (dset_->empty()) dset_.reset();
     } else if (sc.dist_amplitude != 0.0) {
       paper_.emplace(sc);

@@ -41,49 +41,58 @@ void exp_moments(double beta, double dt, double& i0, double& i1, double& i2) {
 
 }  // namespace
 
-DrydenGust::DrydenGust(double sigma, double length_scale, double airspeed, double dt,
-                       std::uint64_t seed)
-    : sigma_(sigma), tau_(length_scale / airspeed), noise_(seed) {
-  if (!(sigma >= 0.0 && length_scale > 0.0 && airspeed > 0.0 && dt > 0.0))
-    throw std::invalid_argument("gust: needs intensity >= 0, length scale, airspeed and dt > 0");
-  const double e = std::exp(-dt / tau_);
-  phi_u_ = e;
-  q_u_ = std::sqrt(-std::expm1(-2.0 * dt / tau_));  // unit stationary variance
-  f_ << e, 0.0, e * dt / tau_, e;
-  double i0, i1, i2;
-  exp_moments(2.0 / tau_, dt, i0, i1, i2);
-  const double t2 = tau_ * tau_;
-  Eigen::Matrix2d q;
-  q << i0 / t2, i1 / (t2 * tau_), i1 / (t2 * tau_), i2 / (t2 * t2);
-  c_ = q.llt().matrixL();
-  // Stationary start: x ~ N(0, 1) for the longitudinal state; for the cascade, the
-  // stationary covariance of (z1, z2) is [[1, 1/2], [1/2, 1/2]] / (2 tau).
+DrydenGust::DrydenGust(const Eigen::Vector3d& sigma, const Eigen::Vector3d& length_scale,
+                       double dt, std::uint64_t seed)
+    : sigma_(sigma), length_(length_scale), dt_(dt), noise_(seed) {
+  if (!((sigma.array() >= 0.0).all() && (length_scale.array() > 0.0).all() && dt > 0.0))
+    throw std::invalid_argument("gust: needs intensities >= 0, length scales and dt > 0");
+  // Stationary start: u ~ N(0, 1); (y1, y2) ~ N(0, [[1, 1/2], [1/2, 1/2]]).
   Eigen::Matrix2d p;
   p << 1.0, 0.5, 0.5, 0.5;
-  p /= 2.0 * tau_;
   const Eigen::Matrix2d lp = p.llt().matrixL();
   u_ = noise_.normal();
   // The two draws are named so that their order is fixed: as constructor arguments it is
   // the compiler's choice (GCC takes them right to left on x86-64, left to right on
-  // AArch64), and the platforms flew different gusts. The order is x86-64 GCC's, which
-  // every committed result was made with.
-  for (auto& z : z_) {
+  // AArch64), and the platforms flew different gusts. The order is x86-64 GCC's.
+  for (auto& y : y_) {
     const double second = noise_.normal();
     const double first = noise_.normal();
-    z = lp * Eigen::Vector2d(first, second);
+    y = lp * Eigen::Vector2d(first, second);
   }
 }
 
-Eigen::Vector3d DrydenGust::sample() {
-  const double k = sigma_ * std::sqrt(tau_);
+void DrydenGust::set_airspeed(double airspeed) {
+  airspeed_ = airspeed;
+  const double tau_u = length_[0] / airspeed;
+  phi_u_ = std::exp(-dt_ / tau_u);
+  q_u_ = std::sqrt(-std::expm1(-2.0 * dt_ / tau_u));  // unit stationary variance
+  for (int i = 0; i < 2; ++i) {
+    const double tau = length_[i + 1] / airspeed;
+    const double e = std::exp(-dt_ / tau);
+    f_[i] << e, 0.0, e * dt_ / tau, e;
+    double i0, i1, i2;
+    exp_moments(2.0 / tau, dt_, i0, i1, i2);
+    const double t2 = tau * tau;
+    Eigen::Matrix2d q;  // the covariance of z's step noise, times 2 tau for y
+    q << i0 / t2, i1 / (t2 * tau), i1 / (t2 * tau), i2 / (t2 * t2);
+    c_[i] = (2.0 * tau * q).llt().matrixL();
+  }
+}
+
+Eigen::Vector3d DrydenGust::sample(double airspeed) {
+  if (!(airspeed > 0.0 && std::isfinite(airspeed)))
+    throw std::invalid_argument("gust: the airspeed must be finite and > 0");
+  if (airspeed != airspeed_) set_airspeed(airspeed);
+  const double k = 1.0 / std::sqrt(2.0);
   Eigen::Vector3d g;
-  g[0] = sigma_ * u_;
-  for (int i = 0; i < 2; ++i) g[i + 1] = k * (kSqrt3 * z_[i][0] + (1.0 - kSqrt3) * z_[i][1]);
+  g[0] = sigma_[0] * u_;
+  for (int i = 0; i < 2; ++i)
+    g[i + 1] = sigma_[i + 1] * k * (kSqrt3 * y_[i][0] + (1.0 - kSqrt3) * y_[i][1]);
   u_ = phi_u_ * u_ + q_u_ * noise_.normal();
-  for (auto& z : z_) {  // the draws' order fixed, as in the constructor
+  for (int i = 0; i < 2; ++i) {  // the draws' order fixed, as in the constructor
     const double second = noise_.normal();
     const double first = noise_.normal();
-    z = f_ * z + c_ * Eigen::Vector2d(first, second);
+    y_[i] = f_[i] * y_[i] + c_[i] * Eigen::Vector2d(first, second);
   }
   return g;
 }

@@ -133,7 +133,7 @@ template <bool Featured, class Start>
   std::optional<DisturbanceSet> dset;
   std::optional<SensorModel> sensors;
   if constexpr (Featured) {
-    dset.emplace(featured_disturbances(sc), sc.plant_mass, dt, sc.seed);
+    dset.emplace(featured_disturbances(sc), sc.plant_mass, dt, sc.seed, &ref);
     sensors.emplace(sc.sensors, stream_seed(sc.seed, 1));
   } else {
     disturbance.emplace(sc);

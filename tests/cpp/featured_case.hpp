@@ -15,8 +15,8 @@ inline Scenario featured_case() {
   sc.extras.drag = Eigen::Vector3d(0.2, 0.2, 0.4);
   DisturbanceSpec gust;
   gust.kind = DisturbanceSpec::Kind::kGust;
-  gust.intensity = 1.0;
-  gust.length_scale = 50.0;
+  gust.intensity.setConstant(1.0);
+  gust.length_scale.setConstant(50.0);
   gust.airspeed = 5.0;
   gust.mean_wind = Eigen::Vector3d(1.0, 0.0, 0.0);
   DisturbanceSpec paper;

@@ -96,12 +96,13 @@ double autocorrelation(const std::vector<Eigen::Vector3d>& g, int c, long lag) {
   return s / static_cast<double>(g.size() - lag);
 }
 
-TEST(Dryden, VarianceAndAutocorrelationMatchTheDrydenForm) {
-  const double sigma = 1.5, L = 10.0, V = 10.0, dt = 0.01;  // tau = 1 s
-  DrydenGust gust(sigma, L, V, dt, 42);
-  const double tau = gust.tau();
-  std::vector<Eigen::Vector3d> g(2000000);  // 20,000 s: about 20,000 correlation times
-  for (auto& v : g) v = gust.sample();
+// The Dryden autocorrelation (the Fourier pair of its spectrum) at airspeed V: tau = L / V.
+void expect_dryden_form(double V) {
+  const double sigma = 1.5, L = 10.0, dt = 0.01;
+  const double tau = L / V;
+  DrydenGust gust(Eigen::Vector3d::Constant(sigma), Eigen::Vector3d::Constant(L), dt, 42);
+  std::vector<Eigen::Vector3d> g(2000000);  // 20,000 s: about 20,000 tau at 10 m/s
+  for (auto& v : g) v = gust.sample(V);
   // Standard error of a correlated variance estimate ~ sigma^2 sqrt(2 tau / T): ~1 %.
   const double tol = 5.0 * sigma * sigma * std::sqrt(2.0 * tau / (g.size() * dt));
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(autocorrelation(g, c, 0), sigma * sigma, tol) << c;
@@ -115,13 +116,30 @@ TEST(Dryden, VarianceAndAutocorrelationMatchTheDrydenForm) {
   }
 }
 
+TEST(Dryden, VarianceAndAutocorrelationMatchTheDrydenFormAtTwoAirspeeds) {
+  expect_dryden_form(10.0);  // tau = 1 s
+  expect_dryden_form(20.0);  // tau = 0.5 s: the same field carried past twice as fast
+}
+
+TEST(Dryden, AChangingAirspeedKeepsTheVarianceOfEachAxis) {
+  const Eigen::Vector3d sigma(2.0, 1.0, 0.5);
+  DrydenGust gust(sigma, Eigen::Vector3d(20.0, 20.0, 5.0), 0.01, 11);
+  Eigen::Vector3d s2 = Eigen::Vector3d::Zero();
+  const long n = 2000000;
+  for (long i = 0; i < n; ++i) {
+    const double V = 1.0 + 9.0 * (0.5 + 0.5 * std::sin(i * 1e-4));  // 1 .. 10 m/s
+    s2 += gust.sample(V).cwiseAbs2();
+  }
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(s2[c] / n, sigma[c] * sigma[c], 0.05 * sigma[c] * sigma[c]);
+}
+
 TEST(Dryden, SmallStepsKeepTheVariance) {
   // At dt = 1 ms and tau = 20 s the exact discretisation's tiny noise covariance is
   // taken from series, not the cancelling closed form: the variance must still hold.
-  DrydenGust gust(1.0, 100.0, 5.0, 0.001, 3);
+  DrydenGust gust(Eigen::Vector3d::Ones(), Eigen::Vector3d::Constant(100.0), 0.001, 3);
   double s2 = 0;
   const long n = 4000000;  // 4,000 s = 200 tau
-  for (long i = 0; i < n; ++i) s2 += gust.sample().squaredNorm();
+  for (long i = 0; i < n; ++i) s2 += gust.sample(5.0).squaredNorm();
   EXPECT_NEAR(s2 / n / 3.0, 1.0, 5.0 * std::sqrt(2.0 * 20.0 / 4000.0 / 3.0));
 }
 
@@ -246,8 +264,8 @@ TEST(Disturbances, ForcesActOnThePlantsMassAndImpulsesOnlyInTheirWindow) {
 TEST(Disturbances, GustsComeOutAsWindAroundTheMean) {
   DisturbanceSpec g;
   g.kind = DisturbanceSpec::Kind::kGust;
-  g.intensity = 1.0;
-  g.length_scale = 5.0;
+  g.intensity.setConstant(1.0);
+  g.length_scale.setConstant(5.0);
   g.airspeed = 5.0;
   g.mean_wind << 3.0, 0.0, 0.0;
   DisturbanceSet set({g}, 5.2, 0.01, 9);
@@ -260,6 +278,43 @@ TEST(Disturbances, GustsComeOutAsWindAroundTheMean) {
   }
   EXPECT_NEAR(mean[0], 3.0, 0.05);
   EXPECT_NEAR(mean[1], 0.0, 0.05);
+}
+
+// Per-axis spread of the world-frame gust (the wind minus its mean) of a gust entry.
+Eigen::Vector3d gust_spread(const DisturbanceSpec& g, const Reference* ref) {
+  DisturbanceSet set({g}, 5.2, 0.01, 5, ref);
+  Eigen::Vector3d s2 = Eigen::Vector3d::Zero();
+  const int n = 400000;
+  for (int k = 0; k < n; ++k) s2 += (set.sample(k * 0.01).wind - g.mean_wind).cwiseAbs2() / n;
+  return s2.cwiseSqrt();
+}
+
+TEST(Disturbances, TheLongitudinalGustRunsAlongTheMeanWind) {
+  DisturbanceSpec g;
+  g.kind = DisturbanceSpec::Kind::kGust;
+  g.intensity << 2.0, 0.5, 0.25;  // u, v, w
+  g.length_scale.setConstant(5.0);
+  g.mean_wind << 0.0, -4.0, 0.0;  // from the north: u is world -y
+  const Eigen::Vector3d s = gust_spread(g, nullptr);
+  EXPECT_NEAR(s[1], 2.0, 0.1);
+  EXPECT_NEAR(s[0], 0.5, 0.03);
+  EXPECT_NEAR(s[2], 0.25, 0.015);
+}
+
+TEST(Disturbances, StillAirGustsFollowThePathsAirspeed) {
+  // No mean wind: the carrier is the path's own speed (floored); u along its heading.
+  DisturbanceSpec g;
+  g.kind = DisturbanceSpec::Kind::kGust;
+  g.intensity << 2.0, 0.5, 0.25;
+  g.length_scale.setConstant(5.0);
+  const HoverReference hover(Eigen::Vector3d::Zero());
+  const SpiralReference spiral;
+  // At hover the floor sets tau = L / min_airspeed; the spread per axis is kept either way.
+  const Eigen::Vector3d a = gust_spread(g, &hover), b = gust_spread(g, &spiral);
+  EXPECT_NEAR(a[0], 2.0, 0.2);  // hover: u along world x
+  EXPECT_NEAR(a[1], 0.5, 0.05);
+  EXPECT_NEAR(std::hypot(b[0], b[1]), std::hypot(2.0, 0.5), 0.1);  // u turns with the path
+  EXPECT_NEAR(b[2], 0.25, 0.015);
 }
 
 }  // namespace

@@ -94,7 +94,8 @@ def wrong_values(check: Any) -> list[Any]:
     """Values ``check`` must refuse, made from the rule it carries (scenario_schema)."""
     kind = getattr(check, "kind", None)
     if kind == "optional":
-        return [*wrong_values(check.inner), "None", "NONE", ""]
+        word = check.word
+        return [*wrong_values(check.inner), word.capitalize(), word.upper(), ""]
     if kind == "real":
         out: list[Any] = ["1.0", True, False, [1.0], {"v": 1.0}, math.nan, math.inf, -math.inf]
         out += [HUGE_INT, -HUGE_INT]

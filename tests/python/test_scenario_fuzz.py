@@ -51,7 +51,7 @@ def near_valid(check: Any) -> st.SearchStrategy:
     included: most are allowed, so that the engine is reached with them."""
     kind = getattr(check, "kind", None)
     if kind == "optional":
-        return st.one_of(st.just("none"), near_valid(check.inner))
+        return st.one_of(st.just(check.word), near_valid(check.inner))
     if kind == "real":
         lo, hi = max(check.lo, -1e308), min(check.hi, 1e308)
         edges = [lo, hi, math.nextafter(lo, math.inf), math.nextafter(hi, -math.inf)]
