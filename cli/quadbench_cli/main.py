@@ -15,6 +15,8 @@ import click
 #: one-line help as ``quadbench --help`` lists it (so listing them imports none;
 #: tests/python/test_startup.py checks each line against the command's own help).
 COMMANDS: dict[str, tuple[str, str, str]] = {
+    "animate": ("animate_commands", "animate",
+        "Animate flights: each law's vehicle, reference and trail in 3-D, from its recording."),
     "bench": ("engine_commands", "bench",
         'Engine speed on one core: 20 s runs per second in the scalar and the batched engine.'),
     "map": ("map_commands", "map_command",

@@ -1,0 +1,196 @@
+"""The matplotlib scene behind ``FlightAnimation``: one 3-D view (overlay) or one per run
+(grid), its artists made once and moved every frame (Agg canvas, no screen, no pyplot);
+the vehicle's body in world coordinates. matplotlib is imported when a scene is made."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..engine import PARAMS, SimResult
+
+_TRAIL_POINTS = 1500
+#: Half the edge of the cube the "follow" camera shows around the vehicle (m).
+FOLLOW_HALF_SPAN = 2.0
+_HOVER_THRUST = PARAMS["m"] * PARAMS["g"]
+_ARM = PARAMS["l"]
+
+
+def _rotation(phi: float, theta: float, psi: float) -> np.ndarray:
+    """Body to world, ZYX Euler angles (docs/model.md)."""
+    cf, sf, ct, st, cp, sp = (
+        math.cos(phi),
+        math.sin(phi),
+        math.cos(theta),
+        math.sin(theta),
+        math.cos(psi),
+        math.sin(psi),
+    )
+    return np.array(
+        [
+            [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+            [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+            [-st, ct * sf, ct * cf],
+        ]
+    )
+
+
+_ARM_TIPS = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 1.0, 0], [0, -1.0, 0]])
+_CIRCLE = np.stack(
+    [np.cos(np.linspace(0, 2 * np.pi, 13)), np.sin(np.linspace(0, 2 * np.pi, 13)), np.zeros(13)],
+    axis=1,
+)
+
+
+def body_lines(
+    position: np.ndarray, angles: np.ndarray, arm: float, thrust_ratio: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """World coordinates (k x 3, NaN rows between pieces) of the arms, the rotor discs and
+    the thrust arrow of a vehicle at ``position`` with ZYX ``angles``, arms ``arm`` long."""
+    R = _rotation(*angles)
+    tips = position + (_ARM_TIPS * arm) @ R.T
+    gap = np.full((1, 3), np.nan)
+    arms = np.vstack([tips[0], tips[1], gap[0], tips[2], tips[3]])
+    disc = (_CIRCLE * 0.4 * arm) @ R.T
+    rotors = np.vstack([np.vstack([tip + disc, gap]) for tip in tips])
+    length = arm * min(max(thrust_ratio, 0.0), 4.0)
+    thrust = np.vstack([position, position + R[:, 2] * length])
+    return arms, rotors, thrust
+
+
+def thrust_ratio(res: SimResult, row: int) -> float:
+    """U1 over the nominal hover thrust m g at a recorded row."""
+    return float(res.U[row, 0]) / _HOVER_THRUST
+
+
+def arm_length(view_half_span: float) -> float:
+    """The drawn arm: true size, or 3 % of the view's edge if that is larger (path view)."""
+    return max(_ARM, 0.06 * view_half_span)
+
+
+def _path_box(runs: Any) -> tuple[np.ndarray, float]:
+    """Centre and half edge of a cube holding the reference paths and every run that
+    ended well (a diverged run may fly far off: it leaves the view, clipped)."""
+    pts = [r.reference[:, :3] for r in runs] + [r.state[:, :3] for r in runs if r.status == "ok"]
+    allp = np.vstack(
+        [p[np.all(np.isfinite(p), axis=1)] for p in pts] + [r.state[:1, :3] for r in runs]
+    )
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    return (lo + hi) / 2, max(float(np.max(hi - lo)) / 2 * 1.08, 1.0)
+
+
+class Scene:
+    """Figure, axes and artists for ``anim`` (a FlightAnimation)."""
+
+    def __init__(self, anim: Any) -> None:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+
+        self.anim = anim
+        w, h = anim.size
+        dpi = 100
+        self.fig = Figure(figsize=(w / dpi, h / dpi), dpi=dpi)
+        self.canvas = FigureCanvasAgg(self.fig)
+        runs = anim.runs
+        grid = anim.settings.layout == "grid" and len(runs) > 1
+        groups = [[i] for i in range(len(runs))] if grid else [list(range(len(runs)))]
+        cols = math.ceil(math.sqrt(len(groups))) if len(groups) > 2 else len(groups)
+        nrows = math.ceil(len(groups) / cols)
+        self.follow = anim.settings.view == "follow"
+        centre, half = _path_box(runs)
+        self.half = FOLLOW_HALF_SPAN if self.follow else half
+        self.centre = centre
+        self.arm = arm_length(self.half)
+        self.axes: list[tuple[Any, list[int]]] = []
+        self.parts: list[dict[str, Any]] = [{} for _ in runs]
+        top = 0.86 if grid else 0.9
+        self.fig.subplots_adjust(left=0.0, right=1.0, bottom=0.1 if not grid else 0.02, top=top)
+        for gi, group in enumerate(groups):
+            ax = self.fig.add_subplot(nrows, cols, gi + 1, projection="3d")
+            self._setup_axes(ax, group, grid)
+            self.axes.append((ax, group))
+        scale = "to scale" if self.arm <= 0.33 else f"drawn {self.arm / 0.32:.0f}x size"
+        self.clock = self.fig.text(0.01, 0.97, "", fontsize=9, va="top", family="monospace")
+        self.fig.text(0.99, 0.97, f"{anim.title}\nvehicle {scale}", fontsize=8, va="top",
+                      ha="right")  # fmt: skip
+        self.drawn = np.zeros((len(runs), 3))
+
+    def _setup_axes(self, ax: Any, group: list[int], grid: bool) -> None:
+        from matplotlib.ticker import MaxNLocator, NullFormatter
+
+        anim = self.anim
+        ax.set_box_aspect((1, 1, 1))
+        ax.tick_params(labelsize=6, pad=0)
+        for axis in (ax.xaxis, ax.yaxis, ax.zaxis):  # tick labels cost most: grid lines only
+            axis.set_major_locator(MaxNLocator(4))
+            axis.set_major_formatter(NullFormatter())
+        for i in group:
+            r, colour = anim.runs[i], anim.colors[i]
+            ax.plot(*r.reference[:, :3].T, "k--", lw=0.7, alpha=0.6, axlim_clip=True)
+            p = self.parts[i]
+            (p["trail"],) = ax.plot([], [], [], color=colour, lw=1.2, axlim_clip=True)
+            (p["arms"],) = ax.plot([], [], [], color=colour, lw=2.2, axlim_clip=True)
+            (p["rotors"],) = ax.plot([], [], [], color="0.2", lw=0.8, axlim_clip=True)
+            (p["thrust"],) = ax.plot([], [], [], color="crimson", lw=1.4, axlim_clip=True)
+            (p["ref"],) = ax.plot([], [], [], "kx", ms=4, axlim_clip=True)
+            stride = max(1, len(r.t) // _TRAIL_POINTS)
+            p["trail_rows"] = np.arange(0, len(r.t), stride)
+            if grid:
+                p["text"] = ax.set_title("", fontsize=8, color=colour, loc="left")
+        if not grid:
+            for j, i in enumerate(group):
+                y = 0.01 + 0.035 * (len(group) - 1 - j)
+                self.parts[i]["text"] = self.fig.text(
+                    0.01, y, "", fontsize=8, color=anim.colors[i], family="monospace"
+                )
+        if not self.follow:
+            self._limits(ax, self.centre)
+
+    def _limits(self, ax: Any, c: np.ndarray) -> None:
+        h = self.half
+        ax.set_xlim(c[0] - h, c[0] + h)
+        ax.set_ylim(c[1] - h, c[1] + h)
+        ax.set_zlim(c[2] - h, c[2] + h)
+
+    def _move(self, i: int, k: int) -> np.ndarray:
+        anim = self.anim
+        r, row, p = anim.runs[i], int(anim.rows[k, i]), self.parts[i]
+        pos, angles = r.state[row, :3], r.state[row, 3:6]
+        arms, rotors, thrust = body_lines(pos, angles, self.arm, thrust_ratio(r, row))
+        for name, pts in (("arms", arms), ("rotors", rotors), ("thrust", thrust)):
+            p[name].set_data_3d(pts[:, 0], pts[:, 1], pts[:, 2])
+        rows = p["trail_rows"]
+        trail = np.vstack([r.state[rows[rows <= row], :3], pos[None, :]])
+        p["trail"].set_data_3d(trail[:, 0], trail[:, 1], trail[:, 2])
+        ref = r.reference[row, :3]
+        p["ref"].set_data_3d([ref[0]], [ref[1]], [ref[2]])
+        label = anim.labels[i].upper() if anim.labels[i] == r.controller else anim.labels[i]
+        if row == len(r.t) - 1 and r.status != "ok":  # its last recorded row: it ended
+            text = f"{label} {r.status} at {r.t_end:.3f} s: {r.reason}"
+        else:
+            err = float(np.linalg.norm(pos - ref))
+            text = f"{label:<6}|e| {err:7.3f} m  T/W {thrust_ratio(r, row):5.2f}"
+        p["text"].set_text(text)
+        self.drawn[i] = np.nanmean(arms, axis=0)
+        return pos
+
+    def draw(self, k: int) -> np.ndarray:
+        anim = self.anim
+        tk = anim.times[k]
+        for ax, group in self.axes:
+            positions = [self._move(i, k) for i in group]
+            if self.follow:
+                flying = [pos for i, pos in zip(group, positions) if tk < anim.runs[i].t_end]
+                self._limits(ax, np.mean(flying or positions, axis=0))
+        speed = f"  (x{anim.speed:g})" if anim.speed != 1 else ""
+        self.clock.set_text(f"t = {tk:6.3f} s{speed}")
+        self.canvas.draw()
+        return np.asarray(self.canvas.buffer_rgba())[..., :3].copy()
+
+    def centres(self) -> np.ndarray:
+        return self.drawn.copy()
+
+    def captions(self) -> list[str]:
+        return [p["text"].get_text() for p in self.parts]
