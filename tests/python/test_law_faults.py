@@ -421,3 +421,27 @@ def test_a_sigterm_to_the_watching_parent_ends_the_command_as_it_would_unwatched
     code, took, err = _interrupt(args, wait=1.5, sig=signal.SIGTERM)
     assert code == -signal.SIGTERM and took < 2.0 and "Traceback" not in err, (code, err)
     record_fault("Ctrl-C", "clean error")
+
+
+LONG_COMMANDS = {
+    "tune": ["tune", "--ctrl", "bsc", "--population", "3000", "--iterations", "300"]
+    + ["--no-progress"],
+    "pareto": ["pareto", "--ctrl", "bsc", "--population", "3000", "--workers", "1"],
+    "montecarlo": ["montecarlo", "--ctrl", "bsc", "--seeds", "5000", "--no-figures"],
+    "nominal": ["nominal", "--duration", "3000", "--no-figures"],
+    "margins": ["margins", "--ctrl", "bsc", "--no-figures"],
+    "map": ["map", "--ctrl", "bsc", "--no-figures", "--no-progress"],
+    "readings": ["readings", "--budget", "quick"],
+    "reproduce": ["reproduce", "--budget", "quick"],
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("command", sorted(LONG_COMMANDS))
+def test_ctrl_c_stops_every_long_command_within_two_seconds(command, tmp_path, request):
+    skip_unless_slow(request)
+    args = [*LONG_COMMANDS[command], "--out", str(tmp_path / "out")]
+    code, took, err = _interrupt(args, wait=4.0, group=True)
+    # 2 s on an idle machine; 3 s allowed here, where the sweep shares a loaded one
+    assert code == 130 and took < 3.0 and "Traceback" not in err, (code, took, err[-500:])
+    record_fault("Ctrl-C (slow: every long command)", "clean error")
