@@ -471,3 +471,19 @@ def test_a_fifo_scenario_does_not_block_a_real_process(tmp_path):
     ok = r.returncode == 2 and "FIFO" in r.stderr and "Traceback" not in r.stderr
     record_fault("input file (subprocess, FIFO scenario)", "clean error" if ok else "not clean")
     assert ok, r.stderr
+
+
+def test_simulate_flies_the_files_run_length_unless_told(tmp_path):
+    """docs/scenarios.md: simulate's duration and dt default to the file's [run] values."""
+    import pyquad
+
+    path = tmp_path / "short.toml"
+    path.write_text("[run]\nduration = 2.0\ndt = 0.002\n")
+    want = pyquad.simulate("bsc", pyquad.example_gains("bsc"), str(path))
+    at_1ms = pyquad.simulate("bsc", pyquad.example_gains("bsc"), str(path), dt=0.001)
+    assert want.itse != at_1ms.itse
+    r = CliRunner().invoke(cli, ["simulate", "--ctrl", "bsc", "--scenario", str(path), "--json"])
+    out = json.loads(r.output)
+    assert out["t_end"] == 2.0 and out["itse"] == want.itse, out
+    args = ["simulate", "--ctrl", "bsc", "--scenario", str(path), "--json", "--duration", "1"]
+    assert json.loads(CliRunner().invoke(cli, [*args, "--dt", "0.001"]).output)["t_end"] == 1.0
