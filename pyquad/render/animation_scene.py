@@ -116,6 +116,13 @@ class Scene:
         self.fig.text(0.99, 0.97, f"{anim.title}\nvehicle {scale}", fontsize=8, va="top",
                       ha="right")  # fmt: skip
         self.drawn = np.zeros((len(runs), 3))
+        # What moves is drawn on a saved background of what does not (blitting); the
+        # background is drawn again only when a view's limits change.
+        keys = ("ref", "trail", "rotors", "arms", "thrust", "text")
+        self.moving = [p[key] for p in self.parts for key in keys] + [self.clock]
+        for artist in self.moving:
+            artist.set_animated(True)
+        self.background: Any = None
 
     def _setup_axes(self, ax: Any, group: list[int], grid: bool) -> None:
         from matplotlib.ticker import MaxNLocator, NullFormatter
@@ -150,9 +157,19 @@ class Scene:
 
     def _limits(self, ax: Any, c: np.ndarray) -> None:
         h = self.half
+        self.background = None
         ax.set_xlim(c[0] - h, c[0] + h)
         ax.set_ylim(c[1] - h, c[1] + h)
         ax.set_zlim(c[2] - h, c[2] + h)
+
+    def _follow(self, ax: Any, c: np.ndarray) -> None:
+        """Centre the view on ``c``, unless it moved less than 0.5 % of the view's edge
+        since the last time (new limits cost the axes' ticks; a vehicle flipping in place
+        keeps them)."""
+        last = getattr(ax, "_quadbench_centre", None)
+        if last is None or float(np.max(np.abs(c - last))) > 0.01 * self.half:
+            self._limits(ax, c)
+            ax._quadbench_centre = c
 
     def _move(self, i: int, k: int) -> np.ndarray:
         anim = self.anim
@@ -183,10 +200,16 @@ class Scene:
             positions = [self._move(i, k) for i in group]
             if self.follow:
                 flying = [pos for i, pos in zip(group, positions) if tk < anim.runs[i].t_end]
-                self._limits(ax, np.mean(flying or positions, axis=0))
+                self._follow(ax, np.mean(flying or positions, axis=0))
         speed = f"  (x{anim.speed:g})" if anim.speed != 1 else ""
         self.clock.set_text(f"t = {tk:6.3f} s{speed}")
-        self.canvas.draw()
+        if self.background is None:
+            self.canvas.draw()  # everything but the moving artists
+            self.background = self.canvas.copy_from_bbox(self.fig.bbox)
+        else:
+            self.canvas.restore_region(self.background)
+        for artist in self.moving:
+            (artist.axes or self.fig).draw_artist(artist)
         return np.asarray(self.canvas.buffer_rgba())[..., :3].copy()
 
     def centres(self) -> np.ndarray:
