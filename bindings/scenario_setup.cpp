@@ -112,11 +112,21 @@ void read_sensors(const py::dict& s, double dt, double duration, SensorConfig& o
     out.noise_std.segment<3>(3 * g) = vec3(s[groups[g][0]]);
     out.bias.segment<3>(3 * g) = vec3(s[groups[g][1]]);
   }
-  const double delay = num(s, "delay");
-  out.delay_steps = whole_steps(delay, dt, "sensors.delay");
-  if (delay >= duration) bad("scenario: sensors.delay must be shorter than the run");
-  if (!s["sample_rate"].is_none())
-    out.sample_steps = std::max(1L, whole_steps(1.0 / num(s, "sample_rate"), dt, "1/sample_rate"));
+  // The groups' timing: [sensors.position] and [sensors.imu], each key it leaves out
+  // taken from [sensors] (pyquad.scenarios has resolved every value; "none": every step).
+  auto timing = [&](const char* group, SensorTiming& t) {
+    const py::dict g = s[group].cast<py::dict>();
+    const std::string where = std::string("sensors.") + group;
+    const double delay = num(g, "delay");
+    t.delay_steps = whole_steps(delay, dt, (where + ".delay").c_str());
+    if (delay >= duration) bad("scenario: " + where + ".delay must be shorter than the run");
+    t.sample_steps = 1;
+    if (!py::isinstance<py::str>(g["sample_rate"]))
+      t.sample_steps =
+          std::max(1L, whole_steps(1.0 / num(g, "sample_rate"), dt, (where + " 1/sample_rate").c_str()));
+  };
+  timing("position", out.position);
+  timing("imu", out.imu);
 }
 
 std::shared_ptr<const Reference> read_trajectory(const py::dict& t) {

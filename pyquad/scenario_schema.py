@@ -198,6 +198,39 @@ SECTIONS: dict[str, dict[str, Key]] = {
     },
 }
 
+#: [sensors.position] (position and velocity: motion capture, GNSS) and [sensors.imu]
+#: (attitude and its rates: the flight controller's IMU and estimator): each group's own
+#: noise, bias, delay and sample rate; a key a group leaves out is [sensors]' (default None:
+#: take it from there). A noise or bias key may be given in [sensors] or in its group, not
+#: in both.
+_GROUP_TIMING = {
+    "delay": Key(None, NON_NEGATIVE, "a whole number of steps dt, shorter than the run", "s"),
+    "sample_rate": Key(
+        None,
+        _optional(POSITIVE, "none", "none"),
+        'a rate whose period is whole steps, or "none" (every step)',
+        "Hz",
+    ),
+}
+SENSOR_GROUPS: dict[str, dict[str, Key]] = {
+    group: {
+        **{
+            k: Key(
+                None,
+                SECTIONS["sensors"][k].check,
+                SECTIONS["sensors"][k].allowed,
+                SECTIONS["sensors"][k].unit,
+            )
+            for k in keys
+        },
+        **_GROUP_TIMING,
+    }  # fmt: skip
+    for group, keys in (
+        ("position", ("position_noise", "velocity_noise", "position_bias", "velocity_bias")),
+        ("imu", ("attitude_noise", "rate_noise", "attitude_bias", "rate_bias")),
+    )
+}
+
 DISTURBANCES: dict[str, dict[str, Key]] = {
     "paper": {
         "amplitude": Key(2.0, NON_NEGATIVE, "a number >= 0", "m/s^2"),

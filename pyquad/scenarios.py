@@ -38,6 +38,7 @@ from .scenario_schema import (
     NON_NEGATIVE,
     REAL,
     SECTIONS,
+    SENSOR_GROUPS,
     TRAJECTORIES,
     VEC3,
     Bad,
@@ -142,18 +143,26 @@ def _check_run(where: str, data: dict[str, Any]) -> None:
             dt,
             f"a step that divides run.duration ({duration} s) into 1 to {MAX_STEPS:,} steps",
         )
-    delay = sensors["delay"]
-    if not (delay < duration and _whole_steps(delay, dt) and delay / dt <= MAX_DELAY_STEPS):
-        raise _fail(
-            where,
-            "sensors.delay",
-            sensors["delay"],
-            f"a whole number of steps dt ({dt} s), shorter than run.duration ({duration} s), "
-            f"at most {MAX_DELAY_STEPS:,} steps",
-        )
-    rate = sensors["sample_rate"]
-    if rate is not None and (not 1.0 / rate >= dt or not _whole_steps(1.0 / rate, dt)):
-        raise _fail(where, "sensors.sample_rate", rate, f"1/rate a whole number of steps ({dt} s)")
+    for name, timing in (
+        ("sensors", sensors),
+        *((f"sensors.{g}", sensors[g]) for g in SENSOR_GROUPS),
+    ):
+        delay = timing["delay"]
+        if not (delay < duration and _whole_steps(delay, dt) and delay / dt <= MAX_DELAY_STEPS):
+            raise _fail(
+                where,
+                f"{name}.delay",
+                delay,
+                f"a whole number of steps dt ({dt} s), shorter than run.duration ({duration} s), "
+                f"at most {MAX_DELAY_STEPS:,} steps",
+            )
+        rate = timing["sample_rate"]
+        if rate not in (None, "none") and (
+            not 1.0 / rate >= dt or not _whole_steps(1.0 / rate, dt)
+        ):
+            raise _fail(
+                where, f"{name}.sample_rate", rate, f"1/rate a whole number of steps ({dt} s)"
+            )
     tau = data["plant"]["motor_time_constant"]
     if 0 < tau < dt:  # RK4 at dt does not resolve a faster lag (unstable below ~dt/2.8)
         raise _fail(
@@ -255,6 +264,34 @@ def _read_waypoint_csv(where: str, name: Any, base: Path | None) -> list[list[fl
     return rows
 
 
+def _sensor_groups(where: str, sensors: Any) -> dict[str, dict[str, Any]]:
+    """[sensors.position] and [sensors.imu] of a file's [sensors] table, checked."""
+    body = sensors if isinstance(sensors, dict) else {}
+    return {g: _table(where, f"sensors.{g}", body.get(g, {}), s) for g, s in SENSOR_GROUPS.items()}
+
+
+def _resolve_sensor_groups(where: str, given: Any, sensors: dict, groups: dict) -> None:
+    """Each group into the checked ``sensors``: its noise and bias keys (given in [sensors]
+    or in the group, not both) at [sensors]' level, its timing as sensors[group] =
+    {delay, sample_rate}, each value the group leaves out taken from [sensors]."""
+    given = given if isinstance(given, dict) else {}
+    for g, values in groups.items():
+        for key, value in values.items():
+            if key in ("delay", "sample_rate") or value is None:
+                continue
+            if key in given:
+                raise ScenarioError(
+                    f"{where}: sensors.{key} and sensors.{g}.{key} are both given; allowed: "
+                    "one of them"
+                )
+            sensors[key] = value
+        rate = values["sample_rate"]
+        sensors[g] = {
+            "delay": sensors["delay"] if values["delay"] is None else values["delay"],
+            "sample_rate": (sensors["sample_rate"] or "none") if rate is None else rate,
+        }
+
+
 def validate_scenario(raw: Any, where: str = "scenario", base: Path | None = None) -> dict:
     """The full, checked data of a scenario document (a parsed TOML mapping)."""
     if not isinstance(raw, dict):
@@ -272,8 +309,13 @@ def validate_scenario(raw: Any, where: str = "scenario", base: Path | None = Non
         if not isinstance(value, str):
             raise _fail(where, key, value, "a string")
         data[key] = value
+    groups = _sensor_groups(where, raw.get("sensors"))
     for section, schema in SECTIONS.items():
-        data[section] = _table(where, section, raw.get(section, {}), schema)
+        body = raw.get(section, {})
+        if section == "sensors" and isinstance(body, dict):  # its groups are checked apart
+            body = {k: v for k, v in body.items() if k not in SENSOR_GROUPS}
+        data[section] = _table(where, section, body, schema)
+    _resolve_sensor_groups(where, raw.get("sensors"), data["sensors"], groups)
     dist = raw.get("disturbance", [])
     if not isinstance(dist, list):
         raise _fail(where, "disturbance", dist, "an array of tables ([[disturbance]])")

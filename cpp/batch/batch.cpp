@@ -122,7 +122,7 @@ class Tables {
       job.dist = dist_.get();
     }
     if (job.sensing) {
-      event_.reset(new unsigned char[static_cast<std::size_t>(n_)]);
+      event_.reset(new unsigned char[static_cast<std::size_t>(n_) * 12]);
       noise_.reset(new double[static_cast<std::size_t>(n_) * 12]);
       job.event = event_.get();
       job.noise = noise_.get();
@@ -181,15 +181,16 @@ class Tables {
     }
   }
 
-  // SensorModel's draws: one sample at k = 0 and at each arrival.
+  // SensorModel's draws: one sample per component at k = 0 and at each of its group's
+  // arrivals, in component order.
   void sensor_row(long k) {
     const SensorConfig& c = sc_.sensors;
-    const long j = k - c.delay_steps;
-    const bool event = k == 0 || (j > 0 && j % c.sample_steps == 0);
-    event_[k] = event ? 1 : 0;
-    for (int i = 0; i < 12; ++i)
-      noise_[k * 12 + i] = event && c.noise_std[i] > 0.0 ? c.noise_std[i] * noise_stream_.normal()
-                                                         : 0.0;
+    for (int i = 0; i < 12; ++i) {
+      const bool event = c.event(i, k);
+      event_[k * 12 + i] = event ? 1 : 0;
+      noise_[k * 12 + i] =
+          event && c.noise_std[i] > 0.0 ? c.noise_std[i] * noise_stream_.normal() : 0.0;
+    }
   }
 
   const long n_;
@@ -269,8 +270,9 @@ std::vector<SimSummary> simulate_batch(const std::string& name, const double* ga
     for (int i = 0; i < 3; ++i) job.drag[i] = sc.extras.drag[i];
     job.w0 = std::sqrt(sc.plant_mass * plant.g / (4.0 * plant.kt));
     job.sensing = !sc.sensors.ideal();
-    job.delay = sc.sensors.delay_steps;
+    job.max_delay = sc.sensors.max_delay();
     for (int i = 0; i < 12; ++i) {
+      job.delay[i] = sc.sensors.timing(i).delay_steps;
       job.bias[i] = sc.sensors.bias[i];
       job.noise_std[i] = sc.sensors.noise_std[i];
     }

@@ -67,13 +67,14 @@ struct Job {
   double motor_tau = 0.0;
   double drag[3] = {};
   double w0 = 0.0;  // rotors' initial speed (hover of the plant)
-  // Sensors: at step k with event[k], the view becomes true state(k - delay) + bias
-  // (+ noise[k]); held in between.
+  // Sensors: at step k with event[k][i], component i of the view becomes true
+  // state(k - delay[i]) + bias (+ noise[k][i]); held in between.
   bool sensing = false;
-  long delay = 0;
+  long delay[12] = {};
+  long max_delay = 0;
   double bias[12] = {};
   double noise_std[12] = {};
-  const unsigned char* event = nullptr;  // n
+  const unsigned char* event = nullptr;  // n x 12
   const double* noise = nullptr;         // n x 12: noise_std * N(0, 1) at event steps
 
   // The tables' rows are drawn on demand (a run that stops early never pays for the

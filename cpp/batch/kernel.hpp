@@ -66,7 +66,7 @@ class Lanes {
 
   void run() {
     if (j_.count <= 0) return;
-    ring_size_ = j_.sensing ? j_.delay + 1 : 0;
+    ring_size_ = j_.sensing ? j_.max_delay + 1 : 0;
     ring_ = ring_size_ ? new double[static_cast<std::size_t>(ring_size_) * 12 * W] : nullptr;
     for (int l = 0; l < W; ++l) {
       if (next_ < j_.count)
@@ -577,11 +577,10 @@ class Lanes {
       const long k = k_[l];
       double* slot = ring_ + (k % ring_size_) * 12 * W;
       for (int i = 0; i < 12; ++i) slot[i * W + l] = f_[kS + i][l];
-      if (!j_.event[k]) continue;
-      const long src = k == 0 ? 0 : k - j_.delay;
-      const double* from = ring_ + (src % ring_size_) * 12 * W;
       for (int i = 0; i < 12; ++i) {
-        double v = from[i * W + l] + j_.bias[i];
+        if (!j_.event[k * 12 + i]) continue;
+        const long src = k == 0 ? 0 : k - j_.delay[i];
+        double v = ring_[(src % ring_size_) * 12 * W + i * W + l] + j_.bias[i];
         if (j_.noise_std[i] > 0.0) v += j_.noise[k * 12 + i];
         f_[kHeld + i][l] = v;
       }

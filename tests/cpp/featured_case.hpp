@@ -24,8 +24,8 @@ inline Scenario featured_case() {
   paper.frequency = 5.0;
   sc.disturbances = {paper, gust};
   sc.sensors.noise_std.setConstant(1e-4);
-  sc.sensors.delay_steps = 2;
-  sc.sensors.sample_steps = 3;
+  sc.sensors.position = {2, 3};
+  sc.sensors.imu = {1, 2};  // the groups' own timings
   return sc;
 }
 

@@ -152,7 +152,7 @@ TEST(Sensors, IdealSensorsReturnTheTruth) {
 
 TEST(Sensors, DelayShiftsByExactlyItsSteps) {
   SensorConfig cfg;
-  cfg.delay_steps = 3;
+  cfg.set_timing(3, 1);
   SensorModel s(cfg, 1);
   for (long k = 0; k < 20; ++k) {
     const auto truth = SensorConfig::Vec12::Constant(static_cast<double>(k));
@@ -163,13 +163,27 @@ TEST(Sensors, DelayShiftsByExactlyItsSteps) {
 
 TEST(Sensors, SampleAndHoldAtTheSampleRate) {
   SensorConfig cfg;
-  cfg.sample_steps = 4;
-  cfg.delay_steps = 1;
+  cfg.set_timing(1, 4);
   SensorModel s(cfg, 1);
   for (long k = 0; k < 20; ++k) {
     const double seen = s.measure(k, SensorConfig::Vec12::Constant(double(k)))[0];
     const long j = k < 1 ? 0 : ((k - 1) / 4) * 4;
     EXPECT_EQ(seen, static_cast<double>(j)) << "step " << k;
+  }
+}
+
+TEST(Sensors, EachGroupHasItsOwnDelayAndRate) {
+  // Motion capture late by 5 steps at every 4th step; the IMU late by 1 at every step.
+  SensorConfig cfg;
+  cfg.position = {5, 4};
+  cfg.imu = {1, 1};
+  SensorModel s(cfg, 1);
+  for (long k = 0; k < 40; ++k) {
+    const auto seen = s.measure(k, SensorConfig::Vec12::Constant(double(k)));
+    const long pos = k < 5 + 4 ? 0 : ((k - 5) / 4) * 4;
+    const long imu = std::max(0L, k - 1);
+    for (int i : {0, 1, 2, 6, 7, 8}) EXPECT_EQ(seen[i], double(pos)) << "step " << k << " " << i;
+    for (int i : {3, 4, 5, 9, 10, 11}) EXPECT_EQ(seen[i], double(imu)) << "step " << k << " " << i;
   }
 }
 

@@ -51,6 +51,76 @@ def test_sample_and_hold_at_the_sample_rate(tmp_path):
         np.testing.assert_array_equal(seen[k], res.state[(k // 5) * 5])
 
 
+POS, IMU = [0, 1, 2, 6, 7, 8], [3, 4, 5, 9, 10, 11]
+
+
+def test_each_sensor_group_has_its_own_delay_and_rate(tmp_path):
+    # Motion capture at 250 Hz, 5 ms late; the IMU at every step, 1 ms late.
+    sc = scenario(
+        tmp_path,
+        "[sensors.position]\ndelay = 0.005\nsample_rate = 250.0\n[sensors.imu]\ndelay = 0.001\n",
+    )
+    res, seen = fly_spy(sc)
+    for k in range(len(seen)):
+        j = 0 if k < 5 + 4 else ((k - 5) // 4) * 4  # the latest position sample arrived
+        np.testing.assert_array_equal(seen[k, POS], res.state[j, POS])
+        np.testing.assert_array_equal(seen[k, IMU], res.state[max(k - 1, 0), IMU])
+
+
+def test_a_group_takes_what_it_leaves_out_from_sensors(tmp_path):
+    sc = scenario(
+        tmp_path,
+        "[sensors]\ndelay = 0.003\nsample_rate = 500.0\n"
+        '[sensors.imu]\nsample_rate = "none"\nrate_bias = 0.25\n',
+    )
+    assert sc.data["sensors"]["position"] == {"delay": 0.003, "sample_rate": 500.0}
+    assert sc.data["sensors"]["imu"] == {"delay": 0.003, "sample_rate": "none"}
+    res, seen = fly_spy(sc)
+    for k in range(len(seen)):
+        j = 0 if k < 3 + 2 else ((k - 3) // 2) * 2
+        np.testing.assert_array_equal(seen[k, POS], res.state[j, POS])
+        i = max(k - 3, 0)
+        np.testing.assert_array_equal(seen[k, [3, 4, 5]], res.state[i, [3, 4, 5]])
+        np.testing.assert_allclose(seen[k, [9, 10, 11]], res.state[i, [9, 10, 11]] + 0.25)
+    one = scenario(tmp_path, "[sensors]\ndelay = 0.003\nsample_rate = 500.0\n", "one")
+    assert one.data["sensors"]["imu"] == one.data["sensors"]["position"]  # both alike
+
+
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("[sensors]\nrate_noise = 0.1\n[sensors.imu]\nrate_noise = 0.2\n", "both given"),
+        ("[sensors.imu]\nposition_noise = 0.1\n", "unknown key sensors.imu.position_noise"),
+        ("[sensors.position]\ndelay = 0.0015\n", "sensors.position.delay"),
+        ("[sensors.imu]\nsample_rate = 300.0\n", "sensors.imu.sample_rate"),
+        ("[sensors.imu]\ndelay = -1\n", "sensors.imu.delay"),
+    ],
+)
+def test_bad_sensor_groups_are_refused_naming_the_key(tmp_path, text, words):
+    with pytest.raises(ValueError, match=words):
+        scenario(tmp_path, text)
+
+
+def test_groups_fly_alike_in_both_engines(tmp_path):
+    sc = scenario(
+        tmp_path,
+        "[sensors]\nposition_noise = 0.001\nrate_noise = 0.01\n"
+        "[sensors.position]\ndelay = 0.004\nsample_rate = 125.0\n"
+        "[sensors.imu]\ndelay = 0.001\nsample_rate = 500.0\n",
+    )
+    g = np.tile(pyquad.example_gains("bsc"), (3, 1))
+    a = pyquad.evaluate("bsc", g, sc, duration=2.0, engine="scalar")
+    b = pyquad.evaluate("bsc", g, sc, duration=2.0, engine="batched")
+    np.testing.assert_array_equal(a.itse, b.itse)
+    same_timing = pyquad.evaluate(
+        "bsc",
+        g[:1],
+        scenario(tmp_path, "[sensors]\nposition_noise = 0.001\nrate_noise = 0.01\n", "plain"),
+        duration=2.0,
+    )
+    assert same_timing.itse[0] != a.itse[0]
+
+
 def test_noise_and_bias_have_their_statistics_and_follow_the_seed(tmp_path):
     sc = scenario(
         tmp_path,
