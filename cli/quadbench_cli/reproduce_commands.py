@@ -84,7 +84,10 @@ def reproduce(
     quiet: bool,
 ) -> None:
     """Tune all five controllers, run Tables 3 and 4 and the Monte Carlo study, and write
-    OUT/report.md with the tables, figures and provenance of every number."""
+    OUT/report.md with the tables, figures and provenance of every number.
+
+    OUT/index.html is the same as one self-contained web page (tables sortable, figures
+    and every law's clip of the nominal and the realistic flight embedded)."""
     usable_out(out_dir)
     choice = {"controllers": controllers} if controllers else {}
     try:
@@ -119,4 +122,5 @@ def reproduce(
         click.echo(f"continue the whole reproduction with: {again}", err=True)
         raise SystemExit(130) from exc
     click.echo(f"report: {res.report}")
+    click.echo(f"page: {res.report.with_name('index.html')}")
     click.echo(f"wall time: {res.wall_time:.0f} s")

@@ -8,7 +8,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any, Callable
 
-from ..engine import CONTROLLERS
+from ..engine import CONTROLLERS, simulate
 from ..gains_sets import GainsEntry, PathLike, gains_file_in, load_gains_set
 from ..metrics import HOVER_ROTOR_SPEED
 from ..names import check_controllers
@@ -112,6 +112,40 @@ def _shipped_tables(
     return nominal_table(ship, **sim), robustness_table(ship, **sim)
 
 
+#: The flight beside the nominal one that index.html animates for every law.
+PAGE_FLIGHT = "realistic"
+
+
+def _report_page(
+    out: Path,
+    report_args: dict[str, Any],
+    nom: ScenarioResult,
+    tuned: dict[str, GainsEntry],
+    sim: dict[str, Any],
+    workers: int,
+    figures: bool,
+    log: Callable[[str], None],
+) -> Path:
+    """index.html beside report.md; with ``figures``, every law's clip of the nominal
+    flight (its recording from Table 3) and of PAGE_FLIGHT (flown here for the study's
+    duration, one run each)."""
+    from ..render.report_page import write_report_page  # imageio only when a page is made
+
+    flights: dict[str, dict] = {}
+    if figures:
+        limit = sim["max_rotor_speed"]
+        flights = {
+            "nominal": nom.runs,
+            PAGE_FLIGHT: {
+                c: simulate(c, e.gains, PAGE_FLIGHT, sim["duration"], max_rotor_speed=limit)
+                for c, e in tuned.items()
+            },
+        }
+    return write_report_page(
+        out, **report_args, flights=flights, workers=workers, figures=figures, log=log
+    )
+
+
 def reproduce(
     budget: str | Budget = "quick",
     out_dir: PathLike = "reproduce",
@@ -132,7 +166,8 @@ def reproduce(
 ) -> ReproduceResult:
     """Tune every controller (nominal ITSE, Sec. 4), run Table 3, Table 4 and the Monte Carlo
     study with the tuned gains, and write ``out_dir/report.md`` with tables, figures and
-    the provenance of every number.
+    the provenance of every number, and ``out_dir/index.html``, the same as one
+    self-contained page with every law's clip of the nominal and the realistic flight.
 
     Tuning output goes to ``out_dir/tuning/<ctrl>/``; ``resume`` continues an interrupted
     tuning there. With the shipped tuned gains present, the report also gives their
@@ -170,19 +205,10 @@ def reproduce(
         write_scenario(lim, out, figures=figures, per_controller=False)
     shipped = _shipped_tables(ctrls, sim)
     wall = time.perf_counter() - t0
-    report = write_report(
-        out,
-        budget=b,
-        tuning=records,
-        nominal=nom,
-        robust=rob,
-        montecarlo=mc,
-        limited=limited,
-        shipped=shipped,
-        command=command,
-        wall_time=wall,
-        workers=workers,
-        figures=figures,
-    )
+    report_args = dict(budget=b, tuning=records, nominal=nom, robust=rob, montecarlo=mc)
+    report_args.update(limited=limited, shipped=shipped, command=command, wall_time=wall)
+    report = write_report(out, **report_args, workers=workers, figures=figures)
     log(f"report: {report} ({wall:.0f} s)")
+    page = _report_page(out, report_args, nom, tuned, sim, workers, figures, log)
+    log(f"page: {page} ({time.perf_counter() - t0 - wall:.0f} s more)")
     return ReproduceResult(out, b, records, nom, rob, mc, limited, shipped, report, wall, limit)

@@ -459,6 +459,11 @@ def test_reproduce_smoke_tiny_budget(tmp_path):
     _assert_image(out / "figure4_nominal.png")
     _assert_image(out / "figure5_robust.pdf")
     _assert_image(out / "montecarlo_boxplot.png")
+    # index.html beside it: the figures and two clips per law (nominal, realistic) embedded
+    page = (out / "index.html").read_text()
+    n = len(pyquad.CONTROLLERS)
+    assert page.count("<video ") == 2 * n and page.count('src="data:video/mp4;base64,') == 2 * n
+    assert page.count('<img src="data:image/png;base64,') >= 3 and "Provenance" in page
 
 
 def test_reproduce_smoke_with_a_rotor_limit(tmp_path):
