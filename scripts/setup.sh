@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Sets up quadbench on a Debian machine: the system packages the build needs
-# (only those missing), a virtual environment, and the package with its tests'
-# dependencies. Re-running it is cheap. QUADBENCH_VENV picks the venv (default .venv).
+# (only those missing; chromium for the browser tests), a virtual environment, and the
+# package with its tests' dependencies (Playwright among them, driving that chromium).
+# Re-running it is cheap. QUADBENCH_VENV picks the venv (default .venv).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -9,7 +10,8 @@ sudo_cmd=()
 [[ $(id -u) -eq 0 ]] || sudo_cmd=(sudo)
 
 missing=()
-for pkg in libeigen3-dev libxsimd-dev libgtest-dev cmake g++; do
+# chromium: the browser the report page's tests open it in (tests/python/test_report_page.py)
+for pkg in libeigen3-dev libxsimd-dev libgtest-dev cmake g++ chromium; do
   dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
 python3 -c 'import ensurepip, venv' >/dev/null 2>&1 || missing+=(python3-venv)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Sets up (scripts/setup.sh), then runs every test: the C++ suite through ctest,
-# the Python style checks (ruff) and the Python suite through pytest. Extra arguments
-# go to pytest.
+# the Python style checks (ruff) and the Python suite through pytest, the browser tests
+# included (required here: a missing browser fails them). Extra arguments go to pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -14,4 +14,6 @@ ctest --test-dir build/tests --output-on-failure
 "$venv/bin/ruff" check pyquad cli tests benchmarks examples
 "$venv/bin/ruff" format --check pyquad cli tests benchmarks examples
 
-MPLBACKEND=Agg "$venv/bin/pytest" "$@"
+# The browser tests (test_report_page.py) fail here, rather than skip, if chromium or
+# Playwright is missing: setup.sh installed both.
+QUADBENCH_BROWSER_TESTS=required MPLBACKEND=Agg "$venv/bin/pytest" "$@"
