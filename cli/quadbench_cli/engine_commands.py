@@ -15,7 +15,7 @@ from pyquad.names import controller_label
 from pyquad.studies.bench import MAX_BATCH, MAX_REPEAT
 from pyquad.studies.single_run import single_run
 
-from .options import CTRL, ROTOR_LIMIT, SCENARIO, seed_option, usable_plot
+from .options import CTRL, HTML_SUFFIXES, ROTOR_LIMIT, SCENARIO, seed_option, usable_plot
 
 
 @click.command()
@@ -87,7 +87,8 @@ def _load(controller: str, gains_file: Path | None, tuned: bool) -> np.ndarray:
     "--plot",
     "plot_file",
     type=click.Path(path_type=Path),
-    help="Save a figure of the run (PNG, PDF, ...). Default: no figure.",
+    help="Save a figure of the run (PNG, PDF, ...; .html: one interactive page, the 3-D "
+    "path to rotate). Default: no figure.",
 )
 def simulate(
     controller: str,
@@ -103,7 +104,7 @@ def simulate(
 ) -> None:
     """Run one closed-loop simulation on the spiral and report its ITSE."""
     if plot_file is not None:
-        usable_plot(plot_file)
+        usable_plot(plot_file, html=True)
     gains = _load(controller, gains_file, tuned)
     source = "tuned" if tuned else str(gains_file) if gains_file else "example"
     from pyquad.controllers import ControllerError
@@ -127,7 +128,10 @@ def simulate(
     except ValueError as exc:
         raise click.UsageError(str(exc)) from exc
     if plot_file is not None:
-        from pyquad.render.plots import plot_run
+        if plot_file.suffix.lower() in HTML_SUFFIXES:
+            from pyquad.render.plot_page import plot_run_html as plot_run
+        else:
+            from pyquad.render.plots import plot_run
 
         plot_run(res, plot_file)
         summary["plot"] = str(plot_file)

@@ -112,13 +112,25 @@ def usable_out(path: Any, option: str = "--out") -> None:
         raise BadUsage(short(str(exc))) from None
 
 
-def usable_plot(path: Any, option: str = "--plot") -> None:
+HTML_SUFFIXES = (".html", ".htm")
+
+
+def usable_plot(path: Any, option: str = "--plot", *, html: bool = False) -> None:
     """BadUsage (exit status 2) unless a figure can be saved at ``path`` (a suffix matplotlib
-    writes, in a writable directory)."""
+    writes, or with ``html`` an .html page, in a writable directory)."""
+    p = Path(path)
     try:
+        if html and p.suffix.lower() in HTML_SUFFIXES:
+            if p.is_dir():
+                raise OutputPathError(f"{option}: {p} is a directory; allowed: a file name")
+            check_output_dir(p.parent if str(p.parent) else ".", option)
+            return
         check_plot_path(path, option)
     except OutputPathError as exc:
-        raise BadUsage(short(str(exc))) from None
+        msg = str(exc)
+        if html and "allowed: a file ending in" in msg:
+            msg += ", or .html (an interactive page)"
+        raise BadUsage(short(msg)) from None
 
 
 def command_line(ctx: click.Context) -> str:

@@ -17,6 +17,8 @@ import shutil
 from pathlib import Path
 
 import pytest
+from click.testing import CliRunner
+from quadbench_cli.main import cli
 
 import pyquad
 from pyquad.gains_sets import load_gains_set
@@ -166,3 +168,36 @@ def test_the_page_escapes_text_and_marks_numbers_for_sorting():
     out = html.render_page(html.Page("t & u", (html.Section("s", (table,)),)))
     assert "<script>alert" not in out and "&lt;script&gt;" in out and "t &amp; u" in out
     assert '<td data-num="1e-3">1e-3 x</td>' in out and "<td>-</td>" in out
+
+
+def test_simulate_writes_an_interactive_html_plot_that_draws_in_the_browser(browser, tmp_path):
+    out = tmp_path / "run.html"
+    args = ["simulate", "--ctrl", "bsc", "--tuned", "--duration", "2", "--plot", str(out)]
+    r = CliRunner().invoke(cli, args)
+    assert r.exit_code == 0, r.output
+    assert f"plot: {out}" in r.output
+    tab = browser.new_page()
+    problems: list[str] = []
+    tab.on("console", lambda m: problems.append(m.text) if m.type == "error" else None)
+    tab.on("pageerror", lambda e: problems.append(str(e)))
+    tab.on("request", lambda r: None if r.url.startswith(("data:", "file:")) else
+           problems.append(f"outside request: {r.url[:80]}"))  # fmt: skip
+    tab.goto(out.as_uri())
+    tab.wait_for_selector(".js-plotly-plot .gl-container canvas", timeout=30_000)
+    names = tab.evaluate("document.querySelector('.js-plotly-plot').data.map(t => t.name)")
+    tab.close()
+    assert problems == []
+    assert names[:2] == ["reference", "bsc path"] and "e_theta" in names and "U4" in names
+    assert len(names) == 2 + 6 + 6 + 4  # path and reference, x y z and theirs, errors, U
+
+
+@pytest.mark.parametrize(
+    "plot, words",
+    [("run.htmx", ["--plot", ".htmx", ".html"]), ("dir", ["--plot", "is a directory"])],
+)
+def test_simulate_refuses_a_plot_it_cannot_write(tmp_path, plot, words):
+    (tmp_path / "dir.html").mkdir()
+    target = tmp_path / (plot if plot != "dir" else "dir.html")
+    r = CliRunner().invoke(cli, ["simulate", "--ctrl", "bsc", "--plot", str(target)])
+    assert r.exit_code == 2, r.output
+    assert all(w in r.output for w in words), r.output
