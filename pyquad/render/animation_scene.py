@@ -13,7 +13,7 @@ from ..engine import PARAMS, SimResult
 
 _TRAIL_POINTS = 1500
 #: Half the edge of the cube the "follow" camera shows around the vehicle (m).
-FOLLOW_HALF_SPAN = 2.0
+FOLLOW_HALF_SPAN = 1.0
 _HOVER_THRUST = PARAMS["m"] * PARAMS["g"]
 _ARM = PARAMS["l"]
 
@@ -145,7 +145,7 @@ class Scene:
             stride = max(1, len(r.t) // _TRAIL_POINTS)
             p["trail_rows"] = np.arange(0, len(r.t), stride)
             if grid:
-                p["text"] = ax.set_title("", fontsize=8, color=colour, loc="left")
+                p["text"] = ax.set_title("", fontsize=8, color=colour)
         if not grid:
             for j, i in enumerate(group):
                 y = 0.01 + 0.035 * (len(group) - 1 - j)

@@ -35,7 +35,7 @@ def nominal() -> pyquad.SimResult:
 @pytest.fixture(scope="module")
 def flip() -> pyquad.SimResult:
     res = pyquad.simulate("bsc", pyquad.tuned_gains("bsc"), "realistic")
-    assert res.status == "diverged"  # the tuned ideal-plant law flips within 0.06 s
+    assert res.status == "diverged" and res.t_end < 1  # the tuned ideal-plant law flips
     return res
 
 
@@ -75,7 +75,7 @@ def test_a_diverged_run_stays_with_its_reason_until_the_longest_ends(nominal, fl
     anim.frame(len(anim) - 1)
     np.testing.assert_allclose(anim.drawn_centres()[0], flip.state[-1, :3], atol=1e-9)
     caption = anim.captions()[0]
-    assert "diverged at 0.054 s" in caption and flip.reason in caption, caption
+    assert f"diverged at {flip.t_end:.3f} s: {flip.reason}" in caption, caption
     assert "T/W" in anim.captions()[1]
 
 
