@@ -180,7 +180,22 @@ ScenarioSetup scenario_setup(const py::object& scenario, double duration, double
     sc.name = d.contains("name") ? d["name"].cast<std::string>() : "scenario";
     sc.seed = seed;
     read_plant(section(d, "plant"), dt, sc);
-    cfg.params.m = num(section(d, "model"), "mass");
+    const py::dict model = section(d, "model");
+    cfg.params.m = num(model, "mass");
+    cfg.params.Jxx = num(model, "Jxx");
+    cfg.params.Jyy = num(model, "Jyy");
+    cfg.params.Jzz = num(model, "Jzz");
+    cfg.params.l = num(model, "arm");
+    cfg.params.kt = num(model, "kt");
+    cfg.params.km = num(model, "km");
+    cfg.params.Jr = num(model, "Jr");
+    // A model other than Table 1 (its mass aside) needs the featured loop, whose plant is
+    // the scenario's own: the plain loop flies Table 1 for both.
+    const QuadParams table1;
+    sc.custom_model = cfg.params.Jxx != table1.Jxx || cfg.params.Jyy != table1.Jyy ||
+                      cfg.params.Jzz != table1.Jzz || cfg.params.l != table1.l ||
+                      cfg.params.kt != table1.kt || cfg.params.km != table1.km ||
+                      cfg.params.Jr != table1.Jr;
     read_disturbances(d["disturbance"].cast<py::list>(), sc);
     read_sensors(section(d, "sensors"), dt, duration, sc.sensors);
     const py::dict readings = section(d, "readings");

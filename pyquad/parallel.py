@@ -85,8 +85,9 @@ MAX_WORKERS = 256
 #: that kill workers); "auto" picks by the law.
 POOLS = ("auto", "threads", "processes")
 
-#: The most rows one thread's task holds, so that Ctrl-C (which waits for the running engine
-#: calls) is seen within a fraction of a second; results do not depend on the split.
+#: The most rows one engine call holds on threads or in one process, so that Ctrl-C (which
+#: waits for the running engine calls) is seen within a fraction of a second; results do not
+#: depend on the split.
 THREAD_CHUNK_ROWS = 256
 
 
@@ -254,7 +255,7 @@ class Evaluator:
         x = np.ascontiguousarray(gains, dtype=float)
         th = None if thresholds is None else np.asarray(thresholds, dtype=float)
         n = min(self.workers, max(len(x), 1))
-        if self.kind == "thread pool":
+        if self.kind in ("thread pool", "serial"):  # Ctrl-C is seen between two chunks
             n = max(n, -(-len(x) // THREAD_CHUNK_ROWS))
         bounds = np.linspace(0, len(x), n + 1).astype(int)
         chunks = list(zip(bounds[:-1], bounds[1:]))

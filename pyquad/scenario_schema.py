@@ -161,8 +161,17 @@ SECTIONS: dict[str, dict[str, Key]] = {
             [0.0, 0.0, 0.0], vector(3, NON_NEGATIVE), "a number >= 0 or 3 of them", "N/(m/s)"
         ),
     },
+    # What the controllers believe of the vehicle (their model-based terms, mixing); Table 1
+    # by default, whatever the plant is.
     "model": {
         "mass": Key(5.2, POSITIVE, "a number > 0", "kg"),
+        "Jxx": Key(3.8e-3, POSITIVE, "a number > 0", "kg m^2"),
+        "Jyy": Key(3.8e-3, POSITIVE, "a number > 0", "kg m^2"),
+        "Jzz": Key(7.1e-3, POSITIVE, "a number > 0", "kg m^2"),
+        "arm": Key(0.32, POSITIVE, "a number > 0", "m"),
+        "kt": Key(3.13e-5, POSITIVE, "a number > 0", "N s^2"),
+        "km": Key(7.5e-7, POSITIVE, "a number > 0", "N m s^2"),
+        "Jr": Key(6e-5, NON_NEGATIVE, "a number >= 0", "kg m^2"),
     },
     "sensors": {
         "position_noise": Key([0.0] * 3, vector(3, NON_NEGATIVE), "std >= 0 (1 or 3)", "m"),

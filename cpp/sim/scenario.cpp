@@ -10,7 +10,7 @@ bool Scenario::featured() const {
                           plant.Jyy == table1.Jyy && plant.Jzz == table1.Jzz &&
                           plant.l == table1.l && plant.Jr == table1.Jr && plant.kt == table1.kt &&
                           plant.km == table1.km;
-  return !same_plant || extras.rigid_body || extras.motor_tau > 0.0 || !extras.drag.isZero(0.0) ||
+  return !same_plant || custom_model || extras.rigid_body || extras.motor_tau > 0.0 || !extras.drag.isZero(0.0) ||
          !disturbances.empty() || !sensors.ideal();
 }
 

@@ -30,6 +30,7 @@ struct Scenario {
   PlantExtras extras;                          // rotor lag, linear drag
   std::vector<DisturbanceSpec> disturbances;   // if any, used instead of dist_amplitude
   SensorConfig sensors;                        // noise, bias, delay, sample-and-hold
+  bool custom_model = false;  // the controllers' model is not Table 1 (SimConfig::params)
 
   // Anything beyond the paper's ideal plant, which the simulator's plain loop flies.
   bool featured() const;

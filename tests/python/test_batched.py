@@ -16,7 +16,7 @@ import pytest
 from pyquad import _core
 from pyquad.engine import evaluate, param_spec
 from pyquad.gains import example_gains
-from pyquad.scenarios import builtin_scenarios
+from pyquad.scenarios import builtin_scenarios, load_scenario
 from pyquad.shipped import tuned_gains
 
 LAWS = ("pid", "bsc", "ibsc", "smc", "ismc", "geo")
@@ -42,7 +42,15 @@ def assert_identical(ref, fast, what) -> None:
         np.testing.assert_array_equal(fast.effort[f], ref.effort[f], err_msg=f"{what} {f}")
 
 
-@pytest.mark.parametrize("scenario", sorted(builtin_scenarios()))
+def batched_scenarios() -> list[str]:
+    """The shipped scenarios the batched engine flies: all but the rigid-body ones, which
+    have no batched kernel yet (test_rigid_body.py holds the refusal)."""
+    return [
+        s for s in sorted(builtin_scenarios()) if load_scenario(s).data["plant"]["model"] == "paper"
+    ]
+
+
+@pytest.mark.parametrize("scenario", batched_scenarios())
 def test_batched_equals_scalar_bit_for_bit(scenario):
     """Example, tuned and uniformly random gains of every law, in every shipped scenario:
     the random rows include chaotic limit cycles, saturated rotors and diverging runs, which
@@ -54,9 +62,7 @@ def test_batched_equals_scalar_bit_for_bit(scenario):
         fast = evaluate(ctrl, gains, scenario, engine="batched")
         assert_identical(ref, fast, (ctrl, scenario))
         statuses |= set(ref.status)
-    # Runs that blow up and runs that fly, except in realistic, where no gains here fly
-    # (its capped rotors and noisy sensors; the shipped gains are tuned on the paper's plant).
-    assert "diverged" in statuses and ("ok" in statuses or scenario == "realistic"), statuses
+    assert "diverged" in statuses and "ok" in statuses, statuses  # runs that blow up and fly
 
 
 def test_batched_equals_scalar_with_caps_seeds_and_thresholds():
