@@ -103,6 +103,7 @@ class Scene:
         self.half = FOLLOW_HALF_SPAN if self.follow else half
         self.centre = centre
         self.arm = arm_length(self.half)
+        self.k = 0  # the frame being drawn
         self.axes: list[tuple[Any, list[int]]] = []
         self.parts: list[dict[str, Any]] = [{} for _ in runs]
         top = 0.86 if grid else 0.9
@@ -135,9 +136,11 @@ class Scene:
             axis.set_major_formatter(NullFormatter())
         for i in group:
             r, colour = anim.runs[i], anim.colors[i]
-            ax.plot(*r.reference[:, :3].T, "k--", lw=0.7, alpha=0.6, axlim_clip=True)
             p = self.parts[i]
-            (p["trail"],) = ax.plot([], [], [], color=colour, lw=1.2, axlim_clip=True)
+            # the long lines are cut to the view here (NaN outside it): matplotlib's own
+            # clipping goes through masked arrays, point by point
+            (p["path"],) = ax.plot([], [], [], "k--", lw=0.7, alpha=0.6)
+            (p["trail"],) = ax.plot([], [], [], color=colour, lw=1.2)
             (p["arms"],) = ax.plot([], [], [], color=colour, lw=2.2, axlim_clip=True)
             (p["rotors"],) = ax.plot([], [], [], color="0.2", lw=0.8, axlim_clip=True)
             (p["thrust"],) = ax.plot([], [], [], color="crimson", lw=1.4, axlim_clip=True)
@@ -153,25 +156,45 @@ class Scene:
                     0.01, y, "", fontsize=8, color=anim.colors[i], family="monospace"
                 )
         if not self.follow:
-            self._limits(ax, self.centre)
+            self._limits(ax, group, self.centre)
 
-    def _limits(self, ax: Any, c: np.ndarray) -> None:
+    def _inside(self, pts: np.ndarray, c: np.ndarray, row: int) -> np.ndarray:
+        """The piece of the line ``pts`` inside the view's cube around ``c``: the unbroken
+        run of inside points through point ``row``, or ending at the last inside point
+        before it (matplotlib's own clipping, or NaN gaps, go through masked arrays point
+        by point: many times slower)."""
+        inside = np.all(np.abs(pts - c) <= self.half, axis=1)
+        before = np.flatnonzero(inside[: row + 1])
+        if not len(before):
+            return pts[:0]
+        last = int(before[-1])
+        outside = np.flatnonzero(~inside)
+        start = int(outside[outside < last].max()) + 1 if np.any(outside < last) else 0
+        after = outside[outside > last]
+        end = int(after[0]) if len(after) else len(pts)
+        return pts[start:end]
+
+    def _limits(self, ax: Any, group: list[int], c: np.ndarray) -> None:
         h = self.half
         self.background = None
         ax.set_xlim(c[0] - h, c[0] + h)
         ax.set_ylim(c[1] - h, c[1] + h)
         ax.set_zlim(c[2] - h, c[2] + h)
+        ax._quadbench_centre = c
+        for i in group:
+            row = int(self.anim.rows[self.k, i])
+            path = self._inside(self.anim.runs[i].reference[:, :3], c, row)
+            self.parts[i]["path"].set_data_3d(path[:, 0], path[:, 1], path[:, 2])
 
-    def _follow(self, ax: Any, c: np.ndarray) -> None:
+    def _follow(self, ax: Any, group: list[int], c: np.ndarray) -> None:
         """Centre the view on ``c``, unless it moved less than 0.5 % of the view's edge
         since the last time (new limits cost the axes' ticks; a vehicle flipping in place
         keeps them)."""
-        last = getattr(ax, "_quadbench_centre", None)
+        last = ax._quadbench_centre if hasattr(ax, "_quadbench_centre") else None
         if last is None or float(np.max(np.abs(c - last))) > 0.01 * self.half:
-            self._limits(ax, c)
-            ax._quadbench_centre = c
+            self._limits(ax, group, c)
 
-    def _move(self, i: int, k: int) -> np.ndarray:
+    def _move(self, i: int, k: int, centre: np.ndarray) -> None:
         anim = self.anim
         r, row, p = anim.runs[i], int(anim.rows[k, i]), self.parts[i]
         pos, angles = r.state[row, :3], r.state[row, 3:6]
@@ -180,9 +203,10 @@ class Scene:
             p[name].set_data_3d(pts[:, 0], pts[:, 1], pts[:, 2])
         rows = p["trail_rows"]
         trail = np.vstack([r.state[rows[rows <= row], :3], pos[None, :]])
+        trail = self._inside(trail, centre, len(trail) - 1)
         p["trail"].set_data_3d(trail[:, 0], trail[:, 1], trail[:, 2])
         ref = r.reference[row, :3]
-        p["ref"].set_data_3d([ref[0]], [ref[1]], [ref[2]])
+        p["ref"].set_data_3d(ref[0:1], ref[1:2], ref[2:3])
         label = anim.labels[i].upper() if anim.labels[i] == r.controller else anim.labels[i]
         if row == len(r.t) - 1 and r.status != "ok":  # its last recorded row: it ended
             text = f"{label} {r.status} at {r.t_end:.3f} s: {r.reason}"
@@ -191,16 +215,18 @@ class Scene:
             text = f"{label:<6}|e| {err:7.3f} m  T/W {thrust_ratio(r, row):5.2f}"
         p["text"].set_text(text)
         self.drawn[i] = np.nanmean(arms, axis=0)
-        return pos
 
     def draw(self, k: int) -> np.ndarray:
         anim = self.anim
         tk = anim.times[k]
+        self.k = k
         for ax, group in self.axes:
-            positions = [self._move(i, k) for i in group]
             if self.follow:
-                flying = [pos for i, pos in zip(group, positions) if tk < anim.runs[i].t_end]
-                self._follow(ax, np.mean(flying or positions, axis=0))
+                pos = [anim.runs[i].state[anim.rows[k, i], :3] for i in group]
+                flying = [p for i, p in zip(group, pos) if tk < anim.runs[i].t_end]
+                self._follow(ax, group, np.mean(flying or pos, axis=0))
+            for i in group:
+                self._move(i, k, ax._quadbench_centre)
         speed = f"  (x{anim.speed:g})" if anim.speed != 1 else ""
         self.clock.set_text(f"t = {tk:6.3f} s{speed}")
         if self.background is None:

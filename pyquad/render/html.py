@@ -114,7 +114,7 @@ th{background:#f3f3f3;cursor:pointer;user-select:none;white-space:nowrap}
 th[data-order=asc]::after{content:' \\25B2'}th[data-order=desc]::after{content:' \\25BC'}
 tr:nth-child(even) td{background:#fafafa}
 .scroll{overflow-x:auto}.notes{font-size:.85em;color:#555}
-.gallery{display:flex;flex-wrap:wrap;gap:1em}
+.gallery{display:flex;flex-wrap:wrap;gap:1em}.gallery figure{width:min(100%,320px)}
 figure{margin:.6em 0}figcaption{font-size:.85em;color:#444}
 img{max-width:100%;height:auto}video{max-width:100%;background:#000}
 footer{margin-top:2em;border-top:1px solid #ccc;font-size:.9em;color:#333}
