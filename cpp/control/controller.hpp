@@ -30,6 +30,10 @@ struct ControlContext {
   // Readings of what the paper leaves open (docs/scenarios.md, [readings]):
   double corner_scale = 1.0;          // a gain N means N * corner_scale rad/s (2 pi: Hz)
   bool exact_position_rates = false;  // position-axis de from measured velocity, not filtered
+  // The plant is the rigid body (docs/model.md): the state's angle rates are Euler rates,
+  // not body rates, and the rotors' gyroscopic moment has the rigid body's sign. Laws that
+  // need body rates (geo) convert; the paper's five fly as written.
+  bool rigid_body = false;
 };
 
 // What a law sees at one control step t_k.

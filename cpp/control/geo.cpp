@@ -32,6 +32,14 @@ Vector3d mul(const Matrix3d& A, const Vector3d& v) {
   for (int i = 0; i < 3; ++i) o[i] = A(i, 0) * v[0] + A(i, 1) * v[1] + A(i, 2) * v[2];
   return o;
 }
+// Body rates of ZYX Euler angles (sines and cosines in t) moving at their rates:
+// p = phi' - psi' sin theta, q = theta' cos phi + psi' cos theta sin phi,
+// r = -theta' sin phi + psi' cos theta cos phi.
+Vector3d body_rates(const AngleTrig& t, double dphi, double dth, double dpsi) {
+  return {dphi - t.sth * dpsi, t.cphi * dth + t.cth * t.sphi * dpsi,
+          -t.sphi * dth + t.cth * t.cphi * dpsi};
+}
+
 double dot(const Vector3d& a, const Vector3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 // R = Rz(psi) Ry(theta) Rx(phi), the plant's convention (its thrust direction is R e3).
@@ -50,6 +58,8 @@ class GeoRun final : public ControlRun {
   GeoRun(const GeoController& c, const ControlContext& ctx) : c_(c), ctx_(ctx) {
     for (int i = 0; i < 2; ++i)
       d_[i] = dd_[i] = FilteredDerivative(ctx.corner_scale * c.N[i], ctx.dt);
+    for (int i = 0; i < 3; ++i)  // the body rates' derivative, rigid body only (roll's N for yaw)
+      db_[i] = FilteredDerivative(ctx.corner_scale * c.N[i < 2 ? i : 0], ctx.dt);
   }
 
   ControlOutput step(const ControlInput& in) override {
@@ -86,13 +96,23 @@ class GeoRun final : public ControlRun {
     AngleTrig td{0.0, 0.0, 0.0, 0.0, sps, cps};
     kmath::sincos2(phi_c, theta_c, td.sphi, td.cphi, td.sth, td.cth);
     const Matrix3d Rd = rotation(td);
-    // Its rates (Euler rates, which the plant treats as body rates): phi_c and theta_c
+    // Its rates (Euler rates, which Eq. 1's plant treats as body rates): phi_c and theta_c
     // through the filtered differentiator twice; psi_d's are the reference's own.
     Vector3d Omega_d(d_[0].update(phi_c), d_[1].update(theta_c), r.dpsi);
     Vector3d dOmega_d(dd_[0].update(Omega_d[0]), dd_[1].update(Omega_d[1]), r.ddpsi);
+    Vector3d Omega = s.tail<3>();
+    Vector3d gyro(p.Jr * in.wr_prev * s[10], -p.Jr * in.wr_prev * s[9], 0.0);
+    if (ctx_.rigid_body) {
+      // On a rigid body the rates are the body's: Omega from the state's Euler rates,
+      // Omega_d from the command's (its derivative through the filters once more), and the
+      // rotors' moment omega x (h e3), h = -Jr Wr, with the rigid body's sign.
+      Omega = body_rates(in.trig, s[9], s[10], s[11]);
+      Omega_d = body_rates(td, Omega_d[0], Omega_d[1], Omega_d[2]);
+      for (int i = 0; i < 3; ++i) dOmega_d[i] = db_[i].update(Omega_d[i]);
+      gyro = Vector3d(-p.Jr * in.wr_prev * Omega[1], p.Jr * in.wr_prev * Omega[0], 0.0);
+    }
 
     // Attitude errors and the torque.
-    const Vector3d Omega = s.tail<3>();
     const Matrix3d RtRd = tmul(R, Rd);
     const Vector3d e_R = 0.5 * vee(tmul(Rd, R) - RtRd);
     const Vector3d Omega_ref = mul(RtRd, Omega_d);
@@ -100,8 +120,7 @@ class GeoRun final : public ControlRun {
     const Vector3d J(p.Jxx, p.Jyy, p.Jzz);
     const Vector3d v = -c_.kR.cwiseProduct(e_R) - c_.kOmega.cwiseProduct(e_Omega) -
                        Omega.cross(Omega_ref) + mul(RtRd, dOmega_d);
-    const Vector3d M = J.cwiseProduct(v) + Omega.cross(J.cwiseProduct(Omega)) +
-                       Vector3d(p.Jr * in.wr_prev * s[10], -p.Jr * in.wr_prev * s[9], 0.0);
+    const Vector3d M = J.cwiseProduct(v) + Omega.cross(J.cwiseProduct(Omega)) + gyro;
     out.U.tail<3>() = M;
     out.phi_d = phi_c;
     out.theta_d = theta_c;
@@ -112,6 +131,7 @@ class GeoRun final : public ControlRun {
   const GeoController& c_;
   const ControlContext ctx_;
   std::array<FilteredDerivative, 2> d_, dd_;  // phi_c, theta_c
+  std::array<FilteredDerivative, 3> db_;      // the desired body rates (rigid body)
 };
 
 }  // namespace

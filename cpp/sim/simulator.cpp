@@ -294,8 +294,9 @@ SimSummary dispatch(Start&& start, const Scenario& sc, const SimConfig& cfg, con
 
 SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig& cfg,
                     const Reference& ref, Recording* rec) {
-  const ControlContext ctx{cfg.params, cfg.outer, cfg.dt, cfg.corner_scale,
-                           cfg.exact_position_rates};
+  const ControlContext ctx{cfg.params,       cfg.outer,
+                           cfg.dt,           cfg.corner_scale,
+                           cfg.exact_position_rates, sc.extras.rigid_body};
   if (const auto* axis = dynamic_cast<const AxisController*>(&ctrl)) {
     if (cfg.exact_position_rates)
       return dispatch([&] { return ExactRatesAxisLoop(*axis, ctx); }, sc, cfg, ref, rec);

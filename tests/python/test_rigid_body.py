@@ -179,3 +179,30 @@ def test_rotor_thrust_is_never_negative_on_the_rigid_body(rigid_file):
     assert res.U[:, 0].min() >= 0.0
     w2 = np.asarray(_core.rotor_speeds_squared(res.U))
     assert w2.min() > -1e-6 * np.abs(w2).max()  # U is what non-negative rotors give
+
+
+AIRFRAME = {
+    "description": "the realistic airframe, T/W 4, ideal rotors and sensors",
+    "plant": {
+        "model": "rigid_body",
+        "Jxx": 0.0682,
+        "Jyy": 0.0682,
+        "Jzz": 0.129,
+        "Jr": 0.0,
+        "max_rotor_speed": 1277.0,
+    },
+    "model": {"Jxx": 0.0682, "Jyy": 0.0682, "Jzz": 0.129, "Jr": 0.0},
+}
+
+
+def test_geo_flies_the_rigid_body_on_body_rates(tmp_path):
+    """On a rigid body the geometric law converts the state's Euler rates to body rates
+    (and its desired rates likewise); read as body rates, as on Eq. 1's plant, they
+    made it flip at 0.8 s on this airframe."""
+    import tomli_w
+
+    path = tmp_path / "airframe.toml"
+    path.write_bytes(tomli_w.dumps(AIRFRAME).encode())
+    res = pyquad.simulate("geo", pyquad.example_gains("geo"), str(path))
+    assert res.status == "ok", res.reason
+    assert np.degrees(np.abs(res.state[:, 3:5])).max() < 75.0
