@@ -9,6 +9,7 @@ import click
 
 from pyquad.render.animation import (
     LAYOUTS,
+    MAX_FRAMES,
     VIEWS,
     WIDTHS,
     AnimationSettings,
@@ -116,7 +117,8 @@ def _gains_files(controllers: tuple[str, ...], gains: tuple[Path, ...]) -> list[
     default="auto",
     show_default=True,
     help="Simulated seconds per video second (0.25: four times slower); auto: 1, or slower "
-    "for a flight under 4 s so that the clip lasts at least 4 s.",
+    f"for a flight under 4 s so that the clip lasts at least 4 s. At most {MAX_FRAMES} "
+    "frames in all.",
 )
 @click.option(
     "--fps", type=click.IntRange(1, 120), default=30, show_default=True, help="Frames per second."

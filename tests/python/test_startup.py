@@ -19,7 +19,7 @@ from pyquad.engine import AUTO_BATCHED_MIN_ROWS, chosen_engine
 from pyquad.parallel import Evaluator
 
 ENGINES = ("auto", "scalar", "batched")
-HEAVY = ("scipy", "matplotlib", "pymoo", "distributed", "dask", "cma")
+HEAVY = ("scipy", "matplotlib", "pymoo", "distributed", "dask", "cma", "imageio", "plotly")
 
 PROBE = """
 import json, sys
