@@ -6,9 +6,11 @@ that, whatever the law does, a command ends with a message and its exit status:
   workers it spawns too, through ``PYTHONFAULTHANDLER``); the parent only
   waits and passes on the child's exit status. A child that ends without finishing the
   command - ``os._exit`` in the law, a crash (SIGSEGV, SIGABRT), a kill - is reported by the
-  parent in one or two lines, exit status 1. A fork costs 6 to 10 ms (measured); nothing forks
-  without a Python law, where ``fork`` is missing, or when stdout or stderr is not a file
-  (a test runner capturing them).
+  parent in one or two lines, exit status 1. A fork costs 6 to 10 ms (measured). Only the
+  ``quadbench`` command itself forks (``main.main`` calls ``enable``): ``cli`` called from
+  Python - click's test runner, a script, a test session - never does, since its child
+  would go on running the caller's own program. Nothing forks without a Python law, where
+  ``fork`` is missing, or when stdout or stderr is not a file.
 - ``law_output_to_stderr()``: while a command prints machine-readable output (``--json``),
   what a law prints - ``print``, ``sys.stdout``, ``os.write(1, ...)``, C code writing to
   file descriptor 1 - goes to stderr, so stdout is exactly the JSON.
@@ -30,6 +32,13 @@ from typing import Any
 #: Signals after which faulthandler has printed the Python stack of the crash.
 _CRASHES = frozenset({signal.SIGSEGV, signal.SIGBUS, signal.SIGFPE, signal.SIGABRT, signal.SIGILL})
 _supervised = False
+_enabled = False
+
+
+def enable() -> None:
+    """Let ``supervise`` fork: the process is the ``quadbench`` command, nothing else."""
+    global _enabled
+    _enabled = True
 
 
 def _real_stdio() -> bool:
@@ -44,7 +53,7 @@ def _real_stdio() -> bool:
 def supervise(label: str) -> None:
     """Fork once (see the module's text); returns in the child, never in the parent."""
     global _supervised
-    if _supervised or not hasattr(os, "fork") or not _real_stdio():
+    if not _enabled or _supervised or not hasattr(os, "fork") or not _real_stdio():
         return
     _supervised = True
     sys.stdout.flush()

@@ -132,5 +132,15 @@ def cli(debug: bool) -> None:
     """
 
 
-if __name__ == "__main__":  # pragma: no cover
+def main() -> None:
+    """The ``quadbench`` command (the console script and ``python -m quadbench_cli.main``):
+    ``cli`` as a program of its own, so a Python law may be flown in a watched child
+    process (lawguard.py), which ``cli`` called from other Python code never is."""
+    from .lawguard import enable
+
+    enable()
     cli()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
