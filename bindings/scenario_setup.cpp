@@ -40,16 +40,23 @@ long whole_steps(double seconds, double dt, const char* key) {
   return std::lround(n);
 }
 
+// The vehicle's values that [plant] and [model] share: mass, inertia, arm, rotor constants.
+QuadParams read_vehicle(const py::dict& d) {
+  QuadParams p;
+  p.m = num(d, "mass");
+  p.Jxx = num(d, "Jxx");
+  p.Jyy = num(d, "Jyy");
+  p.Jzz = num(d, "Jzz");
+  p.l = num(d, "arm");
+  p.kt = num(d, "kt");
+  p.km = num(d, "km");
+  p.Jr = num(d, "Jr");
+  return p;
+}
+
 void read_plant(const py::dict& plant, double dt, Scenario& sc) {
-  sc.plant_mass = num(plant, "mass");
-  sc.plant.m = sc.plant_mass;
-  sc.plant.Jxx = num(plant, "Jxx");
-  sc.plant.Jyy = num(plant, "Jyy");
-  sc.plant.Jzz = num(plant, "Jzz");
-  sc.plant.l = num(plant, "arm");
-  sc.plant.kt = num(plant, "kt");
-  sc.plant.km = num(plant, "km");
-  sc.plant.Jr = num(plant, "Jr");
+  sc.plant = read_vehicle(plant);
+  sc.plant_mass = sc.plant.m;
   sc.extras.motor_tau = num(plant, "motor_time_constant");
   if (sc.extras.motor_tau > 0.0 && sc.extras.motor_tau < dt)
     bad("scenario: plant.motor_time_constant = " + std::to_string(sc.extras.motor_tau) +
@@ -180,15 +187,7 @@ ScenarioSetup scenario_setup(const py::object& scenario, double duration, double
     sc.name = d.contains("name") ? d["name"].cast<std::string>() : "scenario";
     sc.seed = seed;
     read_plant(section(d, "plant"), dt, sc);
-    const py::dict model = section(d, "model");
-    cfg.params.m = num(model, "mass");
-    cfg.params.Jxx = num(model, "Jxx");
-    cfg.params.Jyy = num(model, "Jyy");
-    cfg.params.Jzz = num(model, "Jzz");
-    cfg.params.l = num(model, "arm");
-    cfg.params.kt = num(model, "kt");
-    cfg.params.km = num(model, "km");
-    cfg.params.Jr = num(model, "Jr");
+    cfg.params = read_vehicle(section(d, "model"));
     // A model other than Table 1 (its mass aside) needs the featured loop, whose plant is
     // the scenario's own: the plain loop flies Table 1 for both.
     const QuadParams table1;

@@ -233,25 +233,19 @@ template <bool Featured, class Start>
     }
 
     if constexpr (Featured) {
-      if (rigid) {
+      if (rigid || extended) {
         ExtInput xin;
         xin.w_cmd = w_cmd;
         xin.U = in.U;
         xin.wr = in.wr;
         xin.wind = ds.wind;
         xin.dist = ds.accel;
-        if (!lag) rs.tail<4>() = w_cmd;
-        rs = rk4_rigid_step(p, sc.plant_mass, sc.extras, rs, xin, dt);
-        s = state_from_rigid(rs, s[5]);
-        continue;
-      }
-      if (extended) {
-        ExtInput xin;
-        xin.w_cmd = w_cmd;
-        xin.U = in.U;
-        xin.wr = in.wr;
-        xin.wind = ds.wind;
-        xin.dist = ds.accel;
+        if (rigid) {
+          if (!lag) rs.tail<4>() = w_cmd;
+          rs = rk4_rigid_step(p, sc.plant_mass, sc.extras, rs, xin, dt);
+          s = state_from_rigid(rs, s[5]);
+          continue;
+        }
         xs.head<12>() = s;
         if (!lag) xs.tail<4>() = w_cmd;
         xs = rk4_ext_step(p, sc.plant_mass, sc.extras, xs, xin, dt);
