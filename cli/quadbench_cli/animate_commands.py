@@ -19,7 +19,7 @@ from pyquad.render.animation_scene import FOLLOW_HALF_SPAN
 
 from .engine_commands import _load as load_gains
 from .errors import BadUsage, short
-from .options import CTRL, ROTOR_LIMIT, SCENARIO, seed_option
+from .options import CTRL, SCENARIO, limit_option, seed_option, tuned_option
 
 
 def _speed(text: str) -> float | str:
@@ -70,9 +70,7 @@ def _gains_files(controllers: tuple[str, ...], gains: tuple[Path, ...]) -> list[
     help="Gains JSON file, one per --ctrl in the same order. Default: the shipped example "
     "gains (or --tuned).",
 )
-@click.option(
-    "--tuned", is_flag=True, help="Use the shipped gains tuned with the paper's full budget."
-)
+@tuned_option
 @click.option(
     "--scenario", type=SCENARIO, default="nominal", show_default=True, help="Scenario to fly."
 )
@@ -83,13 +81,7 @@ def _gains_files(controllers: tuple[str, ...], gains: tuple[Path, ...]) -> list[
     help="Simulated time, s. Default: the scenario's [run] duration (20 s in the built-ins).",
 )
 @seed_option("Disturbance and noise seed.")
-@click.option(
-    "--max-rotor-speed",
-    type=ROTOR_LIMIT,
-    default=None,
-    metavar="W",
-    help="Limit the rotors to W rad/s (not in the paper; docs/model.md). Default: none.",
-)
+@limit_option("Limit the rotors to W rad/s (not in the paper; docs/model.md).")
 @click.option(
     "--out",
     "out_file",

@@ -15,7 +15,15 @@ from pyquad.names import controller_label
 from pyquad.studies.bench import MAX_BATCH, MAX_REPEAT
 from pyquad.studies.single_run import single_run
 
-from .options import CTRL, HTML_SUFFIXES, ROTOR_LIMIT, SCENARIO, seed_option, usable_plot
+from .options import (
+    CTRL,
+    HTML_SUFFIXES,
+    SCENARIO,
+    limit_option,
+    seed_option,
+    tuned_option,
+    usable_plot,
+)
 
 
 @click.command()
@@ -56,9 +64,7 @@ def _load(controller: str, gains_file: Path | None, tuned: bool) -> np.ndarray:
     type=click.Path(path_type=Path, dir_okay=False),
     help="Gains JSON file; default: the shipped example gains.",
 )
-@click.option(
-    "--tuned", is_flag=True, help="Use the shipped gains tuned with the paper's full budget."
-)
+@tuned_option
 @click.option(
     "--scenario", type=SCENARIO, default="nominal", show_default=True, help="Scenario to fly."
 )
@@ -75,13 +81,7 @@ def _load(controller: str, gains_file: Path | None, tuned: bool) -> np.ndarray:
     help="Step, seconds. Default: the scenario's [run] dt (0.001 s in the built-ins).",
 )
 @seed_option("Disturbance seed (robust scenario).")
-@click.option(
-    "--max-rotor-speed",
-    type=ROTOR_LIMIT,
-    default=None,
-    metavar="W",
-    help="Limit the rotors to W rad/s (not in the paper; docs/model.md). Default: none.",
-)
+@limit_option("Limit the rotors to W rad/s (not in the paper; docs/model.md).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @click.option(
     "--plot",

@@ -239,6 +239,12 @@ def dask_option(what: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]
     )
 
 
+#: --tuned: the shipped gains tuned with the paper's budget (simulate, animate).
+tuned_option = click.option(
+    "--tuned", is_flag=True, help="Use the shipped gains tuned with the paper's full budget."
+)
+
+
 def limit_option(help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """--max-rotor-speed (rad/s, default none) with the command's own help text."""
     return click.option(
