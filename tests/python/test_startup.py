@@ -38,8 +38,9 @@ print("\\nMODULES " + json.dumps(sorted(sys.modules)))
 def modules_after(args: list[str] | None) -> set[str]:
     """The modules a fresh interpreter holds after running ``quadbench ARGS`` (after only
     importing the command line if ``args`` is None)."""
+    # -P: import the installed package, not the source tree of the working directory
     out = subprocess.run(
-        [sys.executable, "-c", PROBE.format(args=args)],
+        [sys.executable, "-P", "-c", PROBE.format(args=args)],
         capture_output=True, text=True, timeout=120, check=True,
     ).stdout  # fmt: skip
     return set(json.loads(out.rsplit("MODULES ", 1)[1]))
