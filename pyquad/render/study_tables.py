@@ -24,10 +24,25 @@ def case_words(definition: dict[str, Any]) -> str:
     """The study's case in words: scenario(s), rotor cap, budget, population."""
     limit = definition.get("max_rotor_speed")
     cap = "no rotor cap" if limit is None else f"rotors capped at {limit:g} rad/s"
+    if limit is None:  # the scenario files' own caps apply
+        from ..scenarios import load_scenario
+
+        caps = sorted(
+            {c for s in definition["scenario"] if (c := _file_cap(load_scenario, s)) is not None}
+        )
+        if caps:
+            cap = "rotors capped by the scenario at " + "/".join(f"{c:g}" for c in caps) + " rad/s"
     return (
         f"{'+'.join(Path(s).name for s in definition['scenario'])}, {cap}, budget "
         f"{definition['budget']} evaluations, population {definition['population']}"
     )
+
+
+def _file_cap(load: Any, scenario: str) -> float | None:
+    try:
+        return load(scenario).data["plant"]["max_rotor_speed"]
+    except (OSError, ValueError):  # a scenario file no longer there: say nothing of it
+        return None
 
 
 def _target_cell(success: float, evals: float | None) -> str:
