@@ -213,3 +213,22 @@ def test_dask_runs_whole_runs_on_a_real_cluster(tmp_path, reference):
         )
     want = [r for r in _runs(ref_db) if r[0][2] == 0 and r[0][1] in ("fpa-ga", "de")]
     assert sorted(_runs(db)) == sorted(want)
+
+
+def test_ctrl_c_on_a_study_leaves_no_leaked_semaphore_warning(tmp_path):
+    """Ctrl-C kills the study's workers mid-run; a multiprocessing lock one of them made
+    (tqdm's default) used to be reported at exit as a leaked semaphore."""
+    db = tmp_path / "s.sqlite"
+    cmd = [sys.executable, "-m", "quadbench_cli.main", "study", "--ctrl", "bsc", "--optimizers",
+           "fpa-ga,ga", "--seeds", "4", "--budget", "40000", "--population", "40", "--db",
+           str(db), "--no-progress"]  # fmt: skip
+    proc = subprocess.Popen(
+        cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )  # fmt: skip
+    time.sleep(4.0)  # the workers are in their first runs (each takes about 10 s)
+    assert proc.poll() is None
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 130, out
+    assert "interrupted" in out and "leaked" not in out, out
