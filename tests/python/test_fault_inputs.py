@@ -36,7 +36,7 @@ from conftest import record_fault
 from quadbench_cli.main import cli
 
 from pyquad import safe_read
-from pyquad.scenario_schema import DISTURBANCES, SECTIONS, TRAJECTORIES
+from pyquad.scenario_schema import DISTURBANCES, SECTIONS, SENSOR_GROUPS, TRAJECTORIES
 
 HUGE_INT = int("9" * 400)
 
@@ -171,6 +171,13 @@ def scenario_cases() -> list[tuple[str, dict[str, Any], str]]:
             for v, context in values + IN_CONTEXT.get((section, key), []):
                 doc = {**context, section: {**context.get(section, {}), key: v}}
                 cases.append((f"{section}.{key}={v!r:.40}", doc, f"{section}.{key}"))
+    for group, keys in SENSOR_GROUPS.items():  # [sensors.position], [sensors.imu]
+        for key, spec in keys.items():
+            for v in wrong_values(spec.check):
+                doc = {"sensors": {group: {key: v}}}
+                cases.append((f"sensors.{group}.{key}={v!r:.40}", doc, f"sensors.{group}.{key}"))
+        for v in [1, "x", [1, 2]]:
+            cases.append((f"sensors.{group}={v!r}", {"sensors": {group: v}}, f"sensors.{group}"))
     for kind, keys in DISTURBANCES.items():
         for key, spec in keys.items():
             for v in wrong_values(spec.check):
