@@ -136,6 +136,19 @@ NON_NEGATIVE = _real(0.0)
 REAL = _real()
 VEC3 = vector(3, REAL)
 
+#: The vehicle's Table 1 values, the keys [plant] (what flies) and [model] (what the
+#: controllers believe) share; the engine reads both with one read_vehicle.
+VEHICLE: dict[str, Key] = {
+    "mass": Key(5.2, POSITIVE, "a number > 0", "kg"),
+    "Jxx": Key(3.8e-3, POSITIVE, "a number > 0", "kg m^2"),
+    "Jyy": Key(3.8e-3, POSITIVE, "a number > 0", "kg m^2"),
+    "Jzz": Key(7.1e-3, POSITIVE, "a number > 0", "kg m^2"),
+    "arm": Key(0.32, POSITIVE, "a number > 0", "m"),
+    "kt": Key(3.13e-5, POSITIVE, "a number > 0", "N s^2"),
+    "km": Key(7.5e-7, POSITIVE, "a number > 0", "N m s^2"),
+    "Jr": Key(6e-5, NON_NEGATIVE, "a number >= 0", "kg m^2"),
+}
+
 SECTIONS: dict[str, dict[str, Key]] = {
     "run": {
         "duration": Key(20.0, _real(0.0, 3600.0, lo_open=True), "0 < duration <= 3600", "s"),
@@ -145,14 +158,7 @@ SECTIONS: dict[str, dict[str, Key]] = {
     "plant": {
         # Eq. 1 (the paper's small-angle model) or the rigid-body equations (docs/model.md)
         "model": Key("paper", _choice("paper", "rigid_body"), "paper, rigid_body"),
-        "mass": Key(5.2, POSITIVE, "a number > 0", "kg"),
-        "Jxx": Key(3.8e-3, POSITIVE, "a number > 0", "kg m^2"),
-        "Jyy": Key(3.8e-3, POSITIVE, "a number > 0", "kg m^2"),
-        "Jzz": Key(7.1e-3, POSITIVE, "a number > 0", "kg m^2"),
-        "arm": Key(0.32, POSITIVE, "a number > 0", "m"),
-        "kt": Key(3.13e-5, POSITIVE, "a number > 0", "N s^2"),
-        "km": Key(7.5e-7, POSITIVE, "a number > 0", "N m s^2"),
-        "Jr": Key(6e-5, NON_NEGATIVE, "a number >= 0", "kg m^2"),
+        **VEHICLE,
         "max_rotor_speed": Key(
             None, _optional(POSITIVE), 'a speed > 0, or "none" for no limit', "rad/s"
         ),
@@ -163,16 +169,7 @@ SECTIONS: dict[str, dict[str, Key]] = {
     },
     # What the controllers believe of the vehicle (their model-based terms, mixing); Table 1
     # by default, whatever the plant is.
-    "model": {
-        "mass": Key(5.2, POSITIVE, "a number > 0", "kg"),
-        "Jxx": Key(3.8e-3, POSITIVE, "a number > 0", "kg m^2"),
-        "Jyy": Key(3.8e-3, POSITIVE, "a number > 0", "kg m^2"),
-        "Jzz": Key(7.1e-3, POSITIVE, "a number > 0", "kg m^2"),
-        "arm": Key(0.32, POSITIVE, "a number > 0", "m"),
-        "kt": Key(3.13e-5, POSITIVE, "a number > 0", "N s^2"),
-        "km": Key(7.5e-7, POSITIVE, "a number > 0", "N m s^2"),
-        "Jr": Key(6e-5, NON_NEGATIVE, "a number >= 0", "kg m^2"),
-    },
+    "model": dict(VEHICLE),
     "sensors": {
         "position_noise": Key([0.0] * 3, vector(3, NON_NEGATIVE), "std >= 0 (1 or 3)", "m"),
         "velocity_noise": Key([0.0] * 3, vector(3, NON_NEGATIVE), "std >= 0 (1 or 3)", "m/s"),
