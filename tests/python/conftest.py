@@ -1,4 +1,7 @@
+import contextlib
 import os
+import signal
+from collections.abc import Iterator
 
 import pytest
 
@@ -17,6 +20,22 @@ def pytest_addoption(parser):
 @pytest.fixture
 def random_cases(request) -> int:
     return request.config.getoption("--random-cases")
+
+
+@contextlib.contextmanager
+def deadline(seconds: int = 30) -> Iterator[None]:
+    """Fail (TimeoutError) instead of hanging if the block blocks, on a FIFO say."""
+
+    def fire(*_):
+        raise TimeoutError(f"blocked for {seconds} s")
+
+    old = signal.signal(signal.SIGALRM, fire)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
 
 
 # --- the fault-injection tally (test_fault_injection.py) ------------------------------------

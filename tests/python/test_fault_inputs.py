@@ -16,43 +16,27 @@ two lines, no traceback, naming the file (and the key, the offset); a FIFO must 
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 import os
 import random
 import shutil
-import signal
 import subprocess
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import pytest
 import tomli_w
 from click.testing import CliRunner
-from conftest import record_fault
+from conftest import deadline, record_fault
 from quadbench_cli.main import cli
 
 from pyquad import safe_read
 from pyquad.scenario_schema import DISTURBANCES, SECTIONS, SENSOR_GROUPS, TRAJECTORIES
 
 HUGE_INT = int("9" * 400)
-
-
-@contextlib.contextmanager
-def deadline(seconds: int = 30) -> Iterator[None]:
-    def fire(*_):
-        raise TimeoutError(f"blocked for {seconds} s")
-
-    old = signal.signal(signal.SIGALRM, fire)
-    signal.alarm(seconds)
-    try:
-        yield
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
 
 
 def problem(run: Any, *words: str) -> str | None:

@@ -4,16 +4,14 @@ CSV field limit; and the loaders that use it (results, readings, the study datab
 
 from __future__ import annotations
 
-import contextlib
 import inspect
 import json
 import os
 import random
-import signal
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from conftest import deadline
 
 from pyquad import safe_read
 from pyquad.safe_read import (
@@ -29,22 +27,6 @@ from pyquad.safe_read import (
     read_text,
     read_toml,
 )
-
-
-@contextlib.contextmanager
-def deadline(seconds: int = 10) -> Iterator[None]:
-    """Fail (TimeoutError) instead of hanging if the block blocks, on a FIFO say."""
-
-    def fire(*_):
-        raise TimeoutError(f"blocked for {seconds} s")
-
-    old = signal.signal(signal.SIGALRM, fire)
-    signal.alarm(seconds)
-    try:
-        yield
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
 
 
 def not_regular(tmp_path: Path) -> dict[str, Path]:
@@ -70,12 +52,12 @@ READERS = {
 @pytest.mark.parametrize("reader", sorted(r for r in READERS if "MiB" not in r))
 def test_only_regular_files_are_read_and_nothing_blocks(tmp_path, reader):
     for kind, path in not_regular(tmp_path).items():
-        with deadline(), pytest.raises(FileReadError) as err:
+        with deadline(10), pytest.raises(FileReadError) as err:
             READERS[reader](path)
         msg = str(err.value)
         assert str(path) in msg and "test file" in msg and kind in msg, msg
         assert "allowed: a regular file" in msg
-        with deadline(), pytest.raises(FileReadError):
+        with deadline(10), pytest.raises(FileReadError):
             check_regular_file(path, "test file")
     with pytest.raises(FileMissingError, match="no such file"):
         READERS[reader](tmp_path / "missing")
@@ -174,7 +156,7 @@ def test_result_loaders_refuse_what_is_not_a_regular_json_file(tmp_path):
 
     for path in not_regular(tmp_path).values():
         for load in (load_result, load_map, load_margins):
-            with deadline(), pytest.raises(ValueError, match="regular file"):
+            with deadline(10), pytest.raises(ValueError, match="regular file"):
                 load(path)
     bad = tmp_path / "bad.json"
     docs = [[1, 2], 1, "x", {}, {"kind": "montecarlo"}, {"kind": "margins"}, {"kind": "map"}]
@@ -193,7 +175,7 @@ def test_a_reading_result_that_is_not_a_regular_file_is_refused_at_once(tmp_path
     # The file is read before anything else of the call is used: the rest may be None.
     rest = [None] * (len(inspect.signature(load_reading).parameters) - 2)
     for kind, path in not_regular(tmp_path).items():
-        with deadline(), pytest.raises(CheckpointError, match=kind):
+        with deadline(10), pytest.raises(CheckpointError, match=kind):
             load_reading(path, {}, *rest)
 
 
@@ -201,5 +183,5 @@ def test_study_database_path_must_be_a_regular_file(tmp_path):
     from pyquad.studies.optstudy.db import StudyDB, StudyError
 
     for kind, path in not_regular(tmp_path).items():
-        with deadline(), pytest.raises(StudyError, match=kind):
+        with deadline(10), pytest.raises(StudyError, match=kind):
             StudyDB.read(path)
