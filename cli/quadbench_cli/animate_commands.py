@@ -19,7 +19,7 @@ from pyquad.render.animation_scene import FOLLOW_HALF_SPAN
 
 from .engine_commands import _load as load_gains
 from .errors import BadUsage, short
-from .options import CTRL, SCENARIO, limit_option, seed_option, tuned_option
+from .options import CTRL, flight_options, limit_option, seed_option, tuned_option
 
 
 def _speed(text: str) -> float | str:
@@ -71,15 +71,7 @@ def _gains_files(controllers: tuple[str, ...], gains: tuple[Path, ...]) -> list[
     "gains (or --tuned).",
 )
 @tuned_option
-@click.option(
-    "--scenario", type=SCENARIO, default="nominal", show_default=True, help="Scenario to fly."
-)
-@click.option(
-    "--duration",
-    type=float,
-    default=None,
-    help="Simulated time, s. Default: the scenario's [run] duration (20 s in the built-ins).",
-)
+@flight_options
 @seed_option("Disturbance and noise seed.")
 @limit_option("Limit the rotors to W rad/s (not in the paper; docs/model.md).")
 @click.option(

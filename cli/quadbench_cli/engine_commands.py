@@ -19,6 +19,7 @@ from .options import (
     CTRL,
     HTML_SUFFIXES,
     SCENARIO,
+    flight_options,
     limit_option,
     seed_option,
     tuned_option,
@@ -65,15 +66,7 @@ def _load(controller: str, gains_file: Path | None, tuned: bool) -> np.ndarray:
     help="Gains JSON file; default: the shipped example gains.",
 )
 @tuned_option
-@click.option(
-    "--scenario", type=SCENARIO, default="nominal", show_default=True, help="Scenario to fly."
-)
-@click.option(
-    "--duration",
-    type=float,
-    default=None,
-    help="Simulated time, s. Default: the scenario's [run] duration (20 s in the built-ins).",
-)
+@flight_options
 @click.option(
     "--dt",
     type=float,

@@ -239,6 +239,20 @@ def dask_option(what: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]
     )
 
 
+def flight_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """--scenario (default nominal) and --duration (default the scenario's) of one flight
+    (simulate, animate)."""
+    fn = click.option(
+        "--duration",
+        type=float,
+        default=None,
+        help="Simulated time, s. Default: the scenario's [run] duration (20 s in the built-ins).",
+    )(fn)
+    return click.option(
+        "--scenario", type=SCENARIO, default="nominal", show_default=True, help="Scenario to fly."
+    )(fn)
+
+
 #: --tuned: the shipped gains tuned with the paper's budget (simulate, animate).
 tuned_option = click.option(
     "--tuned", is_flag=True, help="Use the shipped gains tuned with the paper's full budget."
