@@ -136,16 +136,28 @@ void read_sensors(const py::dict& s, double dt, double duration, SensorConfig& o
   timing("imu", out.imu);
 }
 
+// A spiral, circle or lemniscate; flown from rest over trajectory.ramp seconds if > 0.
+std::shared_ptr<const Reference> ramped(const py::dict& t, std::shared_ptr<const Reference> ref) {
+  const double ramp = t.contains("ramp") ? num(t, "ramp") : 0.0;
+  if (!std::isfinite(ramp) || ramp < 0.0)
+    bad("scenario: trajectory.ramp = " + std::to_string(ramp) +
+        " s is not allowed; allowed: 0 <= ramp <= 3600 s (0: none)");
+  if (ramp == 0.0) return ref;
+  return std::make_shared<RampedReference>(std::move(ref), ramp);
+}
+
 std::shared_ptr<const Reference> read_trajectory(const py::dict& t) {
   const std::string kind = t["kind"].cast<std::string>();
   if (kind == "spiral")
-    return std::make_shared<SpiralReference>(num(t, "radius"), num(t, "omega"), num(t, "climb"));
+    return ramped(t, std::make_shared<SpiralReference>(num(t, "radius"), num(t, "omega"),
+                                                       num(t, "climb")));
   if (kind == "hover") return std::make_shared<HoverReference>(vec3(t["position"]), num(t, "yaw"));
   if (kind == "circle")
-    return std::make_shared<CircleReference>(num(t, "radius"), num(t, "omega"), num(t, "height"));
+    return ramped(t, std::make_shared<CircleReference>(num(t, "radius"), num(t, "omega"),
+                                                       num(t, "height")));
   if (kind == "lemniscate")
-    return std::make_shared<LemniscateReference>(num(t, "size"), num(t, "omega"),
-                                                 num(t, "height"));
+    return ramped(t, std::make_shared<LemniscateReference>(num(t, "size"), num(t, "omega"),
+                                                           num(t, "height")));
   if (kind == "step") {
     SetPoint start{0.0, vec3(t["start"]), 0.0};
     std::vector<SetPoint> steps;

@@ -69,6 +69,23 @@ ReferenceSample LemniscateReference::at(double t) const {
                    -2.0 * a_ * w_ * w_ * s2, h_);
 }
 
+ReferenceSample RampedReference::at(double t) const {
+  if (t >= T_) return inner_->at(t - 0.5 * T_);
+  const double tau = t / T_, tau2 = tau * tau, tau3 = tau2 * tau;
+  const double s = T_ * tau2 * tau2 * (2.5 - 3.0 * tau + tau2);  // the warped time
+  const double ds = tau3 * (10.0 - 15.0 * tau + 6.0 * tau2);      // s'
+  const double dds = 30.0 * tau2 * (1.0 - 2.0 * tau + tau2) / T_; // s'' = 30 tau^2 (1-tau)^2 / T
+  const ReferenceSample p = inner_->at(s);
+  ReferenceSample ref;
+  ref.pos = p.pos;
+  ref.vel = p.vel * ds;
+  ref.acc = p.acc * (ds * ds) + p.vel * dds;
+  ref.psi = p.psi;
+  ref.dpsi = p.dpsi * ds;
+  ref.ddpsi = p.ddpsi * (ds * ds) + p.dpsi * dds;
+  return ref;
+}
+
 ReferenceSample StepReference::at(double t) const {
   const SetPoint* sp = &start_;
   for (const SetPoint& s : steps_)

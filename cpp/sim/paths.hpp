@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <memory>
 #include <vector>
 
 #include "sim/trajectory.hpp"
@@ -69,6 +70,25 @@ class WaypointReference final : public Reference {
   // Per coordinate c (x, y, z, psi): values y_[c][i] and second derivatives m_[c][i]
   // at the knots; between knots the cubic follows from them.
   std::array<std::vector<double>, 4> y_, m_;
+};
+
+// Any reference flown from rest by time warping: p(s(t)) with the smootherstep speed
+// s'(t) = 10 tau^3 - 15 tau^4 + 6 tau^5, tau = t / T, so that
+//   s(t) = T (2.5 tau^4 - 3 tau^5 + tau^6) for t < T,  s(t) = t - T / 2 from T on;
+// s' and s'' are 0 at t = 0 (the vehicle starts at rest on the start point) and s' = 1,
+// s'' = 0 at T, where the acceleration stays continuous. Velocity p'(s) s', acceleration
+// p''(s) s'^2 + p'(s) s'' (the wrapped sample's acc is p''); yaw likewise. From T on the
+// wrapped reference's sample at t - T / 2 is returned unchanged.
+class RampedReference final : public Reference {
+ public:
+  // ramp: T > 0 s (validated by the caller; T = 0 means no wrapper at all).
+  RampedReference(std::shared_ptr<const Reference> inner, double ramp)
+      : inner_(std::move(inner)), T_(ramp) {}
+  ReferenceSample at(double t) const override;
+
+ private:
+  std::shared_ptr<const Reference> inner_;
+  double T_;
 };
 
 }  // namespace quadbench

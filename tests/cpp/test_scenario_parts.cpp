@@ -12,6 +12,7 @@
 #include "sim/paths.hpp"
 #include "sim/random.hpp"
 #include "sim/sensors.hpp"
+#include "sim/trajectory.hpp"
 
 namespace quadbench {
 namespace {
@@ -40,6 +41,59 @@ TEST(Paths, CircleAndFigureEightDerivativesMatchFiniteDifferences) {
   const ReferenceSample l = LemniscateReference(3.0, 0.4, 1.5).at(3.141592653589793 / 0.4);
   EXPECT_NEAR(l.pos[0], 0.0, 1e-12);
   EXPECT_NEAR(l.pos[1], 0.0, 1e-12);
+}
+
+// The smootherstep ramp against its definition: s(t) = T (2.5 tau^4 - 3 tau^5 + tau^6),
+// s' = 10 tau^3 - 15 tau^4 + 6 tau^5, finite differences of the warped samples, rest at 0
+// and the unramped reference at t - T / 2 from T on, exactly.
+TEST(Paths, RampedReferenceStartsAtRestAndJoinsTheUnrampedOneAtT) {
+  const double T = 3.0;
+  const std::vector<std::shared_ptr<const Reference>> inners = {
+      std::make_shared<CircleReference>(5.0, 0.4, 1.0),
+      std::make_shared<LemniscateReference>(5.0, 0.5, 1.5),
+      std::make_shared<SpiralReference>(),
+      // a yawing reference for psi's chain rule
+      std::make_shared<WaypointReference>(std::vector<std::array<double, 5>>{
+          {0.0, 0, 0, 1, 0}, {2.0, 2, 1, 1.5, 0.8}, {4.0, 3, -1, 2, -0.4}, {9.0, 0, 0, 1, 0.2}})};
+  for (const auto& inner : inners) {
+    const RampedReference ramped(inner, T);
+    expect_consistent_derivatives(ramped, 0.0, 8.0);
+    expect_consistent_derivatives(ramped, T - 0.02, T + 0.02);  // across the joint
+    const ReferenceSample r0 = ramped.at(0.0), p0 = inner->at(0.0);
+    EXPECT_EQ(r0.pos, p0.pos);
+    EXPECT_EQ(r0.psi, p0.psi);
+    EXPECT_TRUE(r0.vel.isZero(0.0) && r0.acc.isZero(0.0));
+    EXPECT_EQ(r0.dpsi, 0.0);
+    EXPECT_EQ(r0.ddpsi, 0.0);
+    // Half-way: tau = 0.5, s = 0.078125 T, s' = 0.5, s'' = 1.875 / T.
+    const ReferenceSample h = ramped.at(0.5 * T), q = inner->at(0.078125 * T);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(h.pos[i], q.pos[i], 1e-12);
+      EXPECT_NEAR(h.vel[i], 0.5 * q.vel[i], 1e-12);
+      EXPECT_NEAR(h.acc[i], 0.25 * q.acc[i] + 1.875 / T * q.vel[i], 1e-12);
+    }
+    // The acceleration is continuous at T and the samples from T on are the unramped ones.
+    EXPECT_TRUE(ramped.at(T - 1e-9).acc.isApprox(ramped.at(T).acc, 1e-6));
+    for (double t : {T, T + 1e-9, 3.7, 10.0, 123.456}) {
+      const ReferenceSample a = ramped.at(t), b = inner->at(t - 0.5 * T);
+      EXPECT_EQ(a.pos, b.pos) << t;
+      EXPECT_EQ(a.vel, b.vel) << t;
+      EXPECT_EQ(a.acc, b.acc) << t;
+      EXPECT_EQ(a.psi, b.psi) << t;
+      EXPECT_EQ(a.dpsi, b.dpsi) << t;
+      EXPECT_EQ(a.ddpsi, b.ddpsi) << t;
+    }
+  }
+  // The circle's speed is r w s'(t): 0, rising monotonically, r w from T on.
+  const RampedReference circle(std::make_shared<CircleReference>(5.0, 0.4, 1.0), T);
+  double last = 0.0;
+  for (double t = 0.01; t < T; t += 0.01) {
+    const double v = circle.at(t).vel.norm(), tau = t / T;
+    EXPECT_NEAR(v, 2.0 * tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau), 1e-12);
+    EXPECT_GT(v, last);
+    last = v;
+  }
+  EXPECT_NEAR(circle.at(T + 1.0).vel.norm(), 2.0, 1e-12);
 }
 
 TEST(Paths, StepsHoldEachSetPointFromItsTime) {
