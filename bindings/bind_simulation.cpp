@@ -17,6 +17,7 @@
 #include "sim/simulator.hpp"
 #include "python_law.hpp"
 #include "scenario_setup.hpp"
+#include "timed_law.hpp"
 
 namespace py = pybind11;
 using namespace quadbench;
@@ -150,6 +151,40 @@ void bind_simulation(py::module_& m) {
       "U (n x 4), errors (n x 6), rotor_speeds (n x 4, rad/s). controller is a registered name "
       "or a PythonController (whose update runs with the GIL taken per control step); a Python "
       "law that fails raises ControllerError.");
+
+  m.def(
+      "law_step_time",
+      [](const py::object& controller, const Array& gains, const py::object& scenario,
+         double duration, double dt, std::uint64_t seed, const py::object& max_rotor_speed,
+         int repeats) {
+        if (repeats < 1 || repeats > 1000)
+          bad("repeats: " + std::to_string(repeats) + " is not allowed; allowed: 1 to 1000");
+        const ControllerArg c(controller);
+        const ScenarioSetup setup = scenario_setup(scenario, duration, dt, seed,
+                                                   inf_if_none(max_rotor_speed),
+                                                   std::numeric_limits<double>::infinity());
+        double best = std::numeric_limits<double>::infinity();
+        long steps = 0;
+        for (int i = 0; i < repeats; ++i) {
+          TimedLaw law(c.make(gains_vector(gains, "gains")));
+          {
+            py::gil_scoped_release release;  // a Python law takes it per step
+            simulate(law, setup.scenario, setup.config, *setup.reference, nullptr);
+          }
+          if (law.steps() > 0) best = std::min(best, law.seconds() / law.steps());
+          steps = law.steps();
+        }
+        py::dict d;
+        d["seconds_per_step"] = best;
+        d["steps"] = steps;
+        return d;
+      },
+      py::arg("controller"), py::arg("gains"), py::arg("scenario") = "nominal",
+      py::arg("duration") = 20.0, py::arg("dt") = 0.001, py::arg("seed") = 0,
+      py::arg("max_rotor_speed") = py::none(), py::arg("repeats") = 3,
+      "The law's own compute time per control step on the scalar engine: the run flown "
+      "`repeats` times with the clock read around each of the law's steps (its cost "
+      "subtracted); the best run's mean, in seconds, and the steps of a run.");
 
   m.def(
       "evaluate",

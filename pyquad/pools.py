@@ -145,3 +145,18 @@ def task_executor(workers: int, dask_address: str | None) -> tuple[Executor, Any
     if workers == 1:
         return SerialExecutor(), None
     return process_pool(workers), None
+
+
+def close_executor(pool: Executor, client: Any, cancel: bool) -> None:
+    """Shut down a ``task_executor``'s pool (and its Dask client): with ``cancel`` (Ctrl-C,
+    an error) its worker processes are killed at once and queued tasks dropped, otherwise
+    it waits for them."""
+    if isinstance(pool, ProcessPoolExecutor):
+        if cancel:
+            for p in list((getattr(pool, "_processes", None) or {}).values()):
+                p.kill()
+        pool.shutdown(wait=not cancel, cancel_futures=True)
+    else:
+        pool.shutdown(wait=not cancel)
+    if client is not None:
+        client.close()

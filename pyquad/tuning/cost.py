@@ -8,7 +8,7 @@ its parent is not flown again, which changes no selection.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -40,7 +40,7 @@ def remaining_thresholds(parent: np.ndarray, acc: np.ndarray, safe: np.ndarray) 
 def evaluate_generation(
     evaluate_batch: Callable[..., EvalResult],
     x: np.ndarray,
-    scenarios: tuple[str, ...],
+    scenarios: Sequence[Any],
     parent: np.ndarray | None,
     bound: float,
     full_steps: int,
@@ -48,7 +48,9 @@ def evaluate_generation(
     limits: dict[str, float] | None = None,
     masses: Sequence[float] = (),
 ) -> np.ndarray:
-    """The cost of every trial (rows of ``x``), summed over ``scenarios``; updates ``counters``.
+    """The cost of every trial (rows of ``x``), summed over ``scenarios`` (each passed to
+    ``evaluate_batch`` as its third argument: a name, or a (scenario, seed) flight); updates
+    ``counters``.
 
     With ``parent`` (early abandon), trials that lose to their parent in one scenario, or
     whose accumulated cost already exceeds it, are not flown in the later ones: their cost,

@@ -137,10 +137,13 @@ class GenerationLoop:
         if batch is None:
             return False
         parent = batch.parent_cost if self.opts.early_abandon else None
+        def flight(x: np.ndarray, thresholds: Any, pair: tuple[str, int]) -> Any:
+            return evaluate_batch(x, thresholds, pair[0], pair[1])
+
         cost = evaluate_generation(
-            evaluate_batch,
+            flight,
             batch.x,
-            self.opts.scenarios,
+            self.opts.flights(),
             parent,
             self.bound,
             self.full_steps,

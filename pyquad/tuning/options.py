@@ -75,6 +75,30 @@ def check_scenarios(value: Any) -> tuple[str, ...]:
     return names
 
 
+def _scenarios_and_seeds(
+    scenario: Any, seeds: Sequence[int] | None
+) -> tuple[tuple[str, ...], tuple[int, ...] | None]:
+    """check_scenarios, and with ``seeds`` (one per scenario) each (scenario, seed) once."""
+    if seeds is None:
+        return check_scenarios(scenario), None
+    names = [scenario] if isinstance(scenario, str) else list(scenario)
+    if isinstance(seeds, (str, bytes)) or len(list(seeds)) != len(names):
+        raise TuningError(
+            f"scenario_seeds: {seeds!r} is not allowed; allowed: one seed per scenario "
+            f"({len(names)})"
+        )
+    checked = [check_int("scenario_seeds", s, 0, MAX_SEED) for s in seeds]
+    distinct = list(dict.fromkeys(names))
+    resolved = dict(zip(distinct, check_scenarios(distinct)))
+    pairs = [(resolved[n], s) for n, s in zip(names, checked)]
+    if len(set(pairs)) != len(pairs):
+        raise TuningError(
+            f"scenario_seeds: a (scenario, seed) pair is given twice in {pairs!r}; allowed: "
+            "distinct flights"
+        )
+    return tuple(p[0] for p in pairs), tuple(checked)
+
+
 def scenario_setting(names: Sequence[str]) -> str | list[str]:
     """The settings' form of a scenario list: a lone name stays a string (as checkpoints
     made before multi-scenario tuning store it), several are a list."""
@@ -193,6 +217,9 @@ class TuneOptions:
     plot: bool = False  # convergence.png (matplotlib: about a second, more than a short run)
     optimizer_settings: Mapping[str, Any] = field(default_factory=dict)
     command: str | None = None  # recorded in gains.json; None: the equivalent quadbench tune
+    # The engine seed of each scenario (the league's training flights); None: the run's seed
+    # for all. With seeds, a scenario may appear more than once (once per seed).
+    scenario_seeds: tuple[int, ...] | None = None
 
     @classmethod
     def build(
@@ -217,13 +244,14 @@ class TuneOptions:
         plot: bool = False,
         optimizer_settings: Mapping[str, Any] | None = None,
         command: str | None = None,
+        scenario_seeds: Sequence[int] | None = None,
     ) -> TuneOptions:
         """The options of ``tune``, every one checked (controller, scenarios, optimizer, budget,
         seed, workers, duration, dt, rotor limit, what the engine accepts of them, the output
         directory, in that order): TuningError naming the first bad one. The optimizer's own
         settings are checked by ``make_optimizer``. Nothing is written."""
         controller = _check_controller(controller)
-        scenarios = check_scenarios(scenario)
+        scenarios, seeds = _scenarios_and_seeds(scenario, scenario_seeds)
         check_choice("optimizer", optimizer, OPTIMIZERS)
         population = check_int("population", population, 5, MAX_POPULATION)
         iterations = check_int("iterations", iterations, 0)
@@ -267,6 +295,7 @@ class TuneOptions:
             plot=bool(plot),
             optimizer_settings=dict(optimizer_settings or {}),
             command=command,
+            scenario_seeds=seeds,
         )
         return opts if command is not None else replace(opts, command=opts.command_line())
 
@@ -318,8 +347,17 @@ class TuneOptions:
         return resume_command(settings, out_dir, self.workers)
 
     def _effort_setting(self) -> dict[str, Any]:
-        # Stored only when set: runs without bounds keep the settings they always had.
-        return {} if not self.max_effort else {"max_effort": dict(self.max_effort)}
+        # Stored only when set: runs without bounds (or per-scenario seeds) keep the
+        # settings they always had.
+        out: dict[str, Any] = {} if not self.max_effort else {"max_effort": dict(self.max_effort)}
+        if self.scenario_seeds is not None:
+            out["scenario_seeds"] = list(self.scenario_seeds)
+        return out
+
+    def flights(self) -> tuple[tuple[str, int], ...]:
+        """(scenario, engine seed) of every flight a trial's cost sums."""
+        seeds = self.scenario_seeds or (self.seed,) * len(self.scenarios)
+        return tuple(zip(self.scenarios, seeds))
 
     def settings(self, opt: Optimizer) -> dict[str, Any]:
         """The settings a checkpoint stores and a resume must match, with the optimizer's

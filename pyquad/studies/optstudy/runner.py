@@ -15,7 +15,7 @@ from __future__ import annotations
 import datetime
 import shutil
 from collections.abc import Callable, Sequence
-from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from concurrent.futures import Future, as_completed
 from pathlib import Path
 from typing import Any, Union
 
@@ -24,7 +24,7 @@ from ...engine import param_spec
 from ...names import controller_label
 from ...optim import OPTIMIZERS
 from ...parallel import MAX_WORKERS, WorkerError
-from ...pools import SerialExecutor, task_executor
+from ...pools import SerialExecutor, close_executor, task_executor
 from ...progress import progress_bar
 from ...tuning import GenerationLoop, TuneOptions
 from ...tuning.store import CheckpointStore
@@ -191,18 +191,6 @@ def _record(d: dict[str, Any]) -> RunRecord:
     )
 
 
-def _close(pool: Executor, client: Any, cancel: bool) -> None:
-    if isinstance(pool, ProcessPoolExecutor):
-        if cancel:
-            for p in list((getattr(pool, "_processes", None) or {}).values()):
-                p.kill()
-        pool.shutdown(wait=not cancel, cancel_futures=True)
-    else:
-        pool.shutdown(wait=not cancel)
-    if client is not None:
-        client.close()
-
-
 def run_study(
     db_path: PathLike,
     controllers: Sequence[str],
@@ -309,7 +297,7 @@ def _run_all(db, specs, workers, dask_address, bar, on_run) -> None:
         cancel = False
     finally:
         bar.close()
-        _close(pool, client, cancel)
+        close_executor(pool, client, cancel)
 
 
 __all__ = ["StudyError", "parse_optimizers", "run_one", "run_study", "scratch_dir"]
