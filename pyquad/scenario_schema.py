@@ -268,11 +268,16 @@ DISTURBANCES: dict[str, dict[str, Key]] = {
     },
 }
 
+#: Flown from rest: the reference p(s(t)) over a smootherstep time warp of this length
+#: (cpp/sim/paths.hpp, RampedReference); 0, the default, is the reference as written.
+RAMP = Key(0.0, _real(0.0, 3600.0), "0 <= ramp <= 3600 (0: none)", "s")
+
 TRAJECTORIES: dict[str, dict[str, Key]] = {
     "spiral": {
         "radius": Key(5.0, POSITIVE, "a number > 0", "m"),
         "omega": Key(0.25 * math.pi, REAL, "a finite number", "rad/s"),
         "climb": Key(1.0, REAL, "a finite number", "m/s"),
+        "ramp": RAMP,
     },
     "hover": {
         "position": Key([0.0, 0.0, 1.0], VEC3, "3 numbers", "m"),
@@ -284,16 +289,44 @@ TRAJECTORIES: dict[str, dict[str, Key]] = {
     },
     "circle": {
         "radius": Key(2.0, POSITIVE, "a number > 0", "m"),
-        "omega": Key(0.5, REAL, "a finite number", "rad/s"),
+        # exactly one of omega and speed (circle_rate): omega = speed / radius
+        "omega": Key(None, REAL, "a finite number (or give speed)", "rad/s"),
+        "speed": Key(None, POSITIVE, "a number > 0 (or give omega)", "m/s"),
         "height": Key(1.0, REAL, "a finite number", "m"),
+        "ramp": RAMP,
     },
     "lemniscate": {
         "size": Key(3.0, POSITIVE, "a number > 0", "m"),
         "omega": Key(0.4, REAL, "a finite number", "rad/s"),
         "height": Key(1.0, REAL, "a finite number", "m"),
+        "ramp": RAMP,
     },
     "waypoints": {
         "points": Key(None, _checked_elsewhere, "a list of [t, x, y, z, psi] rows"),
         "file": Key(None, _checked_elsewhere, "a CSV with columns t, x, y, z, psi"),
     },
 }
+
+#: A kind's keys of which exactly one is given (neither has a default).
+ONE_OF: dict[str, tuple[str, str]] = {"circle": ("omega", "speed"), "waypoints": ("points", "file")}
+
+
+def circle_rate(traj: dict[str, Any]) -> str | None:
+    """A checked circle's omega from its speed (omega = speed / radius), in place; the
+    error's text (naming both keys) if both or neither are given or the rate is not finite."""
+    omega, speed = traj["omega"], traj["speed"]
+    if (omega is None) == (speed is None):
+        return (
+            f"trajectory (circle) has {'both' if omega is not None else 'neither'} of "
+            "trajectory.omega and trajectory.speed; allowed: exactly one of them "
+            "(omega in rad/s, or speed in m/s: omega = speed / radius)"
+        )
+    if speed is not None:
+        rate = speed / traj["radius"]
+        if not math.isfinite(rate):
+            return (
+                f"trajectory.speed = {speed} m/s over trajectory.radius = {traj['radius']} m is "
+                "an infinite omega; allowed: speed / radius finite"
+            )
+        traj["omega"] = rate
+    return None

@@ -36,6 +36,7 @@ from .scenario_schema import (
     MAX_DELAY_STEPS,
     MAX_STEPS,
     NON_NEGATIVE,
+    ONE_OF,
     REAL,
     SECTIONS,
     SENSOR_GROUPS,
@@ -43,6 +44,7 @@ from .scenario_schema import (
     VEC3,
     Bad,
     Key,
+    circle_rate,
     vector,
 )
 
@@ -107,8 +109,9 @@ def _table(where: str, section: str, raw: Any, schema: Mapping[str, Key]) -> dic
 
 
 def _required(where: str, section: str, values: Mapping[str, Any], schema: Mapping[str, Key]):
+    either = {k for keys in ONE_OF.values() for k in keys if k in schema}
     for key, spec in schema.items():
-        if spec.default is None and values[key] is None and key not in ("file", "points"):
+        if spec.default is None and values[key] is None and key not in either:
             raise ScenarioError(f"{where}: {section}.{key} is required; allowed: {spec.allowed}")
 
 
@@ -328,6 +331,8 @@ def validate_scenario(raw: Any, where: str = "scenario", base: Path | None = Non
     elif traj["kind"] == "waypoints":
         traj["points"] = _waypoint_rows(where, traj, base)
         traj["file"] = None
+    elif traj["kind"] == "circle" and (why := circle_rate(traj)):
+        raise ScenarioError(f"{where}: {why}")
     data["trajectory"] = traj
     _check_run(where, data)
     return data
