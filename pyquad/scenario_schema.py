@@ -40,6 +40,10 @@ def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
+#: A circle's rate when it gives neither omega nor speed (as before speed was a key).
+CIRCLE_OMEGA = 0.5
+
+
 def _tagged(check: Callable, kind: str, **rule: Any) -> Callable:
     check.kind = kind  # type: ignore[attr-defined]
     for k, v in rule.items():
@@ -290,7 +294,7 @@ TRAJECTORIES: dict[str, dict[str, Key]] = {
     "circle": {
         "radius": Key(2.0, POSITIVE, "a number > 0", "m"),
         # exactly one of omega and speed (circle_rate): omega = speed / radius
-        "omega": Key(None, REAL, "a finite number (or give speed)", "rad/s"),
+        "omega": Key(None, REAL, f"a finite number (or give speed; neither: {CIRCLE_OMEGA})", "rad/s"),
         "speed": Key(None, POSITIVE, "a number > 0 (or give omega)", "m/s"),
         "height": Key(1.0, REAL, "a finite number", "m"),
         "ramp": RAMP,
@@ -315,11 +319,14 @@ def circle_rate(traj: dict[str, Any]) -> str | None:
     """A checked circle's omega from its speed (omega = speed / radius), in place; the
     error's text (naming both keys) if both or neither are given or the rate is not finite."""
     omega, speed = traj["omega"], traj["speed"]
-    if (omega is None) == (speed is None):
+    if omega is None and speed is None:  # neither: the circle's rate as it always was
+        traj["omega"] = CIRCLE_OMEGA
+        return None
+    if omega is not None and speed is not None:
         return (
-            f"trajectory (circle) has {'both' if omega is not None else 'neither'} of "
-            "trajectory.omega and trajectory.speed; allowed: exactly one of them "
-            "(omega in rad/s, or speed in m/s: omega = speed / radius)"
+            "trajectory (circle) has both of trajectory.omega and trajectory.speed; allowed: "
+            "at most one of them (omega in rad/s, or speed in m/s: omega = speed / radius; "
+            f"neither: omega = {CIRCLE_OMEGA} rad/s)"
         )
     if speed is not None:
         rate = speed / traj["radius"]

@@ -19,6 +19,9 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "Animate flights: each law's vehicle, reference and trail in 3-D, from its recording."),
     "bench": ("engine_commands", "bench",
         'Engine speed on one core: 20 s runs per second in the scalar and the batched engine.'),
+    "league": ("league_commands", "league",
+        "The league: every law tuned alike under a protocol over tuner seeds, then judged on "
+        "held-out flights, recorded in --db; a rerun skips what is done and resumes the rest."),
     "map": ("map_commands", "map_command",
         'Robustness map: per controller, stability (every seed) and worst ITSE on a grid of '
         'two uncertainties, the others held at the base scenario; a heatmap per controller '
@@ -38,6 +41,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "List a controller's parameters and their Table 2 bounds."),
     "pareto": ("pareto_commands", "pareto_command",
         'Pareto fronts of ITSE against an effort measure (NSGA-II, pymoo).'),
+    "protocols": ("league_commands", "protocols",
+        "The shipped league protocols, one line each; 'protocols show NAME' prints one's file."),
     "readings": ("readings_commands", "readings",
         'Re-run Tables 3 and 4, tuning included, under each reading of what the paper leaves '
         'open (run length, disturbance as acceleration or force, its random draw, filtered or'

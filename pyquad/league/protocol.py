@@ -39,7 +39,7 @@ MAX_SEED = 2**32 - 1
 MAX_TESTS = 200
 MAX_BUDGET = 10_000_000
 #: what a flight can be ranked by (docs/league.md, "The score")
-RANK_METRICS = ("rmse", "itse", "max_error")
+RANK_METRICS = ("rmse", "max_error", "itse")
 
 _TOP = ("name", "description", "tuning", "test", "metrics")
 _TUNING = ("flights", "optimizer", "budget", "population", "tuner_seeds", "max_effort")

@@ -42,6 +42,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("results", ("pyquad.results", "pyquad.gains_sets")),
     ("rendering", ("pyquad.render",)),
     ("studies", ("pyquad.studies",)),
+    ("league", ("pyquad.league",)),
 )
 MAX_MODULE_LINES = 450
 MAX_FUNCTION_LINES = 90

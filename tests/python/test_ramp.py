@@ -101,6 +101,15 @@ def test_speed_sets_omega_to_speed_over_radius(tmp_path):
     assert (given["trajectory"]["omega"], given["trajectory"]["speed"]) == (-0.3, None)
 
 
+def test_a_circle_with_neither_omega_nor_speed_keeps_its_old_rate(tmp_path):
+    neither = load_scenario(write(tmp_path, CIRCLE)).data["trajectory"]
+    assert neither["omega"] == 0.5 and neither["speed"] is None
+    res = fly(write(tmp_path, CIRCLE, "n.toml"), duration=2.0)
+    t = res.t
+    np.testing.assert_allclose(res.reference[:, 0], 5.0 * np.cos(0.5 * t), atol=1e-12)
+    np.testing.assert_allclose(res.reference[:, 1], 5.0 * np.sin(0.5 * t), atol=1e-12)
+
+
 @pytest.mark.parametrize("v", [2, 5, 7])
 def test_the_shipped_circles_fly_at_their_speed(v):
     name = f"agile-circle-{v}" if v == 7 else f"realistic-circle-{v}"
@@ -116,7 +125,6 @@ def test_the_shipped_circles_fly_at_their_speed(v):
 
 BAD = [
     (CIRCLE + "omega = 0.4\nspeed = 2.0\n", ["trajectory.omega", "trajectory.speed", "both"]),
-    (CIRCLE, ["trajectory.omega", "trajectory.speed", "neither"]),
     (CIRCLE + "speed = -2.0\n", ["trajectory.speed", "> 0", "m/s"]),
     (CIRCLE + "speed = 0.0\n", ["trajectory.speed", "> 0"]),
     (CIRCLE + "speed = nan\n", ["trajectory.speed", "> 0"]),

@@ -101,10 +101,13 @@ def filled(keys: dict[str, Any]) -> st.SearchStrategy[dict[str, Any]]:
     steps and waypoints as valid structures of extreme numbers."""
     near = {k: near_valid(spec.check) for k, spec in keys.items()}
     near["steps"], near["points"] = steps, waypoints
-    required = {k: near[k] for k, spec in keys.items() if spec.default is None and k != "file"}
+    # Of a pair that takes one key or the other (scenario_schema.ONE_OF), the first: a
+    # waypoint file and a circle's speed are tested on their own (test_ramp.py).
+    skip = ("file", "speed")
+    required = {k: near[k] for k, spec in keys.items() if spec.default is None and k not in skip}
     return st.fixed_dictionaries(
         required,
-        optional={k: v for k, v in near.items() if k in keys and k not in required and k != "file"},
+        optional={k: v for k, v in near.items() if k in keys and k not in required and k not in skip},
     )
 
 
