@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..engine import SimResult  # noqa: E402
-from .league_tables import law_cell  # noqa: E402
+from .league_tables import law_cell, score_label  # noqa: E402
 
 PathLike = Union[str, Path]
 DPI = 120
@@ -51,7 +51,7 @@ def score_figure(result: Any, stem: PathLike) -> list[Path]:
     hi = np.array([_finite(s.score_high - s.score, 0.0) for s in laws])
     ax.errorbar(x, med, yerr=[np.maximum(lo, 0), np.maximum(hi, 0)], fmt="o", capsize=4)
     ax.set_xticks(x, [f"{s.rank}. {law_cell(s.law)}" for s in laws])
-    ax.set_ylabel(f"score ({result.definition['rank']}, m)")
+    ax.set_ylabel(score_label(result.definition))
     ax.set_title(
         f"League {result.definition['protocol']}: median score over tuner seeds, 95 % interval",
         fontsize=9,
@@ -76,7 +76,7 @@ def heatmap_figure(result: Any, stem: PathLike) -> list[Path]:
             if math.isfinite(grid[i, j]):
                 ax.text(j, i, f"{grid[i, j]:.3g}", ha="center", va="center", fontsize=8,
                         color="w" if grid[i, j] > np.nanmean(grid) else "k")  # fmt: skip
-    fig.colorbar(im, ax=ax, label=f"median score ({result.definition['rank']}, m)")
+    fig.colorbar(im, ax=ax, label="median " + score_label(result.definition))
     ax.set_title("Score per law and test condition", fontsize=9)
     fig.tight_layout()
     return _save(fig, stem)
@@ -93,7 +93,7 @@ def tradeoff_figure(result: Any, stem: PathLike) -> list[Path]:
             xs, ys = zip(*pts)
             ax.scatter(xs, ys, color=colors[law], label=law_cell(law), s=28)
     ax.set_xlabel("mean peak T/W over the test flights")
-    ax.set_ylabel(f"score ({result.definition['rank']}, m)")
+    ax.set_ylabel(score_label(result.definition))
     ax.set_title("Score against peak thrust-to-weight, one point per tuner seed", fontsize=9)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)

@@ -12,6 +12,7 @@ import math
 from dataclasses import asdict
 from typing import Any
 
+from ..engine import stable_itse_bound
 from ..names import beyond_paper, controller_label
 from .tables import BEYOND_MARK, Table, _num
 
@@ -60,16 +61,33 @@ def _pct(v: float) -> str:
     return "-" if math.isnan(v) else f"{100 * v:.0f} %"
 
 
+def _fig(v: float, digits: int) -> str:
+    """``digits`` significant digits, but no exponent for a large figure (energies in J)."""
+    return f"{v:.0f}" if math.isfinite(v) and 1e4 <= abs(v) < 1e12 else _num(v, digits)
+
+
 def _interval(s: Any) -> str:
     return f"{_num(s.score)} [{_num(s.score_low)}, {_num(s.score_high)}]"
 
 
+#: What a flight is ranked by (the protocol's ``rank``): its name and unit.
+RANK_WORDS = {"rmse": ("RMSE", "m"), "max_error": ("max error", "m"), "itse": ("ITSE", "")}
+
+
+def score_label(definition: dict[str, Any]) -> str:
+    """The score's axis label: "score (RMSE, m)", "score (ITSE)"."""
+    name, unit = RANK_WORDS.get(definition["rank"], (definition["rank"], ""))
+    return f"score ({name}{', ' + unit if unit else ''})"
+
+
 def _score_words(definition: dict[str, Any]) -> str:
-    rank = {"rmse": "RMSE", "max_error": "max error"}.get(definition["rank"], definition["rank"])
-    return (
-        f"score: the mean {rank} (m) of a tuning's test flights, a failed flight counted as "
-        f"{definition['failure_error']:g} m"
-    )
+    name, unit = RANK_WORDS.get(definition["rank"], (definition["rank"], ""))
+    if definition["rank"] == "itse":  # analysis.failure_value: the bound of a 20 s run
+        fail = f"the engine's bound on the ITSE of a 20 s run ({stable_itse_bound(20.0):.4g})"
+    else:
+        fail = f"{definition['failure_error']:g} m"
+    what = f"{name} ({unit})" if unit else name
+    return f"score: the mean {what} of a tuning's test flights, a failed flight counted as {fail}"
 
 
 def _beyond_notes(laws: list[str]) -> tuple[str, ...]:
@@ -87,7 +105,7 @@ def leaderboard_table(result: Any) -> Table:
         figs = []
         for _, _, attr, digits in FIGURES:
             v = getattr(s, attr)
-            figs.append(_pct(v) if digits is None else _num(v, digits))
+            figs.append(_pct(v) if digits is None else _fig(v, digits))
         tied = ", ".join(law_cell(t) for t in s.tied_with) or "-"
         rows.append((str(s.rank), law_cell(s.law), _interval(s), tied, *figs, str(s.seeds)))
         raw.append((
