@@ -112,7 +112,7 @@ class LeagueResult:
     pairs: tuple[Pair, ...]
     cells: tuple[Cell, ...]
     tests: tuple[str, ...]
-    winners: dict[str, str]  # test -> the law of the best median score there
+    winners: dict[str, str]  # test -> the law of the best median score there (none: all failed)
     kendall_tau: float  # between the ranking by score and the lexicographic one
     lexicographic_order: tuple[str, ...]
     gains: dict[tuple[str, int], tuple[float, ...]] = field(default_factory=dict)
@@ -244,8 +244,8 @@ def analyse(
     tau = _kendall([s.law for s in laws], lex)
     cells = _cells(per_law, by_key, names, definition)
     winners = {}
-    for test in names:
-        here = [c for c in cells if c.test == test and not math.isnan(c.score)]
+    for test in names:  # no winner where every law failed every flight
+        here = [c for c in cells if c.test == test and c.failure_rate < 1 and not math.isnan(c.score)]
         if here:
             winners[test] = min(here, key=lambda c: (c.score, c.law)).law
     hardest = max(

@@ -53,6 +53,7 @@ def load_league(db_path: PathLike) -> tuple[LeagueResult, dict[str, Any]]:
             "flights": db.flights(),
             "tests": db.tests(),
             "laws": db.laws(),
+            "meta": db.provenance(),
         }
     result = analyse(data["definition"], data["tunings"], data["flights"], data["tests"])
     if not result.laws:
@@ -78,7 +79,7 @@ def git_commit() -> str | None:
 
 def provenance(db_path: PathLike, result: LeagueResult, data: dict[str, Any]) -> dict[str, Any]:
     d = result.definition
-    digest = next((d[k] for k in ("protocol_sha256", "protocol_digest") if d.get(k)), None)
+    digest = data.get("meta", {}).get("protocol_sha256")
     return {
         "database": Path(db_path).name,
         "protocol": d["protocol"],

@@ -156,8 +156,10 @@ def run_league(
     with one_writer(db_path), LeagueDB.open(db_path, definition(p, budget)) as db:
         for law in laws:
             db.check_law(law, sources[law], list(specs[law].lower), list(specs[law].upper))
-        for t in p.tests:
-            db.check_test(t.name, t.flight.label, scenario_digest(t.flight.scenario),
+        db.set_provenance("protocol_sha256", p.text_digest)
+        db.set_provenance("protocol_source", Path(p.source).name)
+        for t in p.tests:  # a built-in's name, or a file's resolved path (to fly it again)
+            db.check_test(t.name, t.flight.scenario, scenario_digest(t.flight.scenario),
                           t.training_flight)  # fmt: skip
         tuned = {(t.law, t.tuner_seed): t for t in db.tunings()}
         _, flown = db.done()

@@ -247,6 +247,17 @@ class LeagueDB:
                 "another --db"
             )
 
+    def set_provenance(self, key: str, value: str) -> None:
+        """A provenance entry of ``meta`` (``protocol_sha256``, ``protocol_source``: the
+        protocol file last run into the database, which may differ from the first in its
+        comments only - the definition holds every setting that changes a result)."""
+        with self._guard(), self.conn:
+            self.conn.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, value))
+
+    def provenance(self) -> dict[str, str]:
+        with self._guard():
+            return dict(self.conn.execute("SELECT key, value FROM meta"))
+
     # ------------------------------------------------------------------ laws, tests
     def check_law(self, law: str, source: str, lower: list[float], upper: list[float]) -> None:
         """Record the law's bounds and source, or refuse if the database has others."""

@@ -286,7 +286,8 @@ class CheckpointStore:
             raise CheckpointError(f"{ckpt}: corrupt checkpoint (settings or generation)")
         # Checkpoints older than the rotor-speed limit were all made without one.
         saved = {"max_rotor_speed": None, **doc["settings"], "generations_done": doc["generation"]}
-        settings = {"max_effort": None, **settings}  # bounds are stored only when set
+        # bounds and per-scenario seeds are stored only when set
+        settings = {"max_effort": None, "scenario_seeds": None, **settings}
         check_match(self.run_dir, saved, settings)
         k = 1 if isinstance(settings["scenario"], str) else len(settings["scenario"])
         # An upper bound on the RK4 steps of one run, whatever the engine's rounding.

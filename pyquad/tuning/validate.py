@@ -49,6 +49,7 @@ MATCHED_FIELDS = (
     "population",
     "max_rotor_speed",
     "max_effort",
+    "scenario_seeds",
 )
 SETTINGS_KEYS = frozenset(MATCHED_FIELDS) | {"iterations"}
 COUNTER_KEYS = ("evaluations", "rk4_steps", "rk4_steps_full", "abandoned", "diverged")
@@ -150,8 +151,17 @@ def check_rng_replay(path: Path, saved: Any, expected: dict[str, Any] | None, se
 def check_settings(refuse: _Refuse, settings: Any, generation: int) -> None:
     """Types and ranges of the stored settings (their values are matched against the
     run's by ``store.check_match``); ``max_rotor_speed`` may be absent (older runs)."""
-    optional = {"max_rotor_speed", "max_effort"}
+    optional = {"max_rotor_speed", "max_effort", "scenario_seeds"}
     _keys(refuse, "settings", settings, SETTINGS_KEYS, SETTINGS_KEYS - optional)
+    if "scenario_seeds" in settings:
+        seeds, sc = settings["scenario_seeds"], settings["scenario"]
+        n = 1 if isinstance(sc, str) else len(sc) if isinstance(sc, list) else -1
+        if not (
+            isinstance(seeds, list)
+            and len(seeds) == n
+            and all(isinstance(k, int) and not isinstance(k, bool) and k >= 0 for k in seeds)
+        ):
+            raise refuse("settings.scenario_seeds", seeds, "one seed >= 0 per scenario")
     if "max_effort" in settings:
         from .effort import EFFORT_BOUNDS
 

@@ -71,7 +71,7 @@ def test_settings_hold_the_optimizers_defaults(tmp_path):
     ]
     assert s["scenario"] == "nominal" and s["optimizer_settings"]["switch_probability"] == 0.2
     # Every matched field is stored, but for the effort bounds, stored only when set.
-    assert set(MATCHED_FIELDS) - {"max_effort"} <= set(s)
+    assert set(MATCHED_FIELDS) - {"max_effort", "scenario_seeds"} <= set(s)
 
 
 @pytest.mark.parametrize(
