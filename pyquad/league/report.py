@@ -161,9 +161,36 @@ def _figures(result: LeagueResult, data: dict[str, Any], stage: Path) -> list[Pa
     return paths
 
 
-def _report_md(result: LeagueResult, prov_lines: list[str], figures: list[Path]) -> str:
+def _paper_tables(result: LeagueResult, data: dict[str, Any]) -> list:
+    """The paper protocol's check of Tables 3 and 4 over tuner seeds (none for others)."""
+    from .paper_check import NOMINAL_TEST, ROBUST_TEST, check_paper
+
+    if not {NOMINAL_TEST, ROBUST_TEST} <= set(result.tests):
+        return []
+    from ..render.league_paper import paper_tables
+
+    try:
+        check = check_paper(data["flights"], sorted({s.tuner_seed for s in result.seeds}))
+    except ValueError:  # not every paper law is in the league yet
+        return []
+    return paper_tables(check)
+
+
+def _paper_sections(tables: list) -> tuple:
+    from ..render.html import Section, SortableTable
+
+    if not tables:
+        return ()
+    return (Section("The paper's Tables 3 and 4 over tuner seeds",
+                    tuple(SortableTable.of(t) for t in tables)),)  # fmt: skip
+
+
+def _report_md(
+    result: LeagueResult, prov_lines: list[str], figures: list[Path], paper: list = ()
+) -> str:
     out = [f"# League {result.definition['protocol']}", ""]
-    for table in (leaderboard_table(result), pairs_table(result), conditions_table(result)):
+    tables = (leaderboard_table(result), pairs_table(result), conditions_table(result), *paper)
+    for table in tables:
         out += [to_markdown(table)]
     out += [f"![{p.stem}]({p.name})" for p in figures] + ["", "## Provenance", ""]
     out += [f"- {line}" for line in prov_lines]
@@ -189,13 +216,19 @@ def league_report(db_path: PathLike, out_dir: PathLike, *, figures: bool = True)
             paths.append(atomic_write_bytes(stage / f"{stem}.md", to_markdown(table).encode()))
             paths.append(atomic_write_bytes(stage / f"{stem}.csv", to_csv(table).encode()))
         pngs = _figures(result, data, stage) if figures else []
+        paper = _paper_tables(result, data)
+        for i, table in enumerate(paper):
+            stem = ("paper_pairs", "paper_verdicts", "paper_seeds")[i]
+            paths.append(atomic_write_bytes(stage / f"{stem}.md", to_markdown(table).encode()))
+            paths.append(atomic_write_bytes(stage / f"{stem}.csv", to_csv(table).encode()))
         paths += pngs
-        report = _report_md(result, lines, pngs)
+        report = _report_md(result, lines, pngs, paper)
         paths.append(atomic_write_bytes(stage / "report.md", report.encode()))
         captions = dict(FIGURES)
         paths.append(write_league_page(
             result, stage, provenance=lines, documents=documents,
             figures=[(p, captions.get(p.stem, p.stem)) for p in pngs],
+            extra=_paper_sections(paper),
         ))  # fmt: skip
     return moved(paths, stage, out)
 

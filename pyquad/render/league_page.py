@@ -87,10 +87,12 @@ def write_league_page(
     provenance: Sequence[str],
     documents: Mapping[str, Mapping[str, Any]],
     figures: Sequence[tuple[Path, str]] = (),
+    extra: Sequence[Section] = (),
 ) -> Path:
     """Write ``out_dir/index.html``: ``documents`` maps each law to its median seed's gains
     document (``pyquad.gains.gains_document``), ``figures`` are (PNG path, caption) pairs
-    (the ones that exist are embedded), ``provenance`` the footer's lines."""
+    (the ones that exist are embedded), ``provenance`` the footer's lines, ``extra`` sections
+    after the test conditions (the paper protocol's check)."""
     out = Path(out_dir)
     sections = [
         Section("Summary", _summary(result)),
@@ -106,6 +108,7 @@ def write_league_page(
         ),  # fmt: skip
         Section("Pairwise tests", (SortableTable.of(pairs_table(result)),)),
         Section("Test conditions", (SortableTable.of(conditions_table(result)),)),
+        *extra,
     ]
     if figures:
         shown = images([p for p, _ in figures], [c for _, c in figures])

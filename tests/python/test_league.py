@@ -285,3 +285,59 @@ def test_a_league_on_a_real_dask_cluster_gives_the_process_pool_result(tmp_path,
             db, ["pid", "bsc"], protocol(tmp_path), dask_address=cluster.address, progress=False
         )
     assert db_rows(db) == db_rows(whole)
+
+
+PAPERLIKE = """\
+name = "paperlike"
+[tuning]
+flights = [{ scenario = "nominal", seeds = [0] }]
+population = 10
+budget = 40
+tuner_seeds = 3
+[[test]]
+name = "Table 3: nominal"
+scenario = "nominal"
+seeds = [0]
+training_flight = true
+[[test]]
+name = "Table 4: robust"
+scenario = "robust"
+seeds = 3
+[metrics]
+rank = "itse"
+"""
+
+
+def test_the_paper_check_counts_pairs_and_verdicts_as_the_flights_say(tmp_path):
+    from itertools import combinations
+
+    from pyquad.league.paper_check import check_paper
+    from pyquad.league.report import league_report
+    from pyquad.studies.readings_agreement import paper_nominal, paper_verdicts
+
+    db = tmp_path / "p.sqlite"
+    laws = ["pid", "bsc", "ibsc", "smc", "ismc"]
+    run_league(db, laws, protocol(tmp_path, PAPERLIKE), workers=2, progress=False)
+    with LeagueDB.read(db) as store:
+        flights = store.flights()
+    check = check_paper(flights, [0, 1, 2])
+    paper, verdicts = paper_nominal(), paper_verdicts()
+    for s in check.seeds:
+        nominal = {
+            f.law: (1e300 if f.failed else f.itse)
+            for f in flights
+            if f.tuner_seed == s.tuner_seed and f.test == "Table 3: nominal"
+        }
+        agree = sum(
+            (nominal[a] - nominal[b]) * (paper[a] - paper[b]) > 0 for a, b in combinations(laws, 2)
+        )
+        assert s.pairs == agree
+        for law in laws:
+            fails = [f.failed for f in flights
+                     if (f.law, f.tuner_seed, f.test) == (law, s.tuner_seed, "Table 4: robust")]  # fmt: skip
+            assert s.verdict[law] == ("unstable" if 2 * sum(fails) >= len(fails) else "stable")
+        assert s.verdicts == sum(s.verdict[c] == verdicts[c] for c in laws)
+    assert not any(p.reproduced for p in check.pairs)  # 3 seeds can never separate a pair
+    paths = league_report(db, tmp_path / "report", figures=False)
+    assert {"paper_pairs.md", "paper_verdicts.md", "paper_seeds.csv"} <= {p.name for p in paths}
+    assert "pairs over tuner seeds" in (tmp_path / "report" / "index.html").read_text()
