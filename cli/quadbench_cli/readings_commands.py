@@ -60,6 +60,15 @@ from .options import (
     help="Disturbance seeds 0..K-1 of each robust verdict (unstable: at least half diverge).",
 )
 @click.option(
+    "--tuner-seeds",
+    type=click.IntRange(min=1, max=1000),
+    default=1,
+    show_default=True,
+    help="Tune every law with seeds 0..K-1 (K >= 2: each reading runs as a league of the "
+    "paper's protocol, OUT/readings/NAME/league.sqlite, and OUT/readings_seeds.md says how "
+    "often Tables 3 and 4 come out).",
+)
+@click.option(
     "--out",
     "out_dir",
     type=click.Path(path_type=Path, file_okay=False),
@@ -87,6 +96,7 @@ def readings(
     controllers: tuple[str, ...],
     seed: int,
     seeds: int,
+    tuner_seeds: int,
     out_dir: Path,
     workers: int,
     dask_address: str | None,
@@ -102,6 +112,10 @@ def readings(
         click.echo(to_markdown(readings_list()), nl=False)
         return
     usable_out(out_dir)
+    if tuner_seeds > 1:
+        _over_tuner_seeds(ctx, readings, budget, population, iterations, controllers,
+                          tuner_seeds, seeds, out_dir, workers, dask_address, quiet)  # fmt: skip
+        return
     choice = {"controllers": controllers} if controllers else {}
     try:
         b = get_budget(budget, population, iterations)
@@ -139,3 +153,33 @@ def readings(
         f"{len(res.skipped)} readings reused)",
         err=True,
     )
+
+
+def _over_tuner_seeds(ctx, readings, budget, population, iterations, controllers, tuner_seeds,
+                      seeds, out_dir, workers, dask_address, quiet) -> None:  # fmt: skip
+    """--tuner-seeds K >= 2: each reading as a league (pyquad.league.readings)."""
+    from pyquad import CONTROLLERS
+    from pyquad.league.readings import run_reading_seeds, seeds_summary_rows, write_reading_seeds
+    from pyquad.league.store import LeagueError
+
+    try:
+        b = get_budget(budget, population, iterations)
+        res = run_reading_seeds(
+            readings or None, b, out_dir, tuner_seeds=tuner_seeds, seeds=seeds,
+            controllers=controllers or CONTROLLERS, workers=workers,
+            dask_address=dask_address, progress=not quiet,
+        )  # fmt: skip
+    except KeyboardInterrupt:
+        click.echo("\ninterrupted; finished tunings are kept. Rerun the same command to go on.",
+                   err=True)  # fmt: skip
+        raise SystemExit(130) from None
+    except (LeagueError, ValueError) as exc:
+        from .errors import usage_error
+
+        raise usage_error(exc, short(str(exc))) from exc
+    columns, rows = seeds_summary_rows(res)
+    click.echo(" | ".join(columns))
+    for row in rows:
+        click.echo(" | ".join(row))
+    for p in write_reading_seeds(res, out_dir):
+        click.echo(f"wrote {p}", err=True)

@@ -2,9 +2,9 @@
 (docs/league.md, "The paper's protocol").
 
 For the league of the ``paper`` protocol (its tests "Table 3: nominal" and "Table 4:
-robust"), per tuner seed: the nominal ITSE of each of the paper's five laws (a failed flight
-ranks behind any ITSE) and each law's robust verdict (unstable when at least half of the
-disturbance seeds fail, as ``quadbench readings`` judges), compared with the paper's
+robust"), per tuner seed: the nominal ITSE of each of the paper's five laws (a diverged
+flight ranks behind any ITSE) and each law's robust verdict (unstable when at least half of
+the disturbance seeds diverge, as ``quadbench readings`` judges), compared with the paper's
 (``readings_agreement.agreement``).
 
 Over the seeds:
@@ -106,8 +106,10 @@ def check_paper(flights: Sequence[FlightRow], tuner_seeds: Sequence[int]) -> Pap
             rob = [f for f in rows[(c, k)] if f.test == ROBUST_TEST]
             if not nom or not rob:
                 break
-            nominal[c] = DIVERGED_RANK if nom[0].failed else nom[0].itse
-            verdict[c] = majority_verdict(["ok" if not f.failed else "diverged" for f in rob])
+            # as the paper and `quadbench readings` judge: a run that diverged (or whose law
+            # failed), not the league's failure_error
+            nominal[c] = DIVERGED_RANK if nom[0].status != "ok" else nom[0].itse
+            verdict[c] = majority_verdict([f.status for f in rob])
         else:
             a = agreement(nominal, verdict)
             seeds.append(SeedAgreement(k, a.pairs, a.verdicts, nominal, verdict))

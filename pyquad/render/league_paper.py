@@ -27,7 +27,7 @@ def verdict_table(check: Any) -> Table:
     )
     return Table(
         f"Table 4's verdicts over {len(check.seeds)} tuner seeds (unstable: at least half of "
-        "the disturbance seeds fail)",
+        "the disturbance seeds diverge)",
         ("Law", "Paper's verdict", "Seeds judged unstable", "Seeds with the paper's verdict"),
         rows,
         ("law", "paper_verdict", "unstable_share", "paper_verdict_share"),

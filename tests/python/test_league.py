@@ -324,7 +324,7 @@ def test_the_paper_check_counts_pairs_and_verdicts_as_the_flights_say(tmp_path):
     paper, verdicts = paper_nominal(), paper_verdicts()
     for s in check.seeds:
         nominal = {
-            f.law: (1e300 if f.failed else f.itse)
+            f.law: (1e300 if f.status != "ok" else f.itse)
             for f in flights
             if f.tuner_seed == s.tuner_seed and f.test == "Table 3: nominal"
         }
@@ -333,7 +333,7 @@ def test_the_paper_check_counts_pairs_and_verdicts_as_the_flights_say(tmp_path):
         )
         assert s.pairs == agree
         for law in laws:
-            fails = [f.failed for f in flights
+            fails = [f.status != "ok" for f in flights
                      if (f.law, f.tuner_seed, f.test) == (law, s.tuner_seed, "Table 4: robust")]  # fmt: skip
             assert s.verdict[law] == ("unstable" if 2 * sum(fails) >= len(fails) else "stable")
         assert s.verdicts == sum(s.verdict[c] == verdicts[c] for c in laws)
@@ -341,3 +341,55 @@ def test_the_paper_check_counts_pairs_and_verdicts_as_the_flights_say(tmp_path):
     paths = league_report(db, tmp_path / "report", figures=False)
     assert {"paper_pairs.md", "paper_verdicts.md", "paper_seeds.csv"} <= {p.name for p in paths}
     assert "pairs over tuner seeds" in (tmp_path / "report" / "index.html").read_text()
+
+
+def test_the_cli_runs_reports_exports_and_lists(tmp_path):
+    from click.testing import CliRunner
+
+    from quadbench_cli.main import cli
+
+    runner = CliRunner()
+    listed = runner.invoke(cli, ["protocols"])
+    assert listed.exit_code == 0 and "realistic" in listed.output and "agile" in listed.output
+    shown = runner.invoke(cli, ["protocols", "show", "paper"])
+    assert shown.exit_code == 0
+    assert shown.output == Path(load_protocol("paper").source).read_text()
+    p = protocol(tmp_path)
+    db = tmp_path / "l.sqlite"
+    ran = runner.invoke(cli, ["league", "--protocol", str(p), "--db", str(db), "--ctrl", "pid",
+                              "--ctrl", "bsc", "--workers", "1", "--no-progress"])  # fmt: skip
+    assert ran.exit_code == 0, ran.output
+    assert "4 tunings planned, 0 already done, 4 run now" in ran.output
+    again = runner.invoke(cli, ["league", "--protocol", str(p), "--db", str(db), "--ctrl", "pid",
+                                "--ctrl", "bsc", "--no-progress"])  # fmt: skip
+    assert "4 already done, 0 run now" in again.output
+    out = tmp_path / "report"
+    rep = runner.invoke(cli, ["league", "report", "--db", str(db), "--out", str(out), "--no-figures"])
+    assert rep.exit_code == 0, rep.output
+    assert (out / "index.html").is_file() and (out / "leaderboard.csv").is_file()
+    exp = runner.invoke(cli, ["league", "export", "--db", str(db), "--out", str(tmp_path / "g")])
+    assert exp.exit_code == 0 and sorted(x.name for x in (tmp_path / "g").iterdir()) == [
+        "bsc.json", "pid.json"]  # fmt: skip
+    bad = runner.invoke(cli, ["league", "--protocol", "nope", "--db", str(db)])
+    assert bad.exit_code == 2 and "unknown name 'nope'" in bad.output
+    law = runner.invoke(cli, ["league", "--protocol", str(p), "--db", str(db), "--ctrl", "lqrx"])
+    assert law.exit_code == 2 and "lqrx" in law.output
+
+
+def test_readings_over_tuner_seeds_run_each_reading_as_a_league(tmp_path):
+    from click.testing import CliRunner
+
+    from quadbench_cli.main import cli
+
+    out = tmp_path / "r"
+    args = ["readings", "--reading", "rotors-2x-tilt-30", "--tuner-seeds", "2", "--population",
+            "5", "--iterations", "1", "--seeds", "2", "--out", str(out), "--quiet",
+            "--ctrl", "pid", "--ctrl", "bsc", "--ctrl", "ibsc", "--ctrl", "smc", "--ctrl", "ismc"]  # fmt: skip
+    res = CliRunner().invoke(cli, args)
+    assert res.exit_code == 0, res.output
+    assert "rotors-2x-tilt-30 | 2 |" in res.output
+    db = out / "readings" / "rotors-2x-tilt-30" / "league.sqlite"
+    with LeagueDB.read(db) as store:
+        assert len(store.tunings()) == 10
+        assert store.definition()["budget"] == 10
+    assert "## rotors-2x-tilt-30" in (out / "readings_seeds.md").read_text()
