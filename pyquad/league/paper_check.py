@@ -70,6 +70,7 @@ class PaperCheck:
     median_pairs: float
     chance_all: float  # P(pairs >= median_pairs) over the 120 orders
     chance_pid_last: float  # the same over the 24 orders with PID last
+    paper_verdict: dict[str, str]  # Table 4: law -> the paper's verdict
 
 
 def chance_of_pairs(at_least: float, *, pid_last: bool) -> float:
@@ -140,4 +141,5 @@ def check_paper(flights: Sequence[FlightRow], tuner_seeds: Sequence[int]) -> Pap
         median_pairs=med,
         chance_all=chance_of_pairs(math.ceil(med), pid_last=False),
         chance_pid_last=chance_of_pairs(math.ceil(med), pid_last=True),
+        paper_verdict=pv,
     )

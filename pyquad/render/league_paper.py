@@ -14,9 +14,7 @@ def _share(v: float) -> str:
 
 def verdict_table(check: Any) -> Table:
     """Per paper law: its Table 4 verdict, and how often the seeds give it."""
-    from ..studies.readings_agreement import paper_verdicts
-
-    pv = paper_verdicts()
+    pv = check.paper_verdict
     laws = list(check.verdict_share)
     rows = tuple(
         (c.upper(), pv[c], _share(check.unstable_share[c]), _share(check.verdict_share[c]))
