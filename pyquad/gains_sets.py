@@ -116,21 +116,57 @@ def _example_entry(controller: str) -> GainsEntry:
     )
 
 
+#: The shipped league gains: one folder per protocol (``quadbench league export`` of the
+#: committed league, docs/league.md), each holding ``<ctrl>.json``.
+LEAGUE_GAINS_DIR = "league_gains"
+#: The name of the paper's shipped tuned gains as a gains set (``--tuned`` alone).
+PAPER_SET = "paper"
+
+
+def gains_set_names() -> tuple[str, ...]:
+    """The shipped gains sets: "paper" (the paper's tuned gains, pyquad/data/tuned_gains) and
+    every shipped league's (pyquad/data/league_gains/<protocol>)."""
+    from importlib import resources
+
+    root = Path(str(resources.files("pyquad") / "data" / LEAGUE_GAINS_DIR))
+    leagues = sorted(p.name for p in root.iterdir() if p.is_dir()) if root.is_dir() else []
+    return (PAPER_SET, *(n for n in leagues if n != PAPER_SET))
+
+
+def gains_set_dir(name: str) -> Path | None:
+    """The folder of a shipped league's gains set (None for "paper": the tuned gains);
+    GainsError naming the allowed sets for an unknown name."""
+    from importlib import resources
+
+    names = gains_set_names()
+    if name not in names:
+        raise GainsError(f"gains set: unknown name {name!r}; allowed: {', '.join(names)}")
+    if name == PAPER_SET:
+        return None
+    return Path(str(resources.files("pyquad") / "data" / LEAGUE_GAINS_DIR / name))
+
+
 def load_gains_set(
     gains_dir: PathLike | None = None,
     controllers: Iterable[str] = CONTROLLERS,
     *,
     example: bool = False,
+    gains_set: str | None = None,
 ) -> dict[str, GainsEntry]:
     """Gains of several controllers: the shipped tuned gains by default, those of a tuning
-    directory (``gains_dir``), or the hand-chosen example gains (``example=True``).
+    directory (``gains_dir``), a shipped gains set (``gains_set``: "paper" or a league's,
+    ``gains_set_names()``), or the hand-chosen example gains (``example=True``).
 
     Raises GainsError naming the file for a missing directory or file, a malformed file
     or one that holds another controller's gains.
     """
     ctrls = check_controllers(controllers)
-    if example and gains_dir is not None:
-        raise ValueError("gains: give either a gains directory or example=True, not both")
+    if sum((example, gains_dir is not None, gains_set is not None)) > 1:
+        raise ValueError(
+            "gains: give one of a gains directory, a gains set or example=True, not several"
+        )
+    if gains_set is not None:
+        gains_dir = gains_set_dir(gains_set)
     out: dict[str, GainsEntry] = {}
     for c in ctrls:
         if example:
@@ -144,16 +180,21 @@ def load_gains_set(
 
 
 def load_one(
-    controller: str, gains_file: PathLike | None = None, *, tuned: bool = False
+    controller: str, gains_file: PathLike | None = None, *, tuned: bool | str = False
 ) -> np.ndarray:
-    """One controller's gains: a gains file, the shipped tuned gains (``tuned``) or, with
-    neither, the example gains. GainsError for a file that cannot be used; ValueError for
-    both sources at once or tuned gains not shipped."""
+    """One controller's gains: a gains file, the shipped tuned gains (``tuned`` True or
+    "paper"; or a shipped league's, ``tuned`` its gains set's name) or, with neither, the
+    example gains. GainsError for a file that cannot be used or an unknown set; ValueError
+    for both sources at once or tuned gains not shipped."""
     check_controller(controller)
     if tuned and gains_file is not None:
         raise ValueError("give --gains FILE or --tuned, not both")
-    if tuned:
+    if tuned is True or tuned == PAPER_SET:
         return tuned_gains(controller)
+    if tuned:
+        folder = gains_set_dir(str(tuned))
+        assert folder is not None
+        gains_file = gains_file_in(folder, controller)
     if gains_file is None:
         return example_gains(controller)
     file_ctrl, gains = _file_gains(Path(gains_file), controller)

@@ -52,7 +52,7 @@ def _load(controller: str, gains_file: Path | None, tuned: bool) -> np.ndarray:
     try:
         return load_one(controller, gains_file, tuned=tuned)
     except GainsError as exc:
-        raise click.BadParameter(str(exc), param_hint="--gains") from exc
+        raise click.BadParameter(str(exc), param_hint="--tuned" if tuned else "--gains") from exc
     except ValueError as exc:
         raise click.UsageError(str(exc)) from exc
 

@@ -116,7 +116,7 @@ def map_command(ctx: click.Context, **kw: Any) -> None:
     the stability boundary, an overlay of all boundaries, the paper's point marked."""
     usable_out(kw["out_dir"])
     x_range, y_range = _span(kw["x_range"], "--x-range"), _span(kw["y_range"], "--y-range")
-    gs = _gains(kw["gains_dir"], kw["example_gains"], kw["controllers"])
+    gs = _gains(kw["gains_dir"], kw["example_gains"], kw["controllers"], kw.get("gains_set"))
     command = command_line(ctx)
     try:
         res = robustness_map(

@@ -92,7 +92,7 @@ def margins_command(ctx: click.Context, **kw: Any) -> None:
     seed's run diverges. Bracketing and bisection to --tolerance."""
     usable_out(kw["out_dir"])
     ranges = _ranges(kw["ranges"])
-    gs = _gains(kw["gains_dir"], kw["example_gains"], kw["controllers"])
+    gs = _gains(kw["gains_dir"], kw["example_gains"], kw["controllers"], kw.get("gains_set"))
     if not (0 < kw["tolerance"] < 1):
         raise click.BadParameter(
             f"{kw['tolerance']!r} is not allowed; allowed: a fraction 0 < tolerance < 1 "

@@ -176,6 +176,7 @@ def gains_options(fn: Callable[..., Any]) -> Callable[..., Any]:
         multiple=True,
         help="Controller (repeatable). Default: all six (the paper's five and geo).",
     )
+    @gains_set_option
     @functools.wraps(fn)
     def wrapper(*args: Any, **kw: Any) -> Any:
         return fn(*args, **kw)
@@ -253,10 +254,28 @@ def flight_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     )(fn)
 
 
-#: --tuned: the shipped gains tuned with the paper's budget (simulate, animate).
+#: --tuned [SET]: the shipped gains tuned with the paper's budget, or a shipped league's
+#: median-seed gains (simulate, animate).
 tuned_option = click.option(
-    "--tuned", is_flag=True, help="Use the shipped gains tuned with the paper's full budget."
+    "--tuned",
+    is_flag=False,
+    flag_value="paper",
+    default=None,
+    metavar="[SET]",
+    help="Use shipped tuned gains: alone, those tuned with the paper's full budget; with a "
+    "set's name (paper, or a shipped league's protocol such as realistic), that set's.",
 )
+
+
+def gains_set_option(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """--gains-set NAME: a shipped gains set for the table commands."""
+    return click.option(
+        "--gains-set",
+        default=None,
+        metavar="NAME",
+        help="A shipped gains set: paper (the default tuned gains) or a shipped league's "
+        "median-seed gains (its protocol's name, e.g. realistic). Default: paper.",
+    )(fn)
 
 
 def limit_option(help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:

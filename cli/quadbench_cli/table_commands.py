@@ -56,16 +56,22 @@ table_limit = limit_option(
 
 
 def _gains(
-    gains_dir: Path | None, example: bool, controllers: Sequence[str]
+    gains_dir: Path | None,
+    example: bool,
+    controllers: Sequence[str],
+    gains_set: str | None = None,
 ) -> dict[str, GainsEntry]:
-    if example and gains_dir is not None:
-        raise click.UsageError("give either --gains-dir or --example-gains, not both")
+    if sum((example, gains_dir is not None, gains_set is not None)) > 1:
+        raise click.UsageError("give one of --gains-dir, --gains-set or --example-gains")
     try:
         if controllers:
-            return load_gains_set(gains_dir, controllers, example=example)
-        return load_gains_set(gains_dir, example=example)
+            return load_gains_set(gains_dir, controllers, example=example, gains_set=gains_set)
+        return load_gains_set(gains_dir, example=example, gains_set=gains_set)
     except GainsError as exc:
-        hint = "--gains-dir" if gains_dir is not None else "shipped gains"
+        hint = (
+            "--gains-dir" if gains_dir is not None
+            else "--gains-set" if gains_set is not None else "shipped gains"
+        )  # fmt: skip
         raise click.BadParameter(str(exc), param_hint=hint) from exc
     except ValueError as exc:
         raise click.UsageError(str(exc)) from exc
@@ -80,7 +86,7 @@ def _study_command(ctx: click.Context, study: Callable[..., Any], write, table, 
     """What every table command does: check the output, load the gains, run ``study``
     (gains set, run settings), write its files, print its table."""
     usable_out(kw["out_dir"])
-    gs = _gains(kw["gains_dir"], kw["example_gains"], kw["controllers"])
+    gs = _gains(kw["gains_dir"], kw["example_gains"], kw["controllers"], kw.get("gains_set"))
     try:
         res = study(
             gs,
