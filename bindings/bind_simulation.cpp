@@ -197,12 +197,10 @@ void bind_simulation(py::module_& m) {
         }
         const SimConfig& base = setup.config;
         // The batched engine flies every built-in law; Python laws keep the scalar path.
-        // The rigid-body plant has no batched kernel yet (docs/model.md): the scalar engine.
         const bool batched = engine != "scalar" && !c.python && batch_supported(c.name) &&
-                             simd_target() != "scalar" && !sc.extras.rigid_body;
+                             simd_target() != "scalar";
         if (engine == "batched" && !batched)
           bad("engine: 'batched' is not available for " + c.name + " (target " + simd_target() +
-              (sc.extras.rigid_body ? ", plant.model = rigid_body" : "") +
               "); allowed: auto, scalar");
         const double* rows = batch.data();
 

@@ -10,6 +10,7 @@
 
 #include "batch/job.hpp"
 #include "control/registry.hpp"
+#include "model/rigid_body.hpp"
 #include "sim/cost.hpp"
 #include "sim/random.hpp"
 
@@ -269,6 +270,12 @@ std::vector<SimSummary> simulate_batch(const std::string& name, const double* ga
     job.motor_tau = sc.extras.motor_tau;
     for (int i = 0; i < 3; ++i) job.drag[i] = sc.extras.drag[i];
     job.w0 = std::sqrt(sc.plant_mass * plant.g / (4.0 * plant.kt));
+    job.rigid = sc.extras.rigid_body;
+    if (job.rigid) {
+      const RigidState r0 = rigid_from_state(cfg.initial_state, job.w0);
+      for (int i = 0; i < 4; ++i) job.q0[i] = r0[6 + i];
+      for (int i = 0; i < 3; ++i) job.om0[i] = r0[10 + i];
+    }
     job.sensing = !sc.sensors.ideal();
     job.max_delay = sc.sensors.max_delay();
     for (int i = 0; i < 12; ++i) {

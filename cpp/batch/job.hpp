@@ -67,6 +67,11 @@ struct Job {
   double motor_tau = 0.0;
   double drag[3] = {};
   double w0 = 0.0;  // rotors' initial speed (hover of the plant)
+  // The rigid-body plant (model/rigid_body.hpp): the lanes integrate the quaternion and
+  // the body rates beside the position and velocity, and the laws see the 12-state of
+  // state_from_rigid. q0, om0: the initial state's (rigid_from_state).
+  bool rigid = false;
+  double q0[4] = {}, om0[3] = {};
   // Sensors: at step k with event[k][i], component i of the view becomes true
   // state(k - delay[i]) + bias (+ noise[k][i]); held in between.
   bool sensing = false;

@@ -21,15 +21,13 @@
 #include <cstdint>
 
 #include "batch/job.hpp"
+#include "batch/kernel_math.hpp"
+#include "batch/kernel_rigid.hpp"
 
 namespace quadbench::batch {
 namespace {
 
 constexpr double kHalfPi = 1.5707963267948966;
-// xsimd's sin and cos reduce all lanes the same way (bit-identical results for a lane,
-// whatever its neighbours) while every argument is below 20 pi; larger or non-finite
-// arguments (a diverging lane's RK4 stage) are computed by libm, lane by lane.
-constexpr double kTrigSafe = 60.0;
 
 // Per-lane fields, each an aligned row of W doubles.
 enum Field : int {
@@ -48,7 +46,11 @@ enum Field : int {
   kAu = 64,          // 4 their previous inputs
   kGain = 68,        // up to 36 gains (axis laws: axis * per_axis + i; geo: 14)
   kHeld = 104,       // 12: the sensors' held view
-  kFields = 116
+  kQuat = 116,       // 4: the rigid body's attitude quaternion (w, x, y, z)
+  kOmega = 120,      // 3: the rigid body's body rates
+  kDbY = 123,        // 3 filter outputs: geo's desired body rates' derivative (rigid body)
+  kDbU = 126,        // 3 their previous inputs
+  kFields = 129
 };
 
 template <class Arch>
@@ -116,6 +118,10 @@ class Lanes {
     k_[l] = 0;
     for (int i = 0; i < 12; ++i) f_[kS + i][l] = j_.s0[i];
     for (int i = 0; i < 4; ++i) f_[kRotor + i][l] = j_.w0;
+    if (j_.rigid) {
+      for (int i = 0; i < 4; ++i) f_[kQuat + i][l] = j_.q0[i];
+      for (int i = 0; i < 3; ++i) f_[kOmega + i][l] = j_.om0[i];
+    }
     f_[kThreshold][l] = j_.thresholds[c];
     const double* g = j_.gains + c * j_.n_params;
     for (std::size_t i = 0; i < j_.n_params; ++i) f_[kGain + i][l] = g[i];
@@ -189,37 +195,7 @@ class Lanes {
     return V::gather(table + c, rows);
   }
 
-  // ---- numerics ------------------------------------------------------------
-
-  static void sincos(const V& x, V& s, V& c) {
-    const M wild = !(xsimd::abs(x) <= V(kTrigSafe));
-    if (!xsimd::any(wild)) {
-      const auto sc = xsimd::sincos(x);
-      s = sc.first;
-      c = sc.second;
-      return;
-    }
-    alignas(64) double xs[W], ss[W], cc[W];
-    x.store_aligned(xs);
-    const V tame = xsimd::select(wild, V(0.0), x);
-    const auto sc = xsimd::sincos(tame);
-    sc.first.store_aligned(ss);
-    sc.second.store_aligned(cc);
-    for (int l = 0; l < W; ++l)
-      if (!(std::abs(xs[l]) <= kTrigSafe)) {
-        ss[l] = std::sin(xs[l]);
-        cc[l] = std::cos(xs[l]);
-      }
-    s = V::load_aligned(ss);
-    c = V::load_aligned(cc);
-  }
-
-  // std::max(a, b), std::min(a, b) and std::clamp, NaN behaviour included.
-  static V max_of(const V& a, const V& b) { return xsimd::select(a < b, b, a); }
-  static V min_of(const V& a, const V& b) { return xsimd::select(b < a, b, a); }
-  static V clamp(const V& v, const V& lo, const V& hi) {
-    return xsimd::select(v < lo, lo, xsimd::select(hi < v, hi, v));
-  }
+  // ---- numerics (kernel_math.hpp: sincos, max_of, min_of, clamp, inputs_from) ----
 
   // FilteredDerivative::update: y = c1 (u - u_prev) + c2 y, 0 on a lane's first step.
   V filter(int y_field, int u_field, const V& c1, const V& c2, const V& u, const M& first) {
@@ -304,14 +280,7 @@ class Lanes {
     for (int i = 0; i < 12; ++i) s[i] = s[i] + c * (k1[i] + V(2.0) * k2[i] + V(2.0) * k3[i] + k4[i]);
   }
 
-  // inputs_from_speeds_squared (mixing.cpp); w2.sum() as Eigen sums four doubles.
-  void inputs_from(const V* w2, V* U) const {
-    const Consts& p = j_.plant;
-    U[0] = V(p.kt) * ((w2[0] + w2[2]) + (w2[1] + w2[3]));
-    U[1] = V(p.l * p.kt) * (w2[3] - w2[1]);
-    U[2] = V(p.l * p.kt) * (w2[2] - w2[0]);
-    U[3] = V(p.km) * (w2[1] + w2[3] - w2[0] - w2[2]);
-  }
+  void inputs_from(const V* w2, V* U) const { batch::inputs_from(j_.plant, w2, U); }
 
   // ext_derivative (plant_ext.hpp): rotor lag and drag.
   void ext_derivative(const V* x, const Input& in, const V* w_cmd, const V* wind, V* dx) const {
@@ -354,6 +323,10 @@ class Lanes {
                V(0.25) * (S - c) + V(0.5) * b, V(0.25) * (S + c) + V(0.5) * a};
     if (!j_.limited) {
       for (int i = 0; i < 4; ++i) w[i] = xsimd::sqrt(max_of(w2[i], V(0.0)));
+      if (j_.rigid) {  // the rigid body receives the U of its clamped rotors
+        for (int i = 0; i < 4; ++i) w2[i] = w[i] * w[i];
+        inputs_from(w2, U);
+      }
       return;
     }
     // allocate_speeds_squared
@@ -502,6 +475,16 @@ class Lanes {
         C.a[i][k] = A.a[0][i] * B.a[0][k] + A.a[1][i] * B.a[1][k] + A.a[2][i] * B.a[2][k];
     return C;
   }
+  // p = phi' - psi' sin theta, q = theta' cos phi + psi' cos theta sin phi,
+  // r = -theta' sin phi + psi' cos theta cos phi (out may alias the rates).
+  static void body_rates(const V& sphi, const V& cphi, const V& sth, const V& cth,
+                         const V& dphi, const V& dth, const V& dpsi, V* out) {
+    const V p = dphi - sth * dpsi, q = cphi * dth + cth * sphi * dpsi,
+            r = -sphi * dth + cth * cphi * dpsi;
+    out[0] = p;
+    out[1] = q;
+    out[2] = r;
+  }
   static V3 mul(const M3& A, const V* v) {
     V3 o;
     for (int i = 0; i < 3; ++i) o.x[i] = A.a[i][0] * v[0] + A.a[i][1] * v[1] + A.a[i][2] * v[2];
@@ -538,13 +521,25 @@ class Lanes {
     sincos(phi_c, sphc, cphc);
     sincos(theta_c, sthc, cthc);
     const M3 Rd = rotation(sphc, cphc, sthc, cthc, sps, cps);
-    const V Om_d[3] = {filter(kFy, kFu, ld(kC1), ld(kC2), phi_c, first),
-                       filter(kFy + 1, kFu + 1, ld(kC1 + 1), ld(kC2 + 1), theta_c, first), r.dpsi};
-    const V dOm_d[3] = {filter(kFy + 2, kFu + 2, ld(kC1), ld(kC2), Om_d[0], first),
-                        filter(kFy + 3, kFu + 3, ld(kC1 + 1), ld(kC2 + 1), Om_d[1], first),
-                        r.ddpsi};
+    V Om_d[3] = {filter(kFy, kFu, ld(kC1), ld(kC2), phi_c, first),
+                 filter(kFy + 1, kFu + 1, ld(kC1 + 1), ld(kC2 + 1), theta_c, first), r.dpsi};
+    V dOm_d[3] = {filter(kFy + 2, kFu + 2, ld(kC1), ld(kC2), Om_d[0], first),
+                  filter(kFy + 3, kFu + 3, ld(kC1 + 1), ld(kC2 + 1), Om_d[1], first), r.ddpsi};
 
-    const V Om[3] = {s[9], s[10], s[11]};
+    V Om[3] = {s[9], s[10], s[11]};
+    V gyro[3] = {V(p.Jr) * wr * s[10], V(-p.Jr) * wr * s[9], V(0.0)};
+    if (j_.rigid) {
+      // body_rates (geo.cpp) of the state and of the command; the command's through the
+      // filters (roll's corner for yaw); the rigid body's gyroscopic sign.
+      body_rates(tr.sphi, tr.cphi, tr.sth, tr.cth, s[9], s[10], s[11], Om);
+      body_rates(sphc, cphc, sthc, cthc, Om_d[0], Om_d[1], Om_d[2], Om_d);
+      for (int i = 0; i < 3; ++i) {
+        const int c = i < 2 ? i : 0;
+        dOm_d[i] = filter(kDbY + i, kDbU + i, ld(kC1 + c), ld(kC2 + c), Om_d[i], first);
+      }
+      gyro[0] = V(-p.Jr) * wr * Om[1];
+      gyro[1] = V(p.Jr) * wr * Om[0];
+    }
     const M3 RtRd = tmul(R, Rd);
     const M3 RdtR = tmul(Rd, R);
     // vee(Rd^T R - R^T Rd) / 2
@@ -558,7 +553,6 @@ class Lanes {
     const V J[3] = {V(p.Jxx), V(p.Jyy), V(p.Jzz)};
     const V JOm[3] = {J[0] * Om[0], J[1] * Om[1], J[2] * Om[2]};
     const V3 c2 = cross(Om, JOm);
-    const V gyro[3] = {V(p.Jr) * wr * s[10], V(-p.Jr) * wr * s[9], V(0.0)};
     constexpr int kAtt[3] = {6, 9, 12};  // kR of phi, theta, psi; kOmega follows each
     for (int i = 0; i < 3; ++i) {
       const V kR = g(kAtt[i]), kO = g(kAtt[i] + 1);
@@ -717,7 +711,27 @@ class Lanes {
     st(kEnergy, ld(kEnergy) + V(j_.plant.km) * cubes * V(j_.dt));
     const M over = itse > ld(kThreshold);
 
-    if (j_.featured && j_.extended) {
+    if (j_.featured && j_.rigid) {
+      V x[kRigidStates];
+      for (int i = 0; i < 3; ++i) {
+        x[i] = s[i];
+        x[3 + i] = s[6 + i];
+        x[10 + i] = ld(kOmega + i);
+      }
+      for (int i = 0; i < 4; ++i) {
+        x[6 + i] = ld(kQuat + i);
+        x[13 + i] = j_.lag ? ld(kRotor + i) : w_cmd[i];
+      }
+      RigidPlant<V>(j_).step(x, in.U, in.wr, in.dist, wind, w_cmd);
+      V next[12];
+      RigidPlant<V>::euler(x, s[5], next);
+      for (int i = 0; i < 12; ++i) st(kS + i, next[i]);
+      for (int i = 0; i < 4; ++i) {
+        st(kQuat + i, x[6 + i]);
+        st(kRotor + i, x[13 + i]);
+      }
+      for (int i = 0; i < 3; ++i) st(kOmega + i, x[10 + i]);
+    } else if (j_.featured && j_.extended) {
       V x[16];
       for (int i = 0; i < 12; ++i) x[i] = s[i];
       for (int i = 0; i < 4; ++i) x[12 + i] = j_.lag ? ld(kRotor + i) : w_cmd[i];
@@ -734,7 +748,7 @@ class Lanes {
       alignas(64) double o[W];
       xsimd::select(over, V(1.0), V(0.0)).store_aligned(o);
       for (int l = 0; l < W; ++l)
-        if (o[l] != 0.0) end(l, 2, kThreshold, static_cast<double>(k_[l] - 1) * j_.dt, k_[l]);
+        if (o[l] != 0.0) end(l, 2, Reason::kThreshold, static_cast<double>(k_[l] - 1) * j_.dt, k_[l]);
     }
   }
 

@@ -53,6 +53,7 @@ void sincos(double x, double& s, double& c) {
 
 double atan(double x) { return xsimd::atan(V(x)).get(0); }
 double atan2(double y, double x) { return xsimd::atan2(V(y), V(x)).get(0); }
+double asin(double x) { return xsimd::asin(V(x)).get(0); }
 double tanh(double x) { return xsimd::tanh(V(x)).get(0); }
 
 #else  // no batched kernel on this architecture: libm
@@ -69,6 +70,7 @@ void sincos(double x, double& s, double& c) {
 }
 double atan(double x) { return std::atan(x); }
 double atan2(double y, double x) { return std::atan2(y, x); }
+double asin(double x) { return std::asin(x); }
 double tanh(double x) { return std::tanh(x); }
 
 #endif

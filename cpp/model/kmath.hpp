@@ -16,6 +16,7 @@ void sincos(double x, double& s, double& c);
 void sincos2(double x0, double x1, double& s0, double& c0, double& s1, double& c1);
 double atan(double x);
 double atan2(double y, double x);
+double asin(double x);
 double tanh(double x);
 
 }  // namespace quadbench::kmath

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "model/kmath.hpp"
 #include "model/mixing.hpp"
 #include "model/rk4.hpp"
 
@@ -72,7 +73,14 @@ RigidState rk4_rigid_step(const QuadParams& p, double mass, const PlantExtras& x
                           const RigidState& s, const ExtInput& in, double dt) {
   RigidState out =
       rk4_step([&](const RigidState& v) { return rigid_derivative(p, mass, x, v, in); }, s, dt);
-  out.segment<4>(6).normalize();  // RK4 keeps |q| = 1 to O(dt^5) a step; this keeps it exact
+  // RK4 keeps |q| = 1 to O(dt^5) a step; this keeps it exact. Eigen's normalize() written
+  // out in its own order of sums (two packets of two), which the batched kernel repeats.
+  const double q0 = out[6], q1 = out[7], q2 = out[8], q3 = out[9];
+  const double z = (q0 * q0 + q2 * q2) + (q1 * q1 + q3 * q3);
+  if (z > 0.0) {
+    const double n = std::sqrt(z);
+    for (int i = 6; i < 10; ++i) out[i] = out[i] / n;
+  }
   return out;
 }
 
@@ -99,14 +107,17 @@ RigidState rigid_from_state(const State& s, double rotor_speed) {
 }
 
 State state_from_rigid(const RigidState& r, double psi_prev) {
+  // atan2, asin, sin and cos as the batched kernel computes them (kmath.hpp), and
+  // tan theta as sin theta / cos theta.
   const double w = r[6], x = r[7], y = r[8], z = r[9];
-  const double phi = std::atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
+  const double phi = kmath::atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
   const double sin_th = 2.0 * (w * y - z * x);
-  const double theta = std::asin(sin_th > 1.0 ? 1.0 : (sin_th < -1.0 ? -1.0 : sin_th));
-  const double psi = unwrap(std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)),
+  const double theta = kmath::asin(sin_th > 1.0 ? 1.0 : (sin_th < -1.0 ? -1.0 : sin_th));
+  const double psi = unwrap(kmath::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)),
                             psi_prev);
-  const double sphi = std::sin(phi), cphi = std::cos(phi);
-  const double cth = std::cos(theta), tth = std::tan(theta);
+  double sphi, cphi, sth, cth;
+  kmath::sincos2(phi, theta, sphi, cphi, sth, cth);
+  const double tth = sth / cth;
   const double p = r[10], q = r[11], rr = r[12];
   const double qs = q * sphi + rr * cphi;  // the body rates' part about the yawed vertical
   State s;
