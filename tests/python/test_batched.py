@@ -43,8 +43,8 @@ def assert_identical(ref, fast, what) -> None:
 
 
 def batched_scenarios() -> list[str]:
-    """The shipped scenarios the batched engine flies: all but the rigid-body ones, which
-    have no batched kernel yet (test_rigid_body.py holds the refusal)."""
+    """The shipped scenarios on the paper's plant (test_rigid_batched.py holds the
+    rigid-body ones)."""
     return [
         s for s in sorted(builtin_scenarios()) if load_scenario(s).data["plant"]["model"] == "paper"
     ]

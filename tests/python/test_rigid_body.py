@@ -165,13 +165,14 @@ def test_every_law_flies_the_rigid_body_and_sees_exact_euler_rates(ctrl, rigid_f
     assert one.itse[0] == res.itse  # evaluate and simulate: the same scalar engine
 
 
-def test_the_batched_engine_says_it_has_no_rigid_body_kernel(rigid_file):
+def test_the_batched_engine_flies_the_rigid_body_as_the_scalar_one(rigid_file):
+    """(test_rigid_batched.py holds the thorough comparison.)"""
     g = np.tile(pyquad.example_gains("bsc"), (3, 1))
     auto = pyquad.evaluate("bsc", g, rigid_file, duration=2.0)
     scalar = pyquad.evaluate("bsc", g, rigid_file, duration=2.0, engine="scalar")
+    batched = pyquad.evaluate("bsc", g, rigid_file, duration=2.0, engine="batched")
     np.testing.assert_array_equal(auto.itse, scalar.itse)
-    with pytest.raises(ValueError, match="rigid_body"):
-        pyquad.evaluate("bsc", g, rigid_file, duration=2.0, engine="batched")
+    np.testing.assert_array_equal(batched.itse, scalar.itse)
 
 
 def test_rotor_thrust_is_never_negative_on_the_rigid_body(rigid_file):
