@@ -567,6 +567,20 @@ class Lanes {
   // ---- one step of every lane ------------------------------------------------
 
   void sense(V* seen) {
+    if (synced_) {  // every lane at step k: the same slots and events, a vector per component
+      const long k = k_[0];
+      double* slot = ring_ + (k % ring_size_) * 12 * W;
+      for (int i = 0; i < 12; ++i) ld(kS + i).store_unaligned(slot + i * W);
+      for (int i = 0; i < 12; ++i) {
+        if (!j_.event[k * 12 + i]) continue;
+        const long src = k == 0 ? 0 : k - j_.delay[i];
+        V v = V::load_unaligned(ring_ + (src % ring_size_) * 12 * W + i * W) + V(j_.bias[i]);
+        if (j_.noise_std[i] > 0.0) v = v + V(j_.noise[k * 12 + i]);
+        st(kHeld + i, v);
+      }
+      for (int i = 0; i < 12; ++i) seen[i] = ld(kHeld + i);
+      return;
+    }
     for (int l = 0; l < W; ++l) {
       const long k = k_[l];
       double* slot = ring_ + (k % ring_size_) * 12 * W;
@@ -645,7 +659,10 @@ class Lanes {
     }
 
     const M first = kd == V(0.0);
-    const Trig trig = trig_of(s);
+    // The true state's trigonometry: for the laws (unless they see the sensors' view) and
+    // the paper plant's RK4 (unless it is the extended or rigid plant, which take their own).
+    Trig trig;
+    if (!j_.featured || !j_.sensing || !(j_.rigid || j_.extended)) trig = trig_of(s);
     V wr_prev = ld(kWrPrev);
     Out u;
     if (j_.featured) {
