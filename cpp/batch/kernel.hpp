@@ -21,7 +21,10 @@
 #include <cstdint>
 
 #include "batch/job.hpp"
+#include "batch/kernel_fields.hpp"
+#include "batch/kernel_laws.hpp"
 #include "batch/kernel_math.hpp"
+#include "batch/kernel_plant.hpp"
 #include "batch/kernel_rigid.hpp"
 
 namespace quadbench::batch {
@@ -29,42 +32,24 @@ namespace {
 
 constexpr double kHalfPi = 1.5707963267948966;
 
-// Per-lane fields, each an aligned row of W doubles.
-enum Field : int {
-  kS = 0,            // 12 plant states
-  kRotor = 12,       // 4 rotor speeds (featured: rotor lag)
-  kWrPrev = 16,      // the previous step's Wr
-  kStep = 17,        // the lane's step k, as a double
-  kItse, kPeakThrust, kPeakSpeed, kDevSq, kEnergy, kThreshold,
-  kXi = 24,          // 6 integrals of e (axis laws)
-  kEPrev = 30,       // 6 previous e
-  kFy = 36,          // 6 filter outputs (axis laws: de; geo: 0, 1 d, 2, 3 dd)
-  kFu = 42,          // 6 filter previous inputs
-  kC1 = 48,          // 6 filter coefficients c1 (axis laws: per axis; geo: phi, theta)
-  kC2 = 54,          // 6 filter coefficients c2
-  kAy = 60,          // 4 attitude command filters: d phi, dd phi, d theta, dd theta
-  kAu = 64,          // 4 their previous inputs
-  kGain = 68,        // up to 36 gains (axis laws: axis * per_axis + i; geo: 14)
-  kHeld = 104,       // 12: the sensors' held view
-  kQuat = 116,       // 4: the rigid body's attitude quaternion (w, x, y, z)
-  kOmega = 120,      // 3: the rigid body's body rates
-  kDbY = 123,        // 3 filter outputs: geo's desired body rates' derivative (rigid body)
-  kDbU = 126,        // 3 their previous inputs
-  kFields = 129
-};
-
 template <class Arch>
-class Lanes {
- public:
-  using V = xsimd::batch<double, Arch>;
-  using M = xsimd::batch_bool<double, Arch>;
+class Lanes : LawLanes<Arch> {
+  using Base = LawLanes<Arch>;
+  using V = typename Base::V;
+  using M = typename Base::M;
   using I = xsimd::batch<std::int64_t, Arch>;
-  static constexpr int W = static_cast<int>(V::size);
+  using Trig = batch::Trig<V>;
+  using Input = batch::Input<V>;
+  using Ref = typename Base::Ref;
+  using Out = typename Base::Out;
+  using Base::f_;
+  using Base::j_;
+  using Base::ld;
+  using Base::st;
+  static constexpr int W = Base::W;
 
-  explicit Lanes(const Job& job)
-      : j_(job),
-        inv_mass_(1.0 / job.mass),
-        inv_J_{1.0 / job.plant.Jxx, 1.0 / job.plant.Jyy, 1.0 / job.plant.Jzz} {}
+ public:
+  explicit Lanes(const Job& job) : Base(job), plant_(job) {}
 
   void run() {
     if (j_.count <= 0) return;
@@ -101,9 +86,6 @@ class Lanes {
 
  private:
   // ---- lane bookkeeping -------------------------------------------------------
-
-  V ld(int f) const { return V::load_aligned(f_[f]); }
-  void st(int f, const V& v) { v.store_aligned(f_[f]); }
 
   int live() const {
     int n = 0;
@@ -193,375 +175,6 @@ class Lanes {
     if (synced_) return V(table[k_[0] * cols + c]);
     const I rows = I::load_aligned(cols == kRefCols ? ref_row_ : dist_row_);
     return V::gather(table + c, rows);
-  }
-
-  // ---- numerics (kernel_math.hpp: sincos, max_of, min_of, clamp, inputs_from) ----
-
-  // FilteredDerivative::update: y = c1 (u - u_prev) + c2 y, 0 on a lane's first step.
-  V filter(int y_field, int u_field, const V& c1, const V& c2, const V& u, const M& first) {
-    const V y = xsimd::select(first, V(0.0), c1 * (u - ld(u_field)) + c2 * ld(y_field));
-    st(y_field, y);
-    st(u_field, u);
-    return y;
-  }
-
-  struct Trig {
-    V sphi, cphi, sth, cth, spsi, cpsi;
-  };
-  struct Input {
-    V U[4], wr, dist[3];
-  };
-
-  static Trig trig_of(const V* s) {
-    Trig t;
-    sincos(s[3], t.sphi, t.cphi);
-    sincos(s[4], t.sth, t.cth);
-    sincos(s[5], t.spsi, t.cpsi);
-    return t;
-  }
-
-  // plant_derivative (plant.hpp).
-  void derivative(const V* s, const Trig& tr, const Input& in, V* ds) const {
-    const Consts& p = j_.plant;
-    const V a = in.U[0] * V(inv_mass_);
-    const V dphi = s[9], dth = s[10], dpsi = s[11];
-    for (int i = 0; i < 6; ++i) ds[i] = s[6 + i];
-    ds[6] = (tr.spsi * tr.sphi + tr.cpsi * tr.sth * tr.cphi) * a + in.dist[0];
-    ds[7] = (tr.spsi * tr.sth * tr.cphi - tr.cpsi * tr.sphi) * a + in.dist[1];
-    ds[8] = V(-p.g) + tr.cth * tr.cphi * a + in.dist[2];
-    ds[9] = (V(p.Jyy - p.Jzz) * dth * dpsi - V(p.Jr) * in.wr * dth + in.U[1]) * V(inv_J_[0]);
-    ds[10] = (V(p.Jzz - p.Jxx) * dphi * dpsi + V(p.Jr) * in.wr * dphi + in.U[2]) * V(inv_J_[1]);
-    ds[11] = (V(p.Jxx - p.Jyy) * dphi * dth + in.U[3]) * V(inv_J_[2]);
-  }
-
-  // detail::shift (rk4.hpp): sin, cos of a + d from those of a.
-  static void shift(const V& a, const V& d, const V& sa, const V& ca, V& s, V& c) {
-    const M small = xsimd::abs(d) < V(0.05);
-    // The scalar series' divisions by constants as products with their reciprocals (a
-    // vector division costs as much as a dozen products); the difference is far below
-    // the series' last bit.
-    const V d2 = d * d;
-    const V sd = d * (V(1.0) - d2 * V(1.0 / 6.0) *
-                                   (V(1.0) - d2 * V(1.0 / 20.0) * (V(1.0) - d2 * V(1.0 / 42.0))));
-    const V cd = V(1.0) - d2 * V(0.5) *
-                              (V(1.0) - d2 * V(1.0 / 12.0) *
-                                            (V(1.0) - d2 * V(1.0 / 30.0) *
-                                                          (V(1.0) - d2 * V(1.0 / 56.0))));
-    s = sa * cd + ca * sd;
-    c = ca * cd - sa * sd;
-    if (!xsimd::all(small)) {
-      V sx, cx;
-      sincos(xsimd::select(small, a, a + d), sx, cx);
-      s = xsimd::select(small, s, sx);
-      c = xsimd::select(small, c, cx);
-    }
-  }
-
-  static Trig shifted(const V* s, const Trig& t, const V* k, const V& h) {
-    Trig o;
-    shift(s[3], h * k[3], t.sphi, t.cphi, o.sphi, o.cphi);
-    shift(s[4], h * k[4], t.sth, t.cth, o.sth, o.cth);
-    shift(s[5], h * k[5], t.spsi, t.cpsi, o.spsi, o.cpsi);
-    return o;
-  }
-
-  // rk4_plant_step (rk4.hpp), in place.
-  void rk4_plant(V* s, const Trig& tr, const Input& in) const {
-    const V dt(j_.dt), h(0.5 * j_.dt);
-    V k1[12], k2[12], k3[12], k4[12], x[12];
-    derivative(s, tr, in, k1);
-    for (int i = 0; i < 12; ++i) x[i] = s[i] + h * k1[i];
-    derivative(x, shifted(s, tr, k1, h), in, k2);
-    for (int i = 0; i < 12; ++i) x[i] = s[i] + h * k2[i];
-    derivative(x, shifted(s, tr, k2, h), in, k3);
-    for (int i = 0; i < 12; ++i) x[i] = s[i] + dt * k3[i];
-    derivative(x, shifted(s, tr, k3, dt), in, k4);
-    const V c(j_.dt / 6.0);
-    for (int i = 0; i < 12; ++i) s[i] = s[i] + c * (k1[i] + V(2.0) * k2[i] + V(2.0) * k3[i] + k4[i]);
-  }
-
-  void inputs_from(const V* w2, V* U) const { batch::inputs_from(j_.plant, w2, U); }
-
-  // ext_derivative (plant_ext.hpp): rotor lag and drag.
-  void ext_derivative(const V* x, const Input& in, const V* w_cmd, const V* wind, V* dx) const {
-    Input pin = in;
-    if (j_.lag) {
-      V w2[4];
-      for (int i = 0; i < 4; ++i) w2[i] = x[12 + i] * x[12 + i];
-      inputs_from(w2, pin.U);
-      pin.wr = -x[12] + x[13] - x[14] + x[15];
-    }
-    derivative(x, trig_of(x), pin, dx);
-    for (int i = 0; i < 3; ++i)
-      dx[6 + i] = dx[6 + i] - V(j_.drag[i]) * (x[6 + i] - wind[i]) * V(inv_mass_);
-    for (int i = 0; i < 4; ++i)
-      dx[12 + i] = j_.lag ? (w_cmd[i] - x[12 + i]) / V(j_.motor_tau) : V(0.0);
-  }
-
-  // rk4_ext_step: rk4_step on the 16-state plant, in place.
-  void rk4_ext(V* x, const Input& in, const V* w_cmd, const V* wind) const {
-    const V dt(j_.dt), h(0.5 * j_.dt);
-    V k1[16], k2[16], k3[16], k4[16], y[16];
-    ext_derivative(x, in, w_cmd, wind, k1);
-    for (int i = 0; i < 16; ++i) y[i] = x[i] + h * k1[i];
-    ext_derivative(y, in, w_cmd, wind, k2);
-    for (int i = 0; i < 16; ++i) y[i] = x[i] + h * k2[i];
-    ext_derivative(y, in, w_cmd, wind, k3);
-    for (int i = 0; i < 16; ++i) y[i] = x[i] + dt * k3[i];
-    ext_derivative(y, in, w_cmd, wind, k4);
-    const V c(j_.dt / 6.0);
-    for (int i = 0; i < 16; ++i)
-      x[i] = x[i] + c * (k1[i] + V(2.0) * k2[i] + V(2.0) * k3[i] + k4[i]);
-  }
-
-  // rotors_for (mixing.cpp): the rotor speeds for U, and U itself limited to them.
-  void rotors(V* U, V* w) const {
-    const Consts& p = j_.plant;
-    const V S = U[0] / V(p.kt), a = U[1] / V(p.l * p.kt), b = U[2] / V(p.l * p.kt),
-            c = U[3] / V(p.km);
-    V w2[4] = {V(0.25) * (S - c) - V(0.5) * b, V(0.25) * (S + c) - V(0.5) * a,
-               V(0.25) * (S - c) + V(0.5) * b, V(0.25) * (S + c) + V(0.5) * a};
-    if (!j_.limited) {
-      for (int i = 0; i < 4; ++i) w[i] = xsimd::sqrt(max_of(w2[i], V(0.0)));
-      if (j_.rigid) {  // the rigid body receives the U of its clamped rotors
-        for (int i = 0; i < 4; ++i) w2[i] = w[i] * w[i];
-        inputs_from(w2, U);
-      }
-      return;
-    }
-    // allocate_speeds_squared
-    const V cap(j_.max_rotor_speed * j_.max_rotor_speed);
-    const V collective = V(0.25) * U[0] / V(p.kt);
-    V torque[4];
-    for (int i = 0; i < 4; ++i) torque[i] = w2[i] - collective;
-    V lo = xsimd::min(xsimd::min(torque[0], torque[1]), xsimd::min(torque[2], torque[3]));
-    V hi = xsimd::max(xsimd::max(torque[0], torque[1]), xsimd::max(torque[2], torque[3]));
-    const M wide = hi - lo > cap;
-    const V scale = cap / (hi - lo);
-    for (int i = 0; i < 4; ++i) torque[i] = xsimd::select(wide, torque[i] * scale, torque[i]);
-    lo = xsimd::select(wide, lo * scale, lo);
-    hi = xsimd::select(wide, hi * scale, hi);
-    const V base = clamp(collective, -lo, cap - hi);
-    for (int i = 0; i < 4; ++i)
-      w[i] = xsimd::sqrt(min_of(max_of(torque[i] + base, V(0.0)), cap));
-    for (int i = 0; i < 4; ++i) w2[i] = w[i] * w[i];
-    inputs_from(w2, U);
-  }
-
-  // ---- the laws -------------------------------------------------------------
-
-  V gain(int axis, int i) const { return ld(kGain + axis * static_cast<int>(j_.per_axis) + i); }
-
-  template <Law L>
-  V axis_law(int axis, const V& e, const V& de, const V& xi, const V& dd) const {
-    if constexpr (L == Law::kPid) {
-      return gain(axis, 0) * e + gain(axis, 1) * xi + gain(axis, 2) * de;
-    } else if constexpr (L == Law::kBsc) {
-      const V a1 = gain(axis, 0), a2 = gain(axis, 1);
-      const V e2 = de + a1 * e;
-      return e + dd + a1 * de + a2 * e2;
-    } else if constexpr (L == Law::kIbsc) {
-      const V b1 = gain(axis, 0), b2 = gain(axis, 1), lambda = gain(axis, 2);
-      const V e2 = de + b1 * e + lambda * xi;
-      return (V(1.0) + lambda - b1 * b1) * e + dd - b1 * lambda * xi + (b1 + b2) * e2;
-    } else if constexpr (L == Law::kSmc) {
-      const V gamma = gain(axis, 0), c1 = gain(axis, 1), c2 = gain(axis, 2), v = gain(axis, 3);
-      const V sigma = gamma * e + de;
-      return gamma * de + dd + c1 * xsimd::tanh(sigma / v) + c2 * sigma;
-    } else {
-      const V beta = gain(axis, 0), d1 = gain(axis, 1), d2 = gain(axis, 2), d3 = gain(axis, 3),
-              v = gain(axis, 4);
-      const V sigma = beta * e + de + d1 * xi;
-      return beta * de + dd + d1 * e + d2 * xsimd::tanh(sigma / v) + d3 * sigma;
-    }
-  }
-
-  struct Ref {
-    V pos[3], vel[3], acc[3], psi, dpsi, ddpsi, spsi, cpsi;
-  };
-  struct Out {
-    V U[4], phi_d, theta_d;
-  };
-
-  // BasicAxisLoop::advance (axis_loop.hpp) for the five laws of the paper.
-  template <Law L>
-  Out axis_loop(const V* s, const Trig& tr, const Ref& r, const V& wr, const M& first) {
-    const Consts& p = j_.model;
-    const V half_dt(0.5 * j_.dt);
-    V e[6];
-    e[0] = r.pos[0] - s[0];
-    e[1] = r.pos[1] - s[1];
-    e[2] = r.pos[2] - s[2];
-    e[5] = r.psi - s[5];
-    auto law = [&](int a, const V& dd) {
-      V xi = ld(kXi + a);
-      xi = xsimd::select(first, xi, xi + half_dt * (e[a] + ld(kEPrev + a)));
-      st(kXi + a, xi);
-      st(kEPrev + a, e[a]);
-      const V de = (j_.exact_rates && a < 3)
-                       ? r.vel[a] - s[6 + a]
-                       : filter(kFy + a, kFu + a, ld(kC1 + a), ld(kC2 + a), e[a], first);
-      return axis_law<L>(a, e[a], de, xi, dd);
-    };
-    const V ux = law(0, r.acc[0]);
-    const V uy = law(1, r.acc[1]);
-    const V uz = law(2, r.acc[2]);
-    // attitude_command (outer_loop.cpp); sin, cos of psi_d from the table.
-    const V lift = max_of(uz + V(p.g), V(j_.thrust_floor));
-    const V A = ux / lift, B = uy / lift;
-    const M level = r.psi == V(0.0);
-    const V sp = xsimd::select(level, V(0.0), r.spsi);
-    const V cp = xsimd::select(level, V(1.0), r.cpsi);
-    const V tan_theta = A * cp + B * sp;
-    const V theta = xsimd::atan(tan_theta);
-    const V phi = xsimd::atan((A * sp - B * cp) / xsimd::sqrt(V(1.0) + tan_theta * tan_theta));
-    Out out;
-    out.theta_d = clamp(theta, V(-j_.tilt_limit), V(j_.tilt_limit));
-    out.phi_d = clamp(phi, V(-j_.tilt_limit), V(j_.tilt_limit));
-    const V c1p = ld(kC1 + 3), c2p = ld(kC2 + 3), c1t = ld(kC1 + 4), c2t = ld(kC2 + 4);
-    const V phi_d2 =
-        filter(kAy + 1, kAu + 1, c1p, c2p, filter(kAy, kAu, c1p, c2p, out.phi_d, first), first);
-    const V theta_d2 = filter(kAy + 3, kAu + 3, c1t, c2t,
-                              filter(kAy + 2, kAu + 2, c1t, c2t, out.theta_d, first), first);
-    e[3] = out.phi_d - s[3];
-    e[4] = out.theta_d - s[4];
-    const V v_phi = law(3, phi_d2);
-    const V v_theta = law(4, theta_d2);
-    const V v_psi = law(5, r.ddpsi);
-    const V dphi = s[9], dth = s[10], dpsi = s[11];
-    out.U[0] = lift * V(p.m) / (tr.cphi * tr.cth);
-    if constexpr (L == Law::kPid) {
-      out.U[1] = v_phi;
-      out.U[2] = v_theta;
-      out.U[3] = v_psi;
-    } else {
-      out.U[1] = V(p.Jxx) * v_phi - V(p.Jyy - p.Jzz) * dth * dpsi + V(p.Jr) * wr * dth;
-      out.U[2] = V(p.Jyy) * v_theta - V(p.Jzz - p.Jxx) * dphi * dpsi - V(p.Jr) * wr * dphi;
-      out.U[3] = V(p.Jzz) * v_psi - V(p.Jxx - p.Jyy) * dphi * dth;
-    }
-    return out;
-  }
-
-  // GeoRun::step (geo.cpp), with Eigen's order of sums in its products.
-  struct V3 {
-    V x[3];
-  };
-  struct M3 {
-    V a[3][3];
-  };
-  static V dot(const V* u, const V* v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; }
-  static V3 cross(const V* u, const V* v) {
-    return {{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]}};
-  }
-  static M3 rotation(const V& sphi, const V& cphi, const V& sth, const V& cth, const V& spsi,
-                     const V& cpsi) {
-    M3 R;
-    R.a[0][0] = cpsi * cth;
-    R.a[0][1] = cpsi * sth * sphi - spsi * cphi;
-    R.a[0][2] = cpsi * sth * cphi + spsi * sphi;
-    R.a[1][0] = spsi * cth;
-    R.a[1][1] = spsi * sth * sphi + cpsi * cphi;
-    R.a[1][2] = spsi * sth * cphi - cpsi * sphi;
-    R.a[2][0] = -sth;
-    R.a[2][1] = cth * sphi;
-    R.a[2][2] = cth * cphi;
-    return R;
-  }
-  // A^T B and A v.
-  static M3 tmul(const M3& A, const M3& B) {
-    M3 C;
-    for (int i = 0; i < 3; ++i)
-      for (int k = 0; k < 3; ++k)
-        C.a[i][k] = A.a[0][i] * B.a[0][k] + A.a[1][i] * B.a[1][k] + A.a[2][i] * B.a[2][k];
-    return C;
-  }
-  // p = phi' - psi' sin theta, q = theta' cos phi + psi' cos theta sin phi,
-  // r = -theta' sin phi + psi' cos theta cos phi (out may alias the rates).
-  static void body_rates(const V& sphi, const V& cphi, const V& sth, const V& cth,
-                         const V& dphi, const V& dth, const V& dpsi, V* out) {
-    const V p = dphi - sth * dpsi, q = cphi * dth + cth * sphi * dpsi,
-            r = -sphi * dth + cth * cphi * dpsi;
-    out[0] = p;
-    out[1] = q;
-    out[2] = r;
-  }
-  static V3 mul(const M3& A, const V* v) {
-    V3 o;
-    for (int i = 0; i < 3; ++i) o.x[i] = A.a[i][0] * v[0] + A.a[i][1] * v[1] + A.a[i][2] * v[2];
-    return o;
-  }
-
-  Out geo(const V* s, const Trig& tr, const Ref& r, const V& wr, const M& first) {
-    const Consts& p = j_.model;
-    auto g = [&](int i) { return ld(kGain + i); };
-    V a[3];
-    for (int i = 0; i < 3; ++i) {
-      const V e_x = s[i] - r.pos[i], e_v = s[6 + i] - r.vel[i];
-      a[i] = -(g(2 * i) * e_x) - g(2 * i + 1) * e_v + r.acc[i];
-    }
-    a[2] = a[2] + V(p.g);
-    a[2] = max_of(a[2], V(j_.thrust_floor));
-    const V a_xy = xsimd::sqrt(a[0] * a[0] + a[1] * a[1]);
-    const M tilted = xsimd::atan2(a_xy, a[2]) > V(j_.tilt_limit);
-    const V f = a[2] * V(j_.tan_tilt) / a_xy;
-    a[0] = xsimd::select(tilted, a[0] * f, a[0]);
-    a[1] = xsimd::select(tilted, a[1] * f, a[1]);
-    const V norm = xsimd::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-    const V b3d[3] = {a[0] / norm, a[1] / norm, a[2] / norm};
-    const M3 R = rotation(tr.sphi, tr.cphi, tr.sth, tr.cth, tr.spsi, tr.cpsi);
-    Out out;
-    const V Rz[3] = {R.a[0][2], R.a[1][2], R.a[2][2]};
-    out.U[0] = V(p.m) * dot(a, Rz);
-
-    const V cps = r.cpsi, sps = r.spsi;
-    const V h[3] = {cps * b3d[0] + sps * b3d[1], cps * b3d[1] - sps * b3d[0], b3d[2]};
-    const V phi_c = xsimd::atan2(-h[1], xsimd::sqrt(h[0] * h[0] + h[2] * h[2]));
-    const V theta_c = xsimd::atan2(h[0], h[2]);
-    V sphc, cphc, sthc, cthc;
-    sincos(phi_c, sphc, cphc);
-    sincos(theta_c, sthc, cthc);
-    const M3 Rd = rotation(sphc, cphc, sthc, cthc, sps, cps);
-    V Om_d[3] = {filter(kFy, kFu, ld(kC1), ld(kC2), phi_c, first),
-                 filter(kFy + 1, kFu + 1, ld(kC1 + 1), ld(kC2 + 1), theta_c, first), r.dpsi};
-    V dOm_d[3] = {filter(kFy + 2, kFu + 2, ld(kC1), ld(kC2), Om_d[0], first),
-                  filter(kFy + 3, kFu + 3, ld(kC1 + 1), ld(kC2 + 1), Om_d[1], first), r.ddpsi};
-
-    V Om[3] = {s[9], s[10], s[11]};
-    V gyro[3] = {V(p.Jr) * wr * s[10], V(-p.Jr) * wr * s[9], V(0.0)};
-    if (j_.rigid) {
-      // body_rates (geo.cpp) of the state and of the command; the command's through the
-      // filters (roll's corner for yaw); the rigid body's gyroscopic sign.
-      body_rates(tr.sphi, tr.cphi, tr.sth, tr.cth, s[9], s[10], s[11], Om);
-      body_rates(sphc, cphc, sthc, cthc, Om_d[0], Om_d[1], Om_d[2], Om_d);
-      for (int i = 0; i < 3; ++i) {
-        const int c = i < 2 ? i : 0;
-        dOm_d[i] = filter(kDbY + i, kDbU + i, ld(kC1 + c), ld(kC2 + c), Om_d[i], first);
-      }
-      gyro[0] = V(-p.Jr) * wr * Om[1];
-      gyro[1] = V(p.Jr) * wr * Om[0];
-    }
-    const M3 RtRd = tmul(R, Rd);
-    const M3 RdtR = tmul(Rd, R);
-    // vee(Rd^T R - R^T Rd) / 2
-    const V e_R[3] = {V(0.5) * (RdtR.a[2][1] - RtRd.a[2][1]),
-                      V(0.5) * (RdtR.a[0][2] - RtRd.a[0][2]),
-                      V(0.5) * (RdtR.a[1][0] - RtRd.a[1][0])};
-    const V3 Om_ref = mul(RtRd, Om_d);
-    const V e_Om[3] = {Om[0] - Om_ref.x[0], Om[1] - Om_ref.x[1], Om[2] - Om_ref.x[2]};
-    const V3 c1 = cross(Om, Om_ref.x);
-    const V3 ff = mul(RtRd, dOm_d);
-    const V J[3] = {V(p.Jxx), V(p.Jyy), V(p.Jzz)};
-    const V JOm[3] = {J[0] * Om[0], J[1] * Om[1], J[2] * Om[2]};
-    const V3 c2 = cross(Om, JOm);
-    constexpr int kAtt[3] = {6, 9, 12};  // kR of phi, theta, psi; kOmega follows each
-    for (int i = 0; i < 3; ++i) {
-      const V kR = g(kAtt[i]), kO = g(kAtt[i] + 1);
-      const V v = -(kR * e_R[i]) - kO * e_Om[i] - c1.x[i] + ff.x[i];
-      out.U[1 + i] = J[i] * v + c2.x[i] + gyro[i];
-    }
-    out.phi_d = phi_c;
-    out.theta_d = theta_c;
-    return out;
   }
 
   // ---- one step of every lane ------------------------------------------------
@@ -675,14 +288,14 @@ class Lanes {
       if (j_.lag) wr_prev = -ld(kRotor) + ld(kRotor + 1) - ld(kRotor + 2) + ld(kRotor + 3);
       const Trig seen_trig = j_.sensing ? trig_of(seen) : trig;
       if constexpr (L == Law::kGeo)
-        u = geo(seen, seen_trig, r, wr_prev, first);
+        u = this->geo(seen, seen_trig, r, wr_prev, first);
       else
-        u = axis_loop<L>(seen, seen_trig, r, wr_prev, first);
+        u = this->template axis_loop<L>(seen, seen_trig, r, wr_prev, first);
     } else {
       if constexpr (L == Law::kGeo)
-        u = geo(s, trig, r, wr_prev, first);
+        u = this->geo(s, trig, r, wr_prev, first);
       else
-        u = axis_loop<L>(s, trig, r, wr_prev, first);
+        u = this->template axis_loop<L>(s, trig, r, wr_prev, first);
     }
     e[3] = u.phi_d - s[3];
     e[4] = u.theta_d - s[4];
@@ -690,7 +303,7 @@ class Lanes {
     Input in;
     for (int i = 0; i < 4; ++i) in.U[i] = u.U[i];
     V w[4];
-    rotors(in.U, w);
+    plant_.rotors(in.U, w);
     in.wr = -w[0] + w[1] - w[2] + w[3];
     st(kWrPrev, in.wr);
     V wind[3] = {V(0.0), V(0.0), V(0.0)};
@@ -705,7 +318,7 @@ class Lanes {
           w[i] = ld(kRotor + i);
           w2[i] = w[i] * w[i];
         }
-        inputs_from(w2, in.U);
+        plant_.inputs_from(w2, in.U);
       }
     }
 
@@ -752,10 +365,10 @@ class Lanes {
       V x[16];
       for (int i = 0; i < 12; ++i) x[i] = s[i];
       for (int i = 0; i < 4; ++i) x[12 + i] = j_.lag ? ld(kRotor + i) : w_cmd[i];
-      rk4_ext(x, in, w_cmd, wind);
+      plant_.rk4_ext(x, in, w_cmd, wind);
       for (int i = 0; i < 16; ++i) st(kS + i, x[i]);
     } else {
-      rk4_plant(s, trig, in);
+      plant_.rk4_plant(s, trig, in);
       for (int i = 0; i < 12; ++i) st(kS + i, s[i]);
     }
     st(kStep, kd + V(1.0));
@@ -774,9 +387,7 @@ class Lanes {
     while (live() > 0) step_law<L>();
   }
 
-  const Job& j_;
-  const double inv_mass_, inv_J_[3];  // the plant's, for products instead of divisions
-  alignas(64) double f_[kFields][W] = {};
+  const PaperPlant<V> plant_;
   long cand_[W] = {};
   long k_[W] = {};
   long next_ = 0;
