@@ -5,7 +5,10 @@
 // engine's order of operations, and the scalar engine computes the transcendental
 // functions as one lane of these (model/kmath.hpp), with the same reciprocal products
 // and clamps: the two engines agree bit for bit. A change of arithmetic here must be
-// made there too (tests/python/test_batched.py fails otherwise).
+// made there too (tests/python/test_batched.py and test_rigid_batched.py fail otherwise).
+// Its parts: the lanes' fields (kernel_fields.hpp), the laws (kernel_laws.hpp), the
+// paper's plant and the mixing (kernel_plant.hpp), the rigid-body plant
+// (kernel_rigid.hpp) and the vector numerics they share (kernel_math.hpp).
 //
 // A lane whose run ends (diverged, abandoned, done) is refilled at once with the next
 // candidate, which starts at its own step 0: lanes run at different steps, so the
