@@ -21,7 +21,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import pyquad
-from pyquad.scenario_schema import DISTURBANCES, SECTIONS, TRAJECTORIES
+from pyquad.scenario_schema import DISTURBANCES, SECTIONS, SENSOR_GROUPS, TRAJECTORIES
 from pyquad.scenarios import Scenario, ScenarioError, engine_check, validate_scenario
 
 SPECIAL = [0.0, 1.0, -1.0, 0.001, 0.002, 0.01, 20.0, 45.0, 89.999, 90.0, 1e-9, 5e-324, 1e308]
@@ -85,15 +85,30 @@ def kinded(kinds: dict[str, dict[str, Any]]) -> st.SearchStrategy[dict[str, Any]
     )
 
 
-document = st.fixed_dictionaries(
-    {},
-    optional={
-        **{section: table(keys) for section, keys in SECTIONS.items()},
-        "disturbance": st.lists(kinded(DISTURBANCES), max_size=2),
-        "trajectory": kinded(TRAJECTORIES),
-        "name": value,
-    },
-)
+def _with_groups(pair: tuple[dict[str, Any], dict[str, Any]]) -> dict[str, Any]:
+    """A document with [sensors.position] and [sensors.imu] (SENSOR_GROUPS) merged into its
+    [sensors] (or as a value that is not a table, now and then)."""
+    doc, groups = pair
+    if groups:
+        sensors = doc.get("sensors")
+        doc = {**doc, "sensors": {**sensors, **groups} if isinstance(sensors, dict) else groups}
+    return doc
+
+
+document = st.tuples(
+    st.fixed_dictionaries(
+        {},
+        optional={
+            **{section: table(keys) for section, keys in SECTIONS.items()},
+            "disturbance": st.lists(kinded(DISTURBANCES), max_size=2),
+            "trajectory": kinded(TRAJECTORIES),
+            "name": value,
+        },
+    ),
+    st.fixed_dictionaries(
+        {}, optional={g: st.one_of(table(keys), value) for g, keys in SENSOR_GROUPS.items()}
+    ),
+).map(_with_groups)
 
 
 def filled(keys: dict[str, Any]) -> st.SearchStrategy[dict[str, Any]]:
@@ -131,6 +146,11 @@ extreme = st.one_of(
     st.sampled_from(sorted(SECTIONS)).flatmap(
         lambda s: st.sampled_from(sorted(SECTIONS[s])).flatmap(
             lambda k: near_valid(SECTIONS[s][k].check).map(lambda v: {s: {k: v}})
+        )
+    ),
+    st.sampled_from(sorted(SENSOR_GROUPS)).flatmap(
+        lambda g: st.sampled_from(sorted(SENSOR_GROUPS[g])).flatmap(
+            lambda k: near_valid(SENSOR_GROUPS[g][k].check).map(lambda v: {"sensors": {g: {k: v}}})
         )
     ),
     st.sampled_from(sorted(DISTURBANCES)).flatmap(
