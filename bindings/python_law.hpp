@@ -1,5 +1,8 @@
 // A control law written in Python, flown by the C++ simulator as a full-state law.
 //
+// A compiled law (PythonLawSpec::step set) runs its native step instead, never taking
+// the GIL; its outputs get the same checks and errors.
+//
 // The Python class is instantiated once per run (cls(gains), gains a float64 array)
 // and its update(t, state, reference) is called once per control step, with the GIL
 // taken for that call only. A failure (an exception, a wrong shape, a non-finite
@@ -9,6 +12,7 @@
 
 #include <pybind11/pybind11.h>
 
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -20,12 +24,26 @@ namespace quadbench::py_law {
 
 namespace py = pybind11;
 
+// A compiled law's native step (pyquad.jit builds it with numba.cfunc): called once per
+// control step with no GIL and no Python frame. state (12), reference (12: the 3 x 4
+// row-major array of PythonLaw), gains (n_gains), memory (n_memory, zeroed at the run's
+// start, the law's own between steps) and out (6 slots: U1..U4, phi_d, theta_d; set to NaN
+// before each call, so a slot the law does not write stops the run). Returns 0, or 1 when
+// the law raised an exception (the compiled code catches it).
+using CompiledStep = std::int32_t (*)(double t, const double* state, const double* reference,
+                              const double* gains, std::int64_t n_gains, double* memory,
+                              std::int64_t n_memory, double* out);
+
 // The validated description of a Python law class: its label, parameter spec and
-// the class itself. Shared by every PythonLaw built from it.
+// the class itself. Shared by every PythonLaw built from it. A compiled law also has
+// its native step (and keeps the object that owns its code alive in `cls`).
 struct PythonLawSpec {
   std::string label;
   ParamSpec spec;
   py::object cls;
+  CompiledStep step = nullptr;
+  int memory_size = 0;
+  int outputs = 4;  // 4: U1..U4; 6: and phi_d, theta_d
 };
 
 class PythonLaw final : public Controller {

@@ -24,6 +24,10 @@ naming the law, the time and the value (:func:`python_controller` wraps the clas
 ``update`` returns only U1..U4, the ITSE's attitude terms use the reference's own attitude:
 Eq. 10 applied to the reference acceleration (ux, uy, uz = acc_d), tilt-limited.
 
+A class with ``compiled = True`` gives a function ``step(t, state, reference, gains, memory,
+out)`` in place of ``update`` and is flown as native code compiled with Numba
+(:mod:`pyquad.jit`).
+
 Everywhere pyquad takes a controller it accepts a built-in name (``"bsc"``), a key string
 (``"package.module:Class"`` or ``"path/to/file.py:Class"``) or the class itself.
 """
@@ -44,6 +48,7 @@ from typing import Any, Union
 import numpy as np
 
 from . import _core
+from .jit import check_compiled_class, compile_law, interpreted, is_compiled_law
 from .safe_read import check_regular_file
 
 ControllerError = _core.ControllerError
@@ -168,7 +173,9 @@ def check_controller_class(cls: Any) -> type:
                 raise ControllerError(f"{who}: {name} {what} bound {v!r} is not a finite number")
         if lower > upper:
             raise ControllerError(f"{who}: {name} has lower {lower!r} > upper {upper!r}")
-    if not callable(getattr(cls, "update", None)):
+    if is_compiled_law(cls):
+        check_compiled_class(cls, who)
+    elif not callable(getattr(cls, "update", None)):
         raise ControllerError(f"{who}: it has no update(t, state, reference) method")
     return cls
 
@@ -232,7 +239,15 @@ def python_controller(cls: type) -> Any:
         names = [p[0] for p in cls.params]
         lower = [float(p[1]) for p in cls.params]
         upper = [float(p[2]) for p in cls.params]
-        pc = _core.PythonController(controller_label(cls), names, lower, upper, _Guarded(cls))
+        label = controller_label(cls)
+        native = compile_law(cls, label) if is_compiled_law(cls) else None
+        if native is not None:  # flown natively: no GIL, no Python frame per step
+            address, owner = native
+            memory, outputs = int(getattr(cls, "memory_size", 0)), int(getattr(cls, "outputs", 4))
+            pc = _core.PythonController(label, names, lower, upper, owner, address, memory, outputs)
+        else:
+            law = interpreted(cls) if is_compiled_law(cls) else cls
+            pc = _core.PythonController(label, names, lower, upper, _Guarded(law))
         _python_controllers[cls] = pc
     return pc
 

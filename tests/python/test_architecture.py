@@ -31,6 +31,8 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "pyquad.names",
             "pyquad.progress",
             "pyquad.shipped",
+            "pyquad.jit",
+            "pyquad.jit_native",
             "pyquad.controllers",
             "pyquad.scenarios",
             "pyquad.scenario_schema",

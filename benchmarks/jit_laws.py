@@ -1,0 +1,122 @@
+"""Compiled Python laws (pyquad.jit) against the same law interpreted and a C++ law.
+
+examples/pd.py interpreted, examples/pd_jit.py compiled with Numba and the built-in
+``pid`` law (C++, a PD with integral terms on the same cascade: the C++ reference) are
+flown in the scalar engine, interleaved round by round, so the ratios hold under load:
+
+  * per run: a 20 s run (20,000 control steps) through ``pyquad.evaluate``, best per round;
+  * the law alone: its own compute time per control step (``_core.law_step_time``);
+  * evaluate of a batch of k rows (the compiled law: a scalar loop over rows, GIL released)
+    against k ``simulate`` calls.
+  * compiling: the first flight of pd_jit in a fresh process, Numba's cache warm or not.
+
+    python benchmarks/jit_laws.py                # about a minute
+    python benchmarks/jit_laws.py --rounds 7 --json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import pyquad
+from pyquad import _core
+from pyquad.controllers import engine_controller
+
+ROOT = Path(__file__).resolve().parents[1]
+LAWS = {
+    "pd interpreted": f"{ROOT / 'examples' / 'pd.py'}:PD",
+    "pd_jit compiled": f"{ROOT / 'examples' / 'pd_jit.py'}:PD",
+    "pid (C++)": "pid",
+}
+
+
+def per_run(key: str, duration: float) -> float:
+    g = pyquad.example_gains(key)[None, :]
+    t = time.perf_counter()
+    res = pyquad.evaluate(key, g, duration=duration, engine="scalar")
+    elapsed = time.perf_counter() - t
+    assert res.status[0] == "ok", key
+    return elapsed
+
+
+def per_step(key: str, duration: float) -> float:
+    d = _core.law_step_time(engine_controller(key), pyquad.example_gains(key), "nominal",
+                            duration, 0.001, 0, None, 1)
+    return d["seconds_per_step"]
+
+
+def batch_vs_loop(key: str, k: int, duration: float) -> tuple[float, float]:
+    g = np.repeat(pyquad.example_gains(key)[None, :], k, axis=0)
+    t = time.perf_counter()
+    ev = pyquad.evaluate(key, g, duration=duration)
+    t_batch = time.perf_counter() - t
+    t = time.perf_counter()
+    itse = [pyquad.simulate(key, row, duration=duration).itse for row in g]
+    t_loop = time.perf_counter() - t
+    assert np.array_equal(ev.itse, itse), key
+    return t_batch, t_loop
+
+
+def first_flight_seconds() -> float:
+    code = (
+        "import time, pyquad; from pyquad.controllers import engine_controller; "
+        f"t = time.perf_counter(); engine_controller({LAWS['pd_jit compiled']!r}); "
+        "print(time.perf_counter() - t)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return float(out.stdout.strip())
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--duration", type=float, default=20.0)
+    ap.add_argument("--batch", type=int, default=8)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    for key in LAWS.values():  # compile, load, warm up
+        per_run(key, 1.0)
+    runs = {name: [] for name in LAWS}
+    steps = {name: [] for name in LAWS}
+    for _ in range(args.rounds):  # interleaved: each round flies every law once
+        for name, key in LAWS.items():
+            runs[name].append(per_run(key, args.duration))
+            steps[name].append(per_step(key, args.duration))
+    best = {n: min(v) for n, v in runs.items()}
+    law = {n: min(v) for n, v in steps.items()}
+    t_batch, t_loop = batch_vs_loop(LAWS["pd_jit compiled"], args.batch, args.duration)
+    cold_or_warm = [first_flight_seconds() for _ in range(2)]
+    ref, jit = best["pid (C++)"], best["pd_jit compiled"]
+    result = {
+        "ms_per_run": {n: 1e3 * v for n, v in best.items()},
+        "ns_per_law_step": {n: 1e9 * v for n, v in law.items()},
+        "per_run_ratio_to_cpp": {n: v / ref for n, v in best.items()},
+        "interpreted_over_compiled": best["pd interpreted"] / jit,
+        "law_step_interpreted_over_compiled": law["pd interpreted"] / law["pd_jit compiled"],
+        "evaluate_batch_over_simulate_loop": t_batch / t_loop,
+        "first_flight_s_fresh_process": cold_or_warm,
+        "rounds": args.rounds,
+    }
+    if args.json:
+        print(json.dumps(result, indent=2))
+        return
+    print(f"per 20 s run, best of {args.rounds} interleaved rounds (scalar engine):")
+    for n in LAWS:
+        print(f"  {n:16s} {1e3 * best[n]:8.2f} ms   {best[n] / ref:6.2f} x C++   "
+              f"law alone {1e9 * law[n]:8.1f} ns/step")
+    print(f"interpreted / compiled per run: {result['interpreted_over_compiled']:.1f} x")
+    print(f"evaluate of {args.batch} rows / {args.batch} simulate calls: "
+          f"{result['evaluate_batch_over_simulate_loop']:.2f}")
+    print("first flight of pd_jit in a fresh process (s): "
+          + ", ".join(f"{s:.2f}" for s in cold_or_warm))
+
+
+if __name__ == "__main__":
+    main()

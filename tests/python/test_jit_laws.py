@@ -1,0 +1,154 @@
+"""Python laws compiled with Numba (pyquad.jit): equal to their interpreted selves, failing
+clearly, and flown everywhere a law is (simulate, evaluate, the tuner's process pool)."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import jit_laws
+import numpy as np
+import pytest
+from numpy.testing import assert_array_equal
+
+import pyquad
+from pyquad import jit
+from pyquad.tuning import tune
+
+numba = pytest.importorskip("numba")
+
+ROOT = Path(__file__).resolve().parents[2]
+PD_KEY = f"{ROOT / 'examples' / 'pd.py'}:PD"
+PD_JIT_KEY = f"{ROOT / 'examples' / 'pd_jit.py'}:PD"
+
+
+def assert_same_run(a, b) -> None:
+    """Bit for bit, or to 1e-12 relative (the same IEEE operations, compiled by LLVM)."""
+    assert a.status == b.status and a.t_end == b.t_end and a.state.shape == b.state.shape
+    np.testing.assert_allclose(a.state, b.state, rtol=1e-12, atol=1e-300)
+    np.testing.assert_allclose(a.U, b.U, rtol=1e-12, atol=1e-300)
+    np.testing.assert_allclose(a.command, b.command, rtol=1e-12, atol=1e-300)
+    assert a.itse == pytest.approx(b.itse, rel=1e-12)
+
+
+def test_example_pd_jit_is_compiled_and_has_pds_spec():
+    pd, pd_jit = pyquad.load_controller(PD_KEY), pyquad.load_controller(PD_JIT_KEY)
+    assert jit.is_compiled_law(pd_jit) and not jit.is_compiled_law(pd)
+    assert pyquad.param_spec(pd_jit).names == pyquad.param_spec(pd).names
+    assert_array_equal(pyquad.param_spec(pd_jit).upper, pyquad.param_spec(pd).upper)
+    assert_array_equal(pyquad.example_gains(pd_jit), pyquad.example_gains(pd))
+    assert pyquad.controllers.engine_controller(pd_jit).compiled
+    assert not pyquad.controllers.engine_controller(pd).compiled
+
+
+@pytest.mark.parametrize("scenario", ["nominal", "realistic"])
+def test_compiled_pd_equals_interpreted_pd(scenario):
+    g = pyquad.example_gains(PD_KEY)
+    interpreted = pyquad.simulate(PD_KEY, g, scenario)
+    compiled = pyquad.simulate(PD_JIT_KEY, g, scenario)
+    # The PD's defaults fly the spiral; the rigid airframe with sensors loses them after
+    # 1.2 s (|phi| reaches pi/2): both forms of the law, at the same step.
+    assert compiled.status == ("ok" if scenario == "nominal" else "diverged"), compiled.reason
+    assert compiled.t_end > 1.0
+    assert compiled.controller == "pd_jit"
+    assert_same_run(compiled, interpreted)
+
+
+@pytest.mark.parametrize("scenario", ["nominal", "realistic"])
+def test_compiled_law_with_memory_equals_its_interpreted_self(scenario):
+    g = jit_laws.DEFAULTS
+    compiled = pyquad.simulate(jit_laws.HoverPID, g, scenario, duration=3.0)
+    by_update = pyquad.simulate(jit_laws.HoverPIDInterpreted, g, scenario, duration=3.0)
+    twin = pyquad.simulate(jit.interpreted(jit_laws.HoverPID), g, scenario, duration=3.0)
+    assert compiled.status == "ok", compiled.reason
+    assert_same_run(compiled, by_update)
+    assert_same_run(compiled, twin)
+    # The memory starts from zero at each run: a second run flies the same.
+    assert_array_equal(pyquad.simulate(jit_laws.HoverPID, g, scenario, duration=3.0).U, compiled.U)
+
+
+@pytest.mark.parametrize(
+    "law,when,what",
+    [
+        (jit_laws.NanAfter, "t = 0.5 s", "U1 = nan"),
+        (jit_laws.InfTorque, "t = 0.25 s", "U3 = inf"),
+        (jit_laws.Unwritten, "t = 0 s", "phi_d = nan"),
+    ],
+)
+def test_a_non_finite_output_stops_the_run_naming_law_time_and_value(law, when, what):
+    with pytest.raises(pyquad.ControllerError) as info:
+        pyquad.simulate(law, jit_laws.DEFAULTS, duration=1.0)
+    msg = str(info.value)
+    assert f"controller '{law.name}' at {when}" in msg and what in msg, msg
+    # evaluate (the GIL released over the batch) stops the same way
+    with pytest.raises(pyquad.ControllerError, match=law.name):
+        pyquad.evaluate(law, np.array([jit_laws.DEFAULTS]), duration=1.0)
+
+
+def test_an_exception_in_compiled_code_stops_the_run():
+    with pytest.raises(pyquad.ControllerError, match=r"'raises_jit' at t = 0.1 s: step raised"):
+        pyquad.simulate(jit_laws.Raises, jit_laws.DEFAULTS, duration=1.0)
+
+
+def test_a_law_numba_cannot_compile_names_the_law_and_the_reason():
+    with pytest.raises(pyquad.ControllerError) as info:
+        pyquad.simulate(jit_laws.Uncompilable, jit_laws.DEFAULTS, duration=0.1)
+    msg = str(info.value)
+    assert "controller 'uncompilable_jit'" in msg, msg
+    assert "Numba cannot compile Uncompilable.step" in msg and "TypingError" in msg, msg
+    assert "the offending line" in msg, msg  # Numba quotes the line it could not type
+    assert "interpreted_fallback" in msg
+
+
+def test_interpreted_fallback_runs_the_step_interpreted_with_a_warning():
+    g = jit_laws.DEFAULTS
+    with pytest.warns(jit.JitFallbackWarning, match="fallback_flies_jit.*Numba cannot compile"):
+        res = pyquad.simulate(jit_laws.FallbackFlies, g, duration=1.0)
+    assert not pyquad.controllers.engine_controller(jit_laws.FallbackFlies).compiled
+    assert_same_run(res, pyquad.simulate(jit_laws.HoverPID, g, duration=1.0))
+    # interpreted, the uncompilable law fails as an interpreted law does
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", jit.JitFallbackWarning)
+        with pytest.raises(pyquad.ControllerError, match="fallback_jit.*update raised TypeError"):
+            pyquad.simulate(jit_laws.Fallback, g, duration=0.1)
+
+
+@pytest.mark.parametrize(
+    "attrs,why",
+    [
+        ({"step": None}, "needs a function step"),
+        ({"step": staticmethod(lambda t, state: None)}, "must take 6 arguments"),
+        ({"memory_size": -1}, "memory_size"),
+        ({"outputs": 5}, "outputs must be 4"),
+        ({"interpreted_fallback": "yes"}, "interpreted_fallback"),
+    ],
+)
+def test_bad_declarations_are_refused(attrs, why):
+    bad = type("Bad", (jit_laws.HoverPID,), attrs)
+    with pytest.raises(pyquad.ControllerError, match=why):
+        pyquad.simulate(bad, jit_laws.DEFAULTS, duration=0.1)
+
+
+def test_evaluate_of_a_batch_equals_per_row_simulate():
+    spec = pyquad.param_spec(PD_JIT_KEY)
+    base = pyquad.example_gains(PD_JIT_KEY)
+    rng = np.random.default_rng(3)
+    batch = np.array(
+        [base] + [np.clip(base * rng.uniform(0.5, 2, base.size), spec.lower, spec.upper)] * 3
+    )
+    ev = pyquad.evaluate(PD_JIT_KEY, batch, "robust", duration=3.0, seed=2)
+    ev_interp = pyquad.evaluate(PD_KEY, batch, "robust", duration=3.0, seed=2)
+    for i, g in enumerate(batch):
+        one = pyquad.simulate(PD_JIT_KEY, g, "robust", duration=3.0, seed=2)
+        assert ev.itse[i] == one.itse
+        assert ev.status[i] == one.status
+    np.testing.assert_allclose(ev.itse, ev_interp.itse, rtol=1e-12)
+
+
+def test_tuning_with_a_process_pool_gives_the_serial_result(tmp_path):
+    opts = {"population": 8, "iterations": 3, "duration": 1.0, "progress": False, "seed": 4}
+    serial = tune(PD_JIT_KEY, workers=1, out_dir=tmp_path / "w1", **opts)
+    pooled = tune(PD_JIT_KEY, workers=2, out_dir=tmp_path / "w2", **opts)
+    assert serial.history == pooled.history
+    assert_array_equal(serial.best_gains, pooled.best_gains)
+    assert serial.best_itse == pooled.best_itse
