@@ -99,8 +99,13 @@ def check_compiled_class(cls: type, who: str) -> None:
 
 
 def _reason(exc: BaseException) -> str:
-    text = _ANSI.sub("", str(exc)).strip()
-    lines = [ln for ln in text.splitlines() if ln.strip()]
+    """Numba's message, short: its first two lines and the source it quotes (the last
+    'File "...", line N:' block, the offending line and its caret)."""
+    lines = [ln for ln in _ANSI.sub("", str(exc)).splitlines() if ln.strip()]
+    quoted = [i for i, ln in enumerate(lines) if ln.lstrip().startswith('File "')]
+    if quoted and quoted[-1] > 2:
+        block = [ln for ln in lines[quoted[-1] :] if not ln.startswith("During: Pass")]
+        lines = lines[:2] + ["..."] + block
     text = "\n".join(lines)
     if len(text) > _MAX_REASON:
         text = text[:_MAX_REASON] + " ..."

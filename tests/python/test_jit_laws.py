@@ -152,3 +152,17 @@ def test_tuning_with_a_process_pool_gives_the_serial_result(tmp_path):
     assert serial.history == pooled.history
     assert_array_equal(serial.best_gains, pooled.best_gains)
     assert serial.best_itse == pooled.best_itse
+
+
+def test_tuning_on_a_dask_cluster_compiles_in_each_worker(tmp_path):
+    pytest.importorskip("distributed")
+    from test_dask_cluster import dask_cluster
+
+    opts = {"population": 8, "iterations": 2, "duration": 1.0, "progress": False, "seed": 5}
+    serial = tune(PD_JIT_KEY, workers=1, out_dir=tmp_path / "w1", **opts)
+    with dask_cluster(tmp_path) as cluster:
+        remote = tune(
+            PD_JIT_KEY, workers=2, dask_address=cluster.address, out_dir=tmp_path / "dask", **opts
+        )
+    assert serial.history == remote.history
+    assert_array_equal(serial.best_gains, remote.best_gains)
