@@ -47,8 +47,9 @@ def per_run(key: str, duration: float) -> float:
 
 
 def per_step(key: str, duration: float) -> float:
-    d = _core.law_step_time(engine_controller(key), pyquad.example_gains(key), "nominal",
-                            duration, 0.001, 0, None, 1)
+    d = _core.law_step_time(
+        engine_controller(key), pyquad.example_gains(key), "nominal", duration, 0.001, 0, None, 1
+    )
     return d["seconds_per_step"]
 
 
@@ -94,10 +95,17 @@ def main() -> None:
     t_batch, t_loop = batch_vs_loop(LAWS["pd_jit compiled"], args.batch, args.duration)
     cold_or_warm = [first_flight_seconds() for _ in range(2)]
     ref, jit = best["pid (C++)"], best["pd_jit compiled"]
+    # Per round (the laws flown back to back), then the median: robust to the load.
+    ratio = {n: float(np.median(np.array(runs[n]) / np.array(runs["pid (C++)"]))) for n in LAWS}
+    step_ratio = {
+        n: float(np.median(np.array(steps[n]) / np.array(steps["pid (C++)"]))) for n in LAWS
+    }
     result = {
         "ms_per_run": {n: 1e3 * v for n, v in best.items()},
         "ns_per_law_step": {n: 1e9 * v for n, v in law.items()},
-        "per_run_ratio_to_cpp": {n: v / ref for n, v in best.items()},
+        "per_run_ratio_to_cpp": ratio,
+        "law_step_ratio_to_cpp": step_ratio,
+        "best_per_run_ratio_to_cpp": {n: v / ref for n, v in best.items()},
         "interpreted_over_compiled": best["pd interpreted"] / jit,
         "law_step_interpreted_over_compiled": law["pd interpreted"] / law["pd_jit compiled"],
         "evaluate_batch_over_simulate_loop": t_batch / t_loop,
@@ -107,15 +115,22 @@ def main() -> None:
     if args.json:
         print(json.dumps(result, indent=2))
         return
-    print(f"per 20 s run, best of {args.rounds} interleaved rounds (scalar engine):")
+    print(f"per 20 s run, {args.rounds} interleaved rounds (scalar engine); ratios: the median")
+    print("of the rounds' ratios to the C++ law; times: the best round")
     for n in LAWS:
-        print(f"  {n:16s} {1e3 * best[n]:8.2f} ms   {best[n] / ref:6.2f} x C++   "
-              f"law alone {1e9 * law[n]:8.1f} ns/step")
+        print(
+            f"  {n:16s} {1e3 * best[n]:8.2f} ms   {ratio[n]:6.2f} x C++   "
+            f"law alone {1e9 * law[n]:8.1f} ns/step {step_ratio[n]:6.2f} x C++"
+        )
     print(f"interpreted / compiled per run: {result['interpreted_over_compiled']:.1f} x")
-    print(f"evaluate of {args.batch} rows / {args.batch} simulate calls: "
-          f"{result['evaluate_batch_over_simulate_loop']:.2f}")
-    print("first flight of pd_jit in a fresh process (s): "
-          + ", ".join(f"{s:.2f}" for s in cold_or_warm))
+    print(
+        f"evaluate of {args.batch} rows / {args.batch} simulate calls (recording): "
+        f"{result['evaluate_batch_over_simulate_loop']:.2f}"
+    )
+    print(
+        "first flight of pd_jit in a fresh process (s): "
+        + ", ".join(f"{s:.2f}" for s in cold_or_warm)
+    )
 
 
 if __name__ == "__main__":

@@ -41,7 +41,8 @@ class PD:
     @staticmethod
     def step(t, state, reference, gains, memory, out):
         x, y, z, phi, theta, psi = state[0], state[1], state[2], state[3], state[4], state[5]
-        dx, dy, dz, dphi, dtheta, dpsi = state[6], state[7], state[8], state[9], state[10], state[11]
+        dx, dy, dz = state[6], state[7], state[8]
+        dphi, dtheta, dpsi = state[9], state[10], state[11]
         xd, yd, zd, psi_d = reference[0, 0], reference[0, 1], reference[0, 2], reference[0, 3]
         vxd, vyd, vzd = reference[1, 0], reference[1, 1], reference[1, 2]
         axd, ayd, azd = reference[2, 0], reference[2, 1], reference[2, 2]

@@ -228,14 +228,15 @@ def bench(
     fast = next((r for r in rows if r["batched_sims_per_s"]), None)
     target = f"{fast['simd']}, {fast['lanes']} lanes" if fast else "none"
     click.echo(f"batched engine: {target}; {rows[0]['scenario']}; runs per second on one core")
+    w = max(8, *(len(r["controller"]) + 2 for r in rows))
     click.echo(
-        f"{'ctrl':<8}{'scalar/s':>10}{'batched/s':>11}{'speed-up':>10}"
+        f"{'ctrl':<{w}}{'scalar/s':>10}{'batched/s':>11}{'speed-up':>10}"
         f"{'scalar ns/step':>16}{'batched ns/step':>17}"
     )
     for r in rows:
         b = r["batched_sims_per_s"]
         click.echo(
-            f"{r['controller']:<8}{r['sims_per_s']:>10.1f}"
+            f"{r['controller']:<{w}}{r['sims_per_s']:>10.1f}"
             + (f"{b:>11.1f}{r['speedup']:>9.2f}x" if b else f"{'-':>11}{'-':>10}")
             + f"{r['ns_per_step']:>16.1f}"
             + (f"{r['batched_ns_per_step']:>17.1f}" if b else f"{'-':>17}")

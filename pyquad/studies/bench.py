@@ -8,8 +8,10 @@ import time
 import numpy as np
 
 from .. import _core
+from ..controllers import resolve_controller
 from ..engine import CONTROLLERS, evaluate
 from ..gains import example_gains
+from ..jit import interpreted, is_compiled_law
 from ..names import controller_label
 
 #: The most runs ``run_bench`` times per controller (``repeat``) and compares in one batch
@@ -63,6 +65,19 @@ def _engine_row(ctrl, scenario, duration, dt, repeat: int, engine: str) -> dict 
     }
 
 
+def _forms(controllers: tuple) -> list[tuple]:
+    """(law, row label) per controller; a compiled law (pyquad.jit) twice, compiled and
+    interpreted ("pd_jit/interpreted", its step run over NumPy arrays), side by side."""
+    out = []
+    for ctrl in controllers:
+        label = controller_label(ctrl)
+        out.append((ctrl, label))
+        resolved = resolve_controller(ctrl)
+        if is_compiled_law(resolved):
+            out.append((interpreted(resolved), f"{label}/interpreted"))
+    return out
+
+
 def run_bench(
     repeat: int = 32,
     batch: int = 80,
@@ -75,7 +90,8 @@ def run_bench(
     """Per controller, on one core: 20 s runs per second of the example gains (``repeat``
     runs, no early abandon, best of 3 timings) in the scalar engine and in the batched
     SIMD one (``simd``: "auto", the CPU's best, or a narrower target such as "avx2"), and
-    the speed-up. A Python law has no batched kernel (its batched columns are None).
+    the speed-up. A Python law has no batched kernel (its batched columns are None); a
+    compiled one (pyquad.jit) is timed compiled and interpreted, side by side.
     ``batch`` is kept for the command line's sake: the batched engine's own batch is
     ``repeat``. ``scenario`` (a name or file) times its features: compare ns per step,
     since a run that diverges stops early."""
@@ -91,13 +107,13 @@ def run_bench(
     try:
         target, lanes = _core.simd_target(), _core.simd_lanes()
         rows = []
-        for ctrl in controllers:
+        for ctrl, label in _forms(controllers):
             scalar = _engine_row(ctrl, scenario, duration, dt, repeat, "scalar")
             fast = _engine_row(ctrl, scenario, duration, dt, repeat, "batched")
             assert scalar is not None
             rows.append(
                 {
-                    "controller": controller_label(ctrl),
+                    "controller": label,
                     "scenario": scenario,
                     "simd": target if fast else "scalar",
                     "lanes": lanes if fast else 1,

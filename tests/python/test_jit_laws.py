@@ -3,6 +3,7 @@ clearly, and flown everywhere a law is (simulate, evaluate, the tuner's process 
 
 from __future__ import annotations
 
+import json
 import warnings
 from pathlib import Path
 
@@ -166,3 +167,17 @@ def test_tuning_on_a_dask_cluster_compiles_in_each_worker(tmp_path):
         )
     assert serial.history == remote.history
     assert_array_equal(serial.best_gains, remote.best_gains)
+
+
+def test_cli_bench_times_a_compiled_law_compiled_and_interpreted():
+    from click.testing import CliRunner
+    from quadbench_cli.main import cli
+
+    r = CliRunner().invoke(
+        cli, ["bench", "--repeat", "1", "--ctrl", PD_JIT_KEY, "--json"], catch_exceptions=False
+    )
+    assert r.exit_code == 0, r.output
+    compiled, interp = json.loads(r.output)
+    assert (compiled["controller"], interp["controller"]) == ("pd_jit", "pd_jit/interpreted")
+    assert compiled["batched_sims_per_s"] is None
+    assert compiled["sims_per_s"] > 2 * interp["sims_per_s"]  # at least: about 30 x measured
