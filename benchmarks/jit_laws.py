@@ -8,6 +8,8 @@ flown in the scalar engine, interleaved round by round, so the ratios hold under
   * the law alone: its own compute time per control step (``_core.law_step_time``);
   * evaluate of a batch of k rows (the compiled law: a scalar loop over rows, GIL released)
     against k ``simulate`` calls.
+  * two threads calling evaluate at once against one thread flying their runs (the
+    compiled law never takes the GIL);
   * compiling: the first flight of pd_jit in a fresh process, Numba's cache warm or not.
 
     python benchmarks/jit_laws.py                # about a minute
@@ -65,6 +67,22 @@ def batch_vs_loop(key: str, k: int, duration: float) -> tuple[float, float]:
     return t_batch, t_loop
 
 
+def two_threads_speedup(key: str, k: int, duration: float) -> float:
+    """2k runs in one evaluate call over k runs in each of two threads at once: about 2
+    when the law never takes the GIL (and two cores are free), about 1 when it does."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    g = np.repeat(pyquad.example_gains(key)[None, :], k, axis=0)
+    t = time.perf_counter()
+    pyquad.evaluate(key, np.vstack([g, g]), duration=duration)
+    one = time.perf_counter() - t
+    with ThreadPoolExecutor(2) as pool:
+        t = time.perf_counter()
+        list(pool.map(lambda rows: pyquad.evaluate(key, rows, duration=duration), [g, g]))
+        two = time.perf_counter() - t
+    return one / two
+
+
 def first_flight_seconds() -> float:
     code = (
         "import time, pyquad; from pyquad.controllers import engine_controller; "
@@ -94,6 +112,10 @@ def main() -> None:
     law = {n: min(v) for n, v in steps.items()}
     t_batch, t_loop = batch_vs_loop(LAWS["pd_jit compiled"], args.batch, args.duration)
     cold_or_warm = [first_flight_seconds() for _ in range(2)]
+    threads = {
+        n: two_threads_speedup(LAWS[n], args.batch, args.duration)
+        for n in ("pd_jit compiled", "pd interpreted")
+    }
     ref, jit = best["pid (C++)"], best["pd_jit compiled"]
     # Per round (the laws flown back to back), then the median: robust to the load.
     ratio = {n: float(np.median(np.array(runs[n]) / np.array(runs["pid (C++)"]))) for n in LAWS}
@@ -110,6 +132,7 @@ def main() -> None:
         "law_step_interpreted_over_compiled": law["pd interpreted"] / law["pd_jit compiled"],
         "evaluate_batch_over_simulate_loop": t_batch / t_loop,
         "first_flight_s_fresh_process": cold_or_warm,
+        "two_threads_speedup": threads,
         "rounds": args.rounds,
     }
     if args.json:
@@ -126,6 +149,10 @@ def main() -> None:
     print(
         f"evaluate of {args.batch} rows / {args.batch} simulate calls (recording): "
         f"{result['evaluate_batch_over_simulate_loop']:.2f}"
+    )
+    print(
+        "two threads at once over one, same runs: "
+        + ", ".join(f"{n} {v:.2f} x" for n, v in threads.items())
     )
     print(
         "first flight of pd_jit in a fresh process (s): "
