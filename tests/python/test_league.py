@@ -393,3 +393,31 @@ def test_readings_over_tuner_seeds_run_each_reading_as_a_league(tmp_path):
         assert len(store.tunings()) == 10
         assert store.definition()["budget"] == 10
     assert "## rotors-2x-tilt-30" in (out / "readings_seeds.md").read_text()
+
+
+LEAGUES = Path(__file__).resolve().parents[2] / "docs" / "league" / "data"
+
+
+@pytest.mark.parametrize("db", sorted(LEAGUES.glob("*.sqlite")), ids=lambda p: p.stem)
+def test_the_shipped_league_gains_are_each_laws_median_seed(db):
+    from click.testing import CliRunner
+
+    from pyquad.gains_sets import gains_set_names, load_gains_set, load_one
+    from quadbench_cli.main import cli
+
+    name = "paper-league" if db.stem == "paper" else db.stem
+    assert name in gains_set_names()
+    with LeagueDB.read(db) as store:
+        result = analyse(store.definition(), store.tunings(), store.flights(), store.tests())
+    shipped = load_gains_set(gains_set=name, controllers=[s.law for s in result.laws])
+    for s in result.laws:
+        median = result.gains[(s.law, s.median_seed)]
+        np.testing.assert_array_equal(load_one(s.law, tuned=name), median)
+        np.testing.assert_array_equal(shipped[s.law].gains, median)
+    law = result.laws[0].law
+    res = CliRunner().invoke(cli, ["simulate", "--ctrl", law, "--tuned", name, "--json"])
+    assert res.exit_code == 0, res.output
+    import json
+
+    flown = pyquad.simulate(law, result.gains[(law, result.laws[0].median_seed)], "nominal")
+    assert json.loads(res.output)["itse"] == flown.itse
