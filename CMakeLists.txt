@@ -117,8 +117,17 @@ if(QUADBENCH_BUILD_PYTHON)
     bindings/bind_controllers.cpp
     bindings/bind_simulation.cpp
     bindings/python_law.cpp
+    bindings/plugin_law.cpp
     bindings/scenario_setup.cpp)
-  target_link_libraries(_core PRIVATE quadbench::quadbench)
+  target_link_libraries(_core PRIVATE quadbench::quadbench ${CMAKE_DL_LIBS})
   target_compile_definitions(_core PRIVATE QUADBENCH_VERSION="${PROJECT_VERSION}")
   install(TARGETS _core LIBRARY DESTINATION pyquad)
+  # The headers a C++ plugin law includes (cpp/control/plugin.hpp), at the paths they use:
+  # pyquad.get_include() returns pyquad/include.
+  install(FILES cpp/control/plugin.hpp cpp/control/controller.hpp cpp/control/outer_loop.hpp
+                cpp/control/param_spec.hpp cpp/control/reference_sample.hpp
+                cpp/control/filter.hpp
+          DESTINATION pyquad/include/control)
+  install(FILES cpp/model/params.hpp cpp/model/plant.hpp cpp/model/kmath.hpp
+          DESTINATION pyquad/include/model)
 endif()

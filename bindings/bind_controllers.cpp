@@ -1,10 +1,11 @@
 // Controller names, the registry and parameter specifications (Table 2), and the
-// wrapper for laws written in Python.
+// wrappers for laws written in Python and laws in C++ plugins.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
 #include "control/registry.hpp"
+#include "plugin_law.hpp"
 #include "python_law.hpp"
 
 namespace py = pybind11;
@@ -54,4 +55,9 @@ void bind_controllers(py::module_& m) {
       "python_param_spec",
       [](const py_law::PythonLawSpec& def) { return spec_dict(def.spec); }, py::arg("controller"),
       "param_spec of a PythonController.");
+  plugin_law::bind(m);
+  m.def(
+      "python_param_spec",
+      [](const plugin_law::PluginLawSpec& def) { return spec_dict(def.spec); },
+      py::arg("controller"), "param_spec of a PluginController.");
 }

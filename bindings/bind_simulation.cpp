@@ -15,6 +15,7 @@
 #include "model/mixing.hpp"
 #include "model/rigid_body.hpp"
 #include "sim/simulator.hpp"
+#include "plugin_law.hpp"
 #include "python_law.hpp"
 #include "scenario_setup.hpp"
 #include "timed_law.hpp"
@@ -87,11 +88,12 @@ std::vector<double> gains_vector(const Array& g, const char* name) {
   return std::vector<double>(g.data(), g.data() + g.size());
 }
 
-// A controller argument: a registered name or a PythonController.
+// A controller argument: a registered name, a PythonController or a PluginController.
 struct ControllerArg {
   std::string name;
   const ParamSpec* spec = nullptr;
   std::shared_ptr<const py_law::PythonLawSpec> python;
+  std::shared_ptr<const plugin_law::PluginLawSpec> plugin;
 
   explicit ControllerArg(const py::object& c) {
     if (py::isinstance<py::str>(c)) {
@@ -101,14 +103,20 @@ struct ControllerArg {
       python = c.cast<std::shared_ptr<py_law::PythonLawSpec>>();
       name = python->label;
       spec = &python->spec;
+    } else if (py::isinstance<plugin_law::PluginLawSpec>(c)) {
+      plugin = c.cast<std::shared_ptr<plugin_law::PluginLawSpec>>();
+      name = plugin->label;
+      spec = &plugin->spec;
     } else {
-      bad("controller: expected a controller name or a PythonController, got " +
+      bad("controller: expected a controller name, a PythonController or a PluginController, "
+          "got " +
           py::repr(c).cast<std::string>());
     }
   }
 
   std::unique_ptr<Controller> make(const std::vector<double>& gains) const {
     if (python) return std::make_unique<py_law::PythonLaw>(python, gains);
+    if (plugin) return plugin_law::make_plugin_law(plugin, gains);
     return make_controller(name, gains);
   }
 };
@@ -231,8 +239,10 @@ void bind_simulation(py::module_& m) {
           }
         }
         const SimConfig& base = setup.config;
-        // The batched engine flies every built-in law; Python laws keep the scalar path.
-        const bool batched = engine != "scalar" && !c.python && batch_supported(c.name) &&
+        // The batched engine flies every built-in law; Python and plugin laws keep the
+        // scalar path.
+        const bool batched = engine != "scalar" && !c.python && !c.plugin &&
+                             batch_supported(c.name) &&
                              simd_target() != "scalar";
         if (engine == "batched" && !batched)
           bad("engine: 'batched' is not available for " + c.name + " (target " + simd_target() +

@@ -1,4 +1,5 @@
-"""quadbench's Python library: the engine's API, Python laws, gains files, tuning, reports."""
+"""quadbench's Python library: the engine's API, Python and C++ plugin laws, gains files,
+tuning, reports."""
 
 from ._core import __version__
 from .controllers import (
@@ -26,6 +27,7 @@ from .engine import (
     stable_itse_bound,
 )
 from .gains import example_gains, gains_dict, load_gains, save_gains
+from .plugins import get_include
 from .shipped import tuned_gains
 
 __all__ = [
@@ -46,6 +48,7 @@ __all__ = [
     "example_gains",
     "gains_dict",
     "gains_vector",
+    "get_include",
     "integrate_plant",
     "load_controller",
     "load_gains",

@@ -29,7 +29,8 @@ out)`` in place of ``update`` and is flown as native code compiled with Numba
 (:mod:`pyquad.jit`).
 
 Everywhere pyquad takes a controller it accepts a built-in name (``"bsc"``), a key string
-(``"package.module:Class"`` or ``"path/to/file.py:Class"``) or the class itself.
+(``"package.module:Class"`` or ``"path/to/file.py:Class"``) or the class itself, and a law
+in a C++ plugin as ``"path/to/law.so:NAME"`` (:mod:`pyquad.plugins`).
 """
 
 from __future__ import annotations
@@ -49,12 +50,14 @@ import numpy as np
 
 from . import _core
 from .jit import check_compiled_class, compile_law, interpreted, is_compiled_law
+from .plugins import PluginLaw, is_plugin_ref, load_plugin_law
 from .safe_read import check_regular_file
 
 ControllerError = _core.ControllerError
 
-#: A controller argument: a built-in name, a "module:Class" / "file.py:Class" key, or a class.
-ControllerLike = Union[str, type]
+#: A controller argument: a built-in name, a "module:Class" / "file.py:Class" / "law.so:NAME"
+#: key, a class, or a plugin's law.
+ControllerLike = Union[str, type, PluginLaw]
 
 _LABEL = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 _FILE_MODULE_PREFIX = "_quadbench_law_"
@@ -105,14 +108,18 @@ def _is_file_ref(where: str) -> bool:
     return where.endswith(".py") or "/" in where or "\\" in where
 
 
-def load_controller(ref: str) -> type:
-    """The class named by ``"path/to/file.py:Class"`` or ``"package.module:Class"``, validated."""
+def load_controller(ref: str) -> type | PluginLaw:
+    """The class named by ``"path/to/file.py:Class"`` or ``"package.module:Class"``, validated,
+    or the law of a C++ plugin named by ``"path/to/law.so:NAME"``."""
     if not isinstance(ref, str) or ":" not in ref:
         raise ControllerError(
-            f"controller: unknown name {ref!r}; allowed: {', '.join(builtin_names())}, or a "
-            "Python law as 'path/to/file.py:Class' or 'package.module:Class'"
+            f"controller: unknown name {ref!r}; allowed: {', '.join(builtin_names())}, a "
+            "Python law as 'path/to/file.py:Class' or 'package.module:Class', or a C++ "
+            "plugin's law as 'path/to/law.so:NAME'"
         )
     where, _, qualname = ref.rpartition(":")
+    if is_plugin_ref(where):
+        return load_plugin_law(ref)
     if not where or not qualname:
         raise ControllerError(f"controller: {ref!r} must be 'file.py:Class' or 'module:Class'")
     if _is_file_ref(where):
@@ -137,7 +144,9 @@ def load_controller(ref: str) -> type:
     return check_controller_class(obj)
 
 
-def _label_of(cls: type) -> Any:
+def _label_of(cls: type | PluginLaw) -> Any:
+    if isinstance(cls, PluginLaw):
+        return cls.name
     return getattr(cls, "name", cls.__name__.lower())
 
 
@@ -180,12 +189,15 @@ def check_controller_class(cls: Any) -> type:
     return cls
 
 
-def resolve_controller(ctrl: ControllerLike) -> str | type:
-    """A built-in name as is, or the validated class of a key string or class."""
+def resolve_controller(ctrl: ControllerLike) -> str | type | PluginLaw:
+    """A built-in name as is, the validated class of a key string or class, or a plugin's
+    law (:class:`pyquad.plugins.PluginLaw`)."""
     if isinstance(ctrl, str):
         if ctrl in builtin_names():
             return ctrl
         return load_controller(ctrl)
+    if isinstance(ctrl, PluginLaw):
+        return ctrl
     return check_controller_class(ctrl)
 
 
@@ -204,6 +216,8 @@ def controller_key(ctrl: ControllerLike) -> str:
     c = resolve_controller(ctrl)
     if isinstance(c, str):
         return c
+    if isinstance(c, PluginLaw):
+        return c.key
     qualname = c.__qualname__
     if "<locals>" in qualname:
         raise ControllerError(
@@ -253,8 +267,11 @@ def python_controller(cls: type) -> Any:
 
 
 def engine_controller(ctrl: ControllerLike) -> Any:
-    """What ``_core.simulate`` / ``evaluate`` take: a built-in name or a PythonController."""
+    """What ``_core.simulate`` / ``evaluate`` take: a built-in name, a PythonController or a
+    PluginController."""
     c = resolve_controller(ctrl)
+    if isinstance(c, PluginLaw):
+        return c.engine
     return c if isinstance(c, str) else python_controller(c)
 
 
@@ -389,6 +406,7 @@ __all__ = [
     "ControllerError",
     "ControllerLike",
     "LawBaseException",
+    "PluginLaw",
     "check_output",
     "check_controller_class",
     "controller_key",

@@ -3,7 +3,8 @@
 Every study, the tuner and the CLI check a controller through ``check_controller``, and
 every file or directory named after a controller gets its name from ``controller_label``.
 A controller is a built-in law's name (``pyquad.CONTROLLERS``), a law written in Python
-as a ``"path/to/file.py:Class"`` or ``"package.module:Class"`` key, or such a class.
+as a ``"path/to/file.py:Class"`` or ``"package.module:Class"`` key, or such a class, or a
+C++ plugin's law as ``"path/to/law.so:NAME"``.
 """
 
 from __future__ import annotations
@@ -16,15 +17,19 @@ from .engine import CONTROLLERS, PAPER_CONTROLLERS
 
 
 def _allowed() -> str:
-    return f"{', '.join(CONTROLLERS)}, or a Python law as file.py:Class or module:Class"
+    return (
+        f"{', '.join(CONTROLLERS)}, a Python law as file.py:Class or module:Class, or a C++ "
+        "plugin's law as law.so:NAME"
+    )
 
 
 def check_controller(controller: Any) -> str:
-    """The controller's canonical form: a built-in name, or the key of a Python law (a
-    string another process resolves to the same class). ValueError says what is allowed."""
+    """The controller's canonical form: a built-in name, or the key of a Python or plugin
+    law (a string another process resolves to the same law). ValueError says what is
+    allowed."""
     if isinstance(controller, str) and controller in CONTROLLERS:
         return controller
-    if not isinstance(controller, (str, type)):
+    if not isinstance(controller, (str, type, _controllers.PluginLaw)):
         raise ValueError(f"controller: unknown name {controller!r}; allowed: {_allowed()}")
     return _controllers.controller_key(controller)
 
@@ -55,5 +60,5 @@ def controller_label(controller: Any) -> str:
 
 
 def beyond_paper(controller: Any) -> bool:
-    """True for every law the paper did not compare (geo and laws written in Python)."""
+    """True for every law the paper did not compare (geo, Python and plugin laws)."""
     return check_controller(controller) not in PAPER_CONTROLLERS

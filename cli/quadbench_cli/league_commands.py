@@ -73,7 +73,7 @@ def _failed(exc: Exception) -> click.ClickException:
     "--ctrl",
     "laws",
     multiple=True,
-    metavar="[all|NAME|FILE.py:CLASS]",
+    metavar="[all|NAME|FILE.py:CLASS|FILE.so:NAME]",
     help="Law to enter (repeatable): a built-in name, a Python law, or all. Default: all "
     "built-in laws.",
 )

@@ -54,7 +54,7 @@ class ControllerType(click.ParamType):
         self.case_sensitive = case_sensitive
 
     def get_metavar(self, param: click.Parameter, ctx: click.Context | None = None) -> str:
-        return "[" + "|".join(pyquad.CONTROLLERS) + "|FILE.py:CLASS]"
+        return "[" + "|".join(pyquad.CONTROLLERS) + "|FILE.py:CLASS|FILE.so:NAME]"
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
         if isinstance(value, str) and not self.case_sensitive:

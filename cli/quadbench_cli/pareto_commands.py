@@ -72,7 +72,7 @@ def _print_front(front: ParetoFront, out: Path) -> None:
     "--ctrl",
     "controllers",
     multiple=True,
-    metavar="all|[" + "|".join(pyquad.CONTROLLERS) + "|FILE.py:CLASS]",
+    metavar="all|[" + "|".join(pyquad.CONTROLLERS) + "|FILE.py:CLASS|FILE.so:NAME]",
     help="Controller (repeatable), or 'all' for the six overlaid with the budget table. "
     "Default: all.",
 )
