@@ -210,8 +210,15 @@ std::unique_ptr<Controller> make_plugin_law(const std::shared_ptr<const PluginLa
                                             const std::vector<double>& gains) {
   check_gains(def->spec, gains);
   char error[512] = "";
-  Controller* raw = def->library->plugin->create(def->index, gains.data(), gains.size(), error,
-                                                 sizeof error);
+  Controller* raw = nullptr;
+  try {  // QUADBENCH_PLUGIN's create() catches; a hand-written one may not
+    raw = def->library->plugin->create(def->index, gains.data(), gains.size(), error,
+                                       sizeof error);
+  } catch (const std::exception& e) {
+    throw ControllerError(who(*def) + ": creating it failed: " + e.what());
+  } catch (...) {
+    throw ControllerError(who(*def) + ": creating it threw a non-standard exception");
+  }
   if (!raw) throw ControllerError(who(*def) + ": creating it failed: " + error);
   return std::make_unique<PluginLaw>(def, std::unique_ptr<Controller>(raw));
 }

@@ -166,7 +166,9 @@ def test_the_engines_pid_compiled_as_a_plugin_flies_the_builtin_pid(built, monke
         assert a.itse == b.itse, scenario
         assert_array_equal(a.state, b.state)
         assert_array_equal(a.U, b.U)
+    spec = pyquad.param_spec("pid")
     batch = g * np.random.default_rng(5).uniform(0.7, 1.3, size=(4, g.size))
+    batch = np.clip(batch, spec.lower, spec.upper)
     mine = pyquad.evaluate(key, batch, "robust", duration=3.0, seed=3)
     theirs = pyquad.evaluate("pid", batch, "robust", duration=3.0, seed=3, engine="scalar")
     assert_array_equal(mine.itse, theirs.itse)
@@ -287,14 +289,16 @@ def test_plugins_that_are_wrong_inside(built):
     _expect(f"{bad}:b", str(bad), "law 'b'", "lower")
 
 
-def test_a_law_that_throws_stops_its_run_with_controller_error(built):
-    key = f"{built('throws', _raw_plugin())}:raw"
+@pytest.mark.parametrize("how", ["macro", "raw"])  # raw: its create() lets exceptions out
+def test_a_law_that_throws_stops_its_run_with_controller_error(built, how):
+    macro = LAW + 'QUADBENCH_PLUGIN(QUADBENCH_LAW(Law, "raw", "", kParams, nullptr))'
+    key = f"{built('throws_' + how, macro if how == 'macro' else _raw_plugin())}:raw"
     with pytest.raises(ControllerError, match="creating it failed: gain a too large"):
         pyquad.simulate(key, [1.9], duration=0.1)
     with pytest.raises(ControllerError, match=r"plugin law 'raw' .*step at t = 0.01.* lost the"):
         pyquad.simulate(key, [1.0], duration=0.1)
-    with pytest.raises(ValueError, match="a"):
-        pyquad.simulate(key, [2.5], duration=0.1)  # outside its bounds: quadbench's own check
+    with pytest.raises(ValueError, match=r"a = 2.5 is outside its range \[0, 2\]"):
+        pyquad.simulate(key, [2.5], duration=0.1)  # quadbench's own check, before create()
 
 
 UNDEFINED = LAW.replace(
