@@ -59,7 +59,8 @@ def _gains_files(controllers: tuple[str, ...], gains: tuple[Path, ...]) -> list[
     type=CTRL,
     multiple=True,
     required=True,
-    help="Controller (repeatable: several laws in one clip; a Python law as FILE.py:CLASS, a C++ plugin law as FILE.so:NAME). "
+    help="Controller (repeatable: several laws in one clip; a Python law as FILE.py:CLASS, "
+    "a C++ plugin law as FILE.so:NAME). "
     "Required; no default.",
 )
 @click.option(

@@ -166,7 +166,8 @@ def simulate(
     "controllers",
     type=CTRL,
     multiple=True,
-    help="Controller to time (repeatable; a Python law as FILE.py:CLASS, a C++ plugin law as FILE.so:NAME).  [default: every "
+    help="Controller to time (repeatable; a Python law as FILE.py:CLASS, a C++ plugin law "
+    "as FILE.so:NAME).  [default: every "
     "built-in law]",
 )
 @click.option(

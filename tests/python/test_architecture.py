@@ -34,6 +34,8 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "pyquad.jit",
             "pyquad.jit_native",
             "pyquad.controllers",
+            "pyquad.plugins",
+            "pyquad.build_law",
             "pyquad.scenarios",
             "pyquad.scenario_schema",
             "pyquad.safe_read",

@@ -154,9 +154,16 @@ def test_the_engines_pid_compiled_as_a_plugin_flies_the_builtin_pid(built, monke
     if not (cpp / "control" / "pid.cpp").is_file():
         pytest.skip("needs the source tree's cpp/")
     monkeypatch.setenv("CXXFLAGS", f"-I{cpp}")  # pid.hpp, axis_controller.hpp: not installed
-    sources = [cpp / f for f in ("control/pid.cpp", "control/axis_controller.cpp",
-                                 "control/outer_loop.cpp", "control/param_spec.cpp",
-                                 "model/kmath.cpp")]
+    sources = [
+        cpp / f
+        for f in (
+            "control/pid.cpp",
+            "control/axis_controller.cpp",
+            "control/outer_loop.cpp",
+            "control/param_spec.cpp",
+            "model/kmath.cpp",
+        )
+    ]
     key = f"{built('pid_wrapper', PID_WRAPPER, *sources)}:pid_plugin"
     assert pyquad.param_spec(key).names == pyquad.param_spec("pid").names
     g = pyquad.example_gains("pid")
@@ -222,15 +229,22 @@ def test_files_that_are_not_plugins(tmp_path):
     _expect(f"{tmp_path / 'dir.so'}:x", "dir.so", "directory")
     _expect(f"{tmp_path / 'missing.so'}:x", "no such plugin file", "missing.so")
     libm = next(
-        (line.split()[-1] for line in Path("/proc/self/maps").read_text().splitlines()
-         if re.search(r"/libm[.-][^/]*so", line)),
+        (
+            line.split()[-1]
+            for line in Path("/proc/self/maps").read_text().splitlines()
+            if re.search(r"/libm[.-][^/]*so", line)
+        ),
         None,
     )
     if libm is None:
         pytest.skip("no libm mapped to borrow")
     (tmp_path / "libm.so").symlink_to(libm)
-    _expect(f"{tmp_path / 'libm.so'}:sin", "libm.so", "no function quadbench_plugin_v1()",
-            "QUADBENCH_PLUGIN")
+    _expect(
+        f"{tmp_path / 'libm.so'}:sin",
+        "libm.so",
+        "no function quadbench_plugin_v1()",
+        "QUADBENCH_PLUGIN",
+    )
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root reads any file")
@@ -242,7 +256,9 @@ def test_an_unreadable_file(tmp_path, pd_key):
 
 
 HEADER = '#include "control/plugin.hpp"\n'
-LAW = HEADER + r"""
+LAW = (
+    HEADER
+    + r"""
 struct Law final : quadbench::PluginController {
   explicit Law(const std::vector<double>& g) {
     if (g[0] > 1.5) throw std::runtime_error("gain a too large for this law");
@@ -259,10 +275,17 @@ struct Law final : quadbench::PluginController {
 };
 const quadbench_param kParams[] = {{"a", 0.0, 2.0}};
 """
+)
+
+
+def _one_law(name: str) -> str:
+    return f'QUADBENCH_PLUGIN(QUADBENCH_LAW(Law, "{name}", "", kParams, nullptr))\n'
 
 
 def _raw_plugin(version: str = "QUADBENCH_PLUGIN_API_VERSION", size_fix: str = "") -> str:
-    return LAW + rf"""
+    return (
+        LAW
+        + rf"""
 quadbench::Controller* create(std::size_t, const double* g, std::size_t n, char*, std::size_t) {{
   return new Law(std::vector<double>(g, g + n));
 }}
@@ -273,6 +296,7 @@ extern "C" __attribute__((visibility("default"))) const quadbench_plugin* quadbe
   return &p;
 }}
 """
+    )
 
 
 def test_plugins_that_are_wrong_inside(built):
@@ -282,16 +306,16 @@ def test_plugins_that_are_wrong_inside(built):
     _expect(f"{old}:raw", str(old), "plugin interface version 7", "loads version 1")
     abi = built("abi", _raw_plugin(size_fix="p.abi.sizes[0] += 8;"))
     _expect(f"{abi}:raw", "sizeof(ControlContext)", "other headers", "rebuild it")
-    taken = built("taken", LAW + 'QUADBENCH_PLUGIN(QUADBENCH_LAW(Law, "pid", "", kParams, nullptr))')
+    taken = built("taken", LAW + _one_law("pid"))
     _expect(f"{taken}:pid", str(taken), "law 'pid' has a built-in controller's name")
     bounds = LAW.replace('{"a", 0.0, 2.0}', '{"a", 3.0, 2.0}')
-    bad = built("bounds", bounds + 'QUADBENCH_PLUGIN(QUADBENCH_LAW(Law, "b", "", kParams, nullptr))')
+    bad = built("bounds", bounds + _one_law("b"))
     _expect(f"{bad}:b", str(bad), "law 'b'", "lower")
 
 
 @pytest.mark.parametrize("how", ["macro", "raw"])  # raw: its create() lets exceptions out
 def test_a_law_that_throws_stops_its_run_with_controller_error(built, how):
-    macro = LAW + 'QUADBENCH_PLUGIN(QUADBENCH_LAW(Law, "raw", "", kParams, nullptr))'
+    macro = LAW + _one_law("raw")
     key = f"{built('throws_' + how, macro if how == 'macro' else _raw_plugin())}:raw"
     with pytest.raises(ControllerError, match="creating it failed: gain a too large"):
         pyquad.simulate(key, [1.9], duration=0.1)
@@ -304,7 +328,7 @@ def test_a_law_that_throws_stops_its_run_with_controller_error(built, how):
 UNDEFINED = LAW.replace(
     "return {};",
     "quadbench::ControlOutput o; o.phi_d = quadbench::total_thrust(1, 0, 0, 1); return o;",
-) + 'QUADBENCH_PLUGIN(QUADBENCH_LAW(Law, "u", "", kParams, nullptr))\n'
+) + _one_law("u")
 
 
 def test_an_engine_function_the_plugin_cannot_reach(toolchain, tmp_path):
@@ -323,7 +347,9 @@ def test_build_law_says_when_there_is_no_compiler(tmp_path, monkeypatch):
         build_law([PD_CPP], tmp_path / "x.so")
     r = subprocess.run(
         [sys.executable, "-m", "pyquad.build_law", str(PD_CPP)],
-        capture_output=True, text=True, env={**os.environ, "CXX": "no-such-compiler-here"},
+        capture_output=True,
+        text=True,
+        env={**os.environ, "CXX": "no-such-compiler-here"},
         check=False,
     )
     assert r.returncode == 1 and "no C++ compiler found" in r.stderr
