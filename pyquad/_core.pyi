@@ -27,14 +27,32 @@ class PythonController:
     @property
     def cls(self) -> type: ...
 
+class PluginController:
+    """One law of a C++ plugin (cpp/control/plugin.hpp); made by load_plugin."""
+
+    @property
+    def label(self) -> str: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def path(self) -> str: ...
+    @property
+    def params(self) -> list[tuple[str, float, float]]: ...
+    @property
+    def defaults(self) -> list[float] | None: ...
+
+PLUGIN_API_VERSION: int
+
+# The laws of a plugin file, loaded once per process; ControllerError naming what is wrong.
+def load_plugin(path: str) -> list[PluginController]: ...
 def controller_names() -> list[str]: ...
 def controller_info() -> list[dict[str, Any]]: ...  # name, description, beyond_paper
 
 # controller, symbols, axis_symbols, names, lower, upper, description
 def param_spec(controller: str) -> dict[str, Any]: ...
-def python_param_spec(controller: PythonController) -> dict[str, Any]: ...
+def python_param_spec(controller: PythonController | PluginController) -> dict[str, Any]: ...
 def simulate(
-    controller: str | PythonController,
+    controller: str | PythonController | PluginController,
     gains: npt.ArrayLike,
     scenario: str | dict[str, Any] = "nominal",  # a built-in name or a scenario file's data
     duration: float = 20.0,
@@ -44,7 +62,7 @@ def simulate(
     max_rotor_speed: float | None = None,
 ) -> dict[str, Any]: ...
 def evaluate(
-    controller: str | PythonController,
+    controller: str | PythonController | PluginController,
     gains_batch: npt.ArrayLike,
     scenario: str | dict[str, Any] = "nominal",  # a built-in name or a scenario file's data
     duration: float = 20.0,
