@@ -91,6 +91,21 @@ def test_get_include_holds_plugin_hpp_and_everything_it_includes():
     assert {p.name for p in seen} >= {"controller.hpp", "param_spec.hpp", "plant.hpp"}
 
 
+def test_the_wheel_installs_every_header_plugin_hpp_includes():
+    cmake = (ROOT / "CMakeLists.txt").read_text()
+    installed = {
+        f"{dest}/{Path(f).name}"
+        for files, dest in re.findall(
+            r"install\(FILES\s+([^)]*?)\s+DESTINATION pyquad/include/(\w+)\)", cmake
+        )
+        for f in files.split()
+    }
+    seen: set[Path] = set()
+    _included(ROOT / "cpp" / "control" / "plugin.hpp", ROOT / "cpp", seen)
+    needed = {str(p.relative_to(ROOT / "cpp")) for p in seen}
+    assert needed <= installed, f"not installed: {sorted(needed - installed)}"
+
+
 def test_the_example_plugin_flies_the_python_pd_bit_for_bit(pd_key):
     law = pyquad.load_controller(pd_key)
     python = pyquad.load_controller(PD_PY)
