@@ -66,8 +66,9 @@ def definition(p: Protocol, budget: str) -> dict[str, Any]:
 
 
 def law_source(law: str) -> str:
-    """"built-in", or a Python law's file and the SHA-256 of its bytes (a law edited since
-    its tunings were recorded is refused: its results would no longer be its own)."""
+    """A law's source: "built-in", or its Python (or C++ plugin) file and the SHA-256 of its
+    bytes (a law edited since its tunings were recorded is refused: its results would no
+    longer be its own)."""
     if law in CONTROLLERS:
         return "built-in"
     path = Path(law.rsplit(":", 1)[0])
@@ -75,7 +76,8 @@ def law_source(law: str) -> str:
         digest = hashlib.sha256(path.read_bytes()).hexdigest()
     except OSError as exc:
         raise ValueError(f"ctrl: cannot read {str(path)!r} ({exc.strerror})") from None
-    return f"python file {path.name} sha256 {digest}"
+    kind = "plugin file" if path.suffix == ".so" else "python file"
+    return f"{kind} {path.name} sha256 {digest}"
 
 
 def tune_one(spec: dict[str, Any]) -> dict[str, Any]:
