@@ -12,6 +12,7 @@ only). docs/extending.md, "A law in C++".
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -20,8 +21,10 @@ from .safe_read import check_regular_file
 
 ControllerError = _core.ControllerError
 
-#: The suffix that marks a controller key's file as a C++ plugin.
+#: The suffix that marks a controller key's file as a C++ plugin (a versioned name such as
+#: ``libfoo.so.1`` too).
 PLUGIN_SUFFIX = ".so"
+_PLUGIN_NAME = re.compile(r"\.so(\.\d+)*$")
 
 _laws: dict[tuple[Path, str], PluginLaw] = {}
 
@@ -41,8 +44,9 @@ def get_include() -> str:
 
 
 def is_plugin_ref(where: str) -> bool:
-    """True if a controller key's part before ':' names a plugin file (``law.so``)."""
-    return where.endswith(PLUGIN_SUFFIX)
+    """True if a controller key's part before ':' names a plugin file (``law.so``,
+    ``law.so.1``)."""
+    return _PLUGIN_NAME.search(where) is not None
 
 
 class PluginLaw:

@@ -1,7 +1,8 @@
 """A Python law is the user's code run inside quadbench. What the command line does so
 that, whatever the law does, a command ends with a message and its exit status:
 
-- ``supervise(label)``: the first time a command names a Python law (``--ctrl FILE.py:CLASS``),
+- ``supervise(label)``: the first time a command names a Python law (``--ctrl FILE.py:CLASS``,
+  or a C++ plugin's, ``FILE.so:NAME``),
   the process forks. The child runs the command, with ``faulthandler`` on (in the pool
   workers it spawns too, through ``PYTHONFAULTHANDLER``); the parent only
   waits and passes on the child's exit status. A child that ends without finishing the
@@ -50,8 +51,9 @@ def _real_stdio() -> bool:
     return True
 
 
-def supervise(label: str) -> None:
-    """Fork once (see the module's text); returns in the child, never in the parent."""
+def supervise(label: str, kind: str = "Python law") -> None:
+    """Fork once (see the module's text); returns in the child, never in the parent.
+    ``kind`` names the law in the parent's message ("Python law", "C++ plugin law")."""
     global _supervised
     if not _enabled or _supervised or not hasattr(os, "fork") or not _real_stdio():
         return
@@ -71,7 +73,7 @@ def supervise(label: str) -> None:
         atexit.register(signal.signal, signal.SIGINT, signal.SIG_IGN)
         return
     os.close(done_w)
-    os._exit(_wait(pid, done_r, label))
+    os._exit(_wait(pid, done_r, label, kind))
 
 
 _last_interrupt = [-math.inf]
@@ -88,7 +90,7 @@ def _one_interrupt_per_press(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
 
-def _wait(pid: int, done_r: int, label: str) -> int:
+def _wait(pid: int, done_r: int, label: str, kind: str) -> int:
     """The parent: the child's exit status, or 1 with a message if it did not finish."""
     status = _relay_signals_until_exit(pid)
     os.set_blocking(done_r, False)
@@ -103,7 +105,7 @@ def _wait(pid: int, done_r: int, label: str) -> int:
         signal.signal(-code, signal.SIG_DFL)
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {-code})
         os.kill(os.getpid(), -code)
-    sys.stderr.write(f"Error: {abrupt_end_message(label, code)}\n")
+    sys.stderr.write(f"Error: {abrupt_end_message(label, code, kind)}\n")
     sys.stderr.flush()
     return 1
 
@@ -126,10 +128,10 @@ def _relay_signals_until_exit(pid: int) -> int:
         os.kill(pid, info.si_signo)
 
 
-def abrupt_end_message(label: str, code: int) -> str:
+def abrupt_end_message(label: str, code: int, kind: str = "Python law") -> str:
     """What the parent says of a child that ended with ``code`` (negative: killed by
     signal -code) before the command finished."""
-    who = f"the process flying the Python law {label!r}"
+    who = f"the process flying the {kind} {label!r}"
     if code < 0:
         sig = signal.Signals(-code)
         text = signal.strsignal(sig) or sig.name

@@ -77,7 +77,10 @@ class ControllerType(click.ParamType):
             label = controller_label(ctrl)
         except ValueError:
             label = str(value)
-        supervise(label)  # a Python law: flown in a watched child process
+        from pyquad.plugins import is_plugin_ref
+
+        kind = "C++ plugin law" if is_plugin_ref(ctrl.rpartition(":")[0]) else "Python law"
+        supervise(label, kind)  # a Python or plugin law: flown in a watched child process
         return ctrl
 
 

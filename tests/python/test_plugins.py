@@ -370,3 +370,26 @@ def test_build_law_says_when_there_is_no_compiler(tmp_path, monkeypatch):
     assert r.returncode == 1 and "no C++ compiler found" in r.stderr
     with pytest.raises(BuildError, match="no such source file"):
         build_law([tmp_path / "none.cpp"])
+
+
+CRASH = LAW.replace('throw std::runtime_error("lost the plot")', "std::raise(SIGSEGV)").replace(
+    HEADER, HEADER + "#include <csignal>\n"
+) + _one_law("crash")
+
+
+def test_a_plugin_law_that_crashes_the_command_is_reported(built):
+    quadbench = Path(sys.executable).with_name("quadbench")
+    if not quadbench.is_file():
+        pytest.skip("needs the installed quadbench command")
+    key = f"{built('crash', CRASH)}:crash"
+    gains = Path(key.rpartition(":")[0]).with_suffix(".json")
+    gains.write_text('{"controller": "crash", "gains": {"a": 1.0}}')
+    r = subprocess.run(
+        [str(quadbench), "simulate", "--ctrl", key, "--gains", str(gains), "--duration", "0.1"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert r.returncode == 1, r.stderr
+    assert "the process flying the C++ plugin law 'crash' was killed by SIGSEGV" in r.stderr
