@@ -3,8 +3,8 @@
 Every function here validates its input, calls the engine once and wraps the
 result in a plain dataclass. Units are SI; angles are radians. A controller is a
 built-in name (``CONTROLLERS``), a key string naming a Python law
-(``"path/to/file.py:Class"``, ``"package.module:Class"``) or such a class
-(see ``pyquad.controllers``).
+(``"path/to/file.py:Class"``, ``"package.module:Class"``) or such a class, or a C++
+plugin's law (``"path/to/law.so:NAME"``; see ``pyquad.controllers``, ``pyquad.plugins``).
 """
 
 from __future__ import annotations
