@@ -54,7 +54,7 @@ class ControllerType(click.ParamType):
         self.case_sensitive = case_sensitive
 
     def get_metavar(self, param: click.Parameter, ctx: click.Context | None = None) -> str:
-        return "[" + "|".join(pyquad.CONTROLLERS) + "|FILE.py:CLASS]"
+        return "[" + "|".join(pyquad.CONTROLLERS) + "|FILE.py:CLASS|FILE.so:NAME]"
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
         if isinstance(value, str) and not self.case_sensitive:
@@ -77,7 +77,10 @@ class ControllerType(click.ParamType):
             label = controller_label(ctrl)
         except ValueError:
             label = str(value)
-        supervise(label)  # a Python law: flown in a watched child process
+        from pyquad.plugins import is_plugin_ref
+
+        kind = "C++ plugin law" if is_plugin_ref(ctrl.rpartition(":")[0]) else "Python law"
+        supervise(label, kind)  # a Python or plugin law: flown in a watched child process
         return ctrl
 
 

@@ -34,6 +34,8 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "pyquad.jit",
             "pyquad.jit_native",
             "pyquad.controllers",
+            "pyquad.plugins",
+            "pyquad.build_law",
             "pyquad.scenarios",
             "pyquad.scenario_schema",
             "pyquad.safe_read",
@@ -251,4 +253,4 @@ def test_every_command_renders_its_help():
         r = CliRunner().invoke(cli, [name, "--help"])
         assert r.exit_code == 0, (name, r.output)
         if any(p.name in ("controller", "controllers") for p in cli.commands[name].params):
-            assert "[" + "|".join(pyquad.CONTROLLERS) + "|FILE.py:CLASS]" in r.output, name
+            assert "[" + "|".join(pyquad.CONTROLLERS) + "|FILE.py:CLASS|FILE.so:NAME]" in r.output, name
