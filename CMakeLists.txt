@@ -93,7 +93,8 @@ if(QUADBENCH_BUILD_TESTS)
     tests/cpp/test_scenario_parts.cpp
     tests/cpp/test_plant_ext.cpp
     tests/cpp/test_batch.cpp
-    tests/cpp/test_batch_rigid.cpp)
+    tests/cpp/test_batch_rigid.cpp
+    tests/cpp/test_batch_rows.cpp)
   target_link_libraries(quadbench_tests PRIVATE quadbench::quadbench GTest::gtest GTest::gtest_main)
   target_compile_definitions(quadbench_tests PRIVATE QUADBENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   include(GoogleTest)
@@ -116,6 +117,7 @@ if(QUADBENCH_BUILD_PYTHON)
     bindings/module.cpp
     bindings/bind_controllers.cpp
     bindings/bind_simulation.cpp
+    bindings/bind_rows.cpp
     bindings/python_law.cpp
     bindings/scenario_setup.cpp)
   target_link_libraries(_core PRIVATE quadbench::quadbench)

@@ -15,6 +15,7 @@
 #include "model/mixing.hpp"
 #include "model/rigid_body.hpp"
 #include "sim/simulator.hpp"
+#include "controller_arg.hpp"
 #include "python_law.hpp"
 #include "scenario_setup.hpp"
 #include "timed_law.hpp"
@@ -87,33 +88,9 @@ std::vector<double> gains_vector(const Array& g, const char* name) {
   return std::vector<double>(g.data(), g.data() + g.size());
 }
 
-// A controller argument: a registered name or a PythonController.
-struct ControllerArg {
-  std::string name;
-  const ParamSpec* spec = nullptr;
-  std::shared_ptr<const py_law::PythonLawSpec> python;
-
-  explicit ControllerArg(const py::object& c) {
-    if (py::isinstance<py::str>(c)) {
-      name = c.cast<std::string>();
-      spec = &param_spec(name);
-    } else if (py::isinstance<py_law::PythonLawSpec>(c)) {
-      python = c.cast<std::shared_ptr<py_law::PythonLawSpec>>();
-      name = python->label;
-      spec = &python->spec;
-    } else {
-      bad("controller: expected a controller name or a PythonController, got " +
-          py::repr(c).cast<std::string>());
-    }
-  }
-
-  std::unique_ptr<Controller> make(const std::vector<double>& gains) const {
-    if (python) return std::make_unique<py_law::PythonLaw>(python, gains);
-    return make_controller(name, gains);
-  }
-};
-
 }  // namespace
+
+using quadbench::bindings::ControllerArg;
 
 void bind_simulation(py::module_& m) {
   m.def(

@@ -5,6 +5,7 @@ namespace py = pybind11;
 
 void bind_controllers(py::module_& m);
 void bind_simulation(py::module_& m);
+void bind_rows(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() =
@@ -13,4 +14,5 @@ PYBIND11_MODULE(_core, m) {
   m.attr("__version__") = QUADBENCH_VERSION;
   bind_controllers(m);
   bind_simulation(m);
+  bind_rows(m);
 }

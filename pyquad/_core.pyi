@@ -54,6 +54,16 @@ def evaluate(
     max_rotor_speed: float | None = None,
     engine: str = "auto",  # "auto", "scalar" or "batched"
 ) -> dict[str, np.ndarray]: ...
+def evaluate_rows(
+    controller: str | PythonController,
+    gains_batch: npt.ArrayLike,
+    runs: list[tuple[str | dict[str, Any], int, float | None]],  # (scenario, seed, rotor limit)
+    run_of: npt.ArrayLike,  # row i flies runs[run_of[i]]
+    thresholds: npt.ArrayLike | None = None,
+    duration: float = 20.0,
+    dt: float = 0.001,
+    engine: str = "auto",  # "auto", "scalar" or "batched"
+) -> dict[str, np.ndarray]: ...
 def simd_targets() -> list[str]: ...
 def simd_target() -> str: ...
 def simd_lanes() -> int: ...

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from .engine import CONTROLLERS, EvalResult, evaluate
+from .rows import EACH_PATHS, each_path, evaluate_calls, evaluate_rows_chunk  # noqa: F401
 from .pools import SerialExecutor, connect, process_pool, thread_pool
 
 
@@ -62,18 +63,6 @@ def evaluate_chunk(
     }
 
 
-def evaluate_calls(controller: str, calls: list[tuple], duration: float, dt: float, limit=None):
-    """Worker entry point: one-row engine calls ``(gains row, scenario, seed, threshold)``,
-    each with its own scenario and seed; their results as plain arrays, in order. One row
-    per call is the scalar engine's case (the batched one would fly it alone in its lanes)."""
-    parts = [
-        evaluate_chunk(controller, np.asarray(g, float)[None, :], sc, duration, dt, int(seed),
-                       None if th is None else np.array([th], float), limit, "scalar")
-        for g, sc, seed, th in calls
-    ]  # fmt: skip
-    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-
-
 #: The most workers (chunks per batch) an Evaluator takes: a local pool starts that many
 #: processes, each with its own interpreter and engine.
 MAX_WORKERS = 256
@@ -89,6 +78,8 @@ POOLS = ("auto", "threads", "processes")
 #: waits for the running engine calls) is seen within a fraction of a second; results do not
 #: depend on the split.
 THREAD_CHUNK_ROWS = 256
+#: The same for ``Evaluator.each``'s rows, each of its own scenario and seed.
+EACH_CHUNK_ROWS = 64
 
 
 _LOCAL = (ProcessPoolExecutor, ThreadPoolExecutor)  # local pools, which can cancel what is queued
@@ -301,13 +292,26 @@ class Evaluator:
                 f"thresholds; got {len(scenarios)}, {len(seeds)}, {len(th)}"
             )
         k = min(self.workers, len(x))
+        if self.kind in ("thread pool", "serial"):  # Ctrl-C is seen between two chunks
+            k = max(k, -(-len(x) // EACH_CHUNK_ROWS))
         deal = [range(j, len(x), k) for j in range(k)]
-        args = [
-            (self.controller, [(x[i], scenarios[i], seeds[i], th[i]) for i in rows],
-             self.duration, self.dt, self.max_rotor_speed)
-            for rows in deal
-        ]  # fmt: skip
-        parts = self._run_supervised(args, rows=len(deal[0]), fn=evaluate_calls)
+        if each_path() == "calls":
+            args = [
+                (self.controller, [(x[i], scenarios[i], seeds[i], th[i]) for i in rows],
+                 self.duration, self.dt, self.max_rotor_speed)
+                for rows in deal
+            ]  # fmt: skip
+            fn = evaluate_calls
+        else:
+            args = [
+                (self.controller, x[list(rows)], [scenarios[i] for i in rows],
+                 [seeds[i] for i in rows], [th[i] for i in rows], self.duration, self.dt,
+                 self.max_rotor_speed)
+                for rows in deal
+            ]  # fmt: skip
+            fn = evaluate_rows_chunk
+        per_worker = -(-len(x) // min(self.workers, len(x)))
+        parts = self._run_supervised(args, rows=per_worker, fn=fn)
         where = np.argsort(np.concatenate([list(r) for r in deal]), kind="stable")
         cat = {key: np.concatenate([p[key] for p in parts])[where] for key in parts[0]}
         return EvalResult(

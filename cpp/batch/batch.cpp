@@ -6,6 +6,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <tuple>
 #include <stdexcept>
 
 #include "batch/job.hpp"
@@ -21,6 +22,7 @@ namespace {
 using batch::Job;
 using batch::Law;
 using batch::LaneResult;
+using batch::Setup;
 
 struct Target {
   const char* name;
@@ -103,34 +105,35 @@ const char* reason_text(int r) {
 }
 
 // Everything of a run that does not depend on the candidate, step by step: the
-// reference, the disturbance and the sensors' noise, drawn exactly as the scalar
-// loop draws them (their streams depend only on the scenario's seed), in order and
-// only as far as some lane has got (Job::extend).
+// reference, the disturbance and the sensors' noise, drawn exactly as the scalar loop
+// draws them (their streams depend only on the scenario's seed), in order and only as far
+// as some lane has got (Setup::extend).
 class Tables {
  public:
-  Tables(Job& job, const Scenario& sc, const SimConfig& cfg, const Reference& ref)
+  Tables(Setup& su, const Job& job, const Scenario& sc, const SimConfig& cfg, const Reference& ref)
       : n_(job.n), dt_(cfg.dt), sc_(sc), ref_(ref), noise_stream_(stream_seed(sc.seed, 1)) {
     ref_rows_.reset(new double[static_cast<std::size_t>(n_ + 1) * batch::kRefCols]);
-    job.ref = ref_rows_.get();
+    su.ref = ref_rows_.get();
     if (job.featured) {
       dset_.emplace(featured_disturbances(sc), sc.plant_mass, cfg.dt, sc.seed, &ref);
       if (dset_->empty()) dset_.reset();
     } else if (sc.dist_amplitude != 0.0) {
       paper_.emplace(sc);
     }
+    su.dist = nullptr;
     if (dset_ || paper_) {
       dist_.reset(new double[static_cast<std::size_t>(n_) * 6]);
-      job.dist = dist_.get();
+      su.dist = dist_.get();
     }
     if (job.sensing) {
       event_.reset(new unsigned char[static_cast<std::size_t>(n_) * 12]);
       noise_.reset(new double[static_cast<std::size_t>(n_) * 12]);
-      job.event = event_.get();
-      job.noise = noise_.get();
+      su.event = event_.get();
+      su.noise = noise_.get();
     }
     sensing_ = job.sensing;
-    job.extend = [](void* self, long k) { return static_cast<Tables*>(self)->extend(k); };
-    job.tables = this;
+    su.extend = [](void* self, long k) { return static_cast<Tables*>(self)->extend(k); };
+    su.tables = this;
   }
 
   // Rows up to step k (at least), in blocks; returns the first step not drawn.
@@ -207,6 +210,105 @@ class Tables {
   std::unique_ptr<unsigned char[]> event_;
 };
 
+// A run's setup (job.hpp): what its lanes read of its scenario, config and seed.
+batch::Setup make_setup(const Scenario& sc, const SimConfig& cfg) {
+  batch::Setup su;
+  su.mass = sc.plant_mass;
+  const bool featured = sc.featured();
+  const QuadParams& plant = featured ? sc.plant : cfg.params;
+  su.plant = consts(plant);
+  su.model = consts(cfg.params);
+  su.tilt_limit = cfg.outer.tilt_limit;
+  su.tan_tilt = std::tan(cfg.outer.tilt_limit);
+  su.thrust_floor = cfg.outer.thrust_floor;
+  su.corner_scale = cfg.corner_scale;
+  su.max_rotor_speed = sc.max_rotor_speed;
+  for (int i = 0; i < 12; ++i) su.s0[i] = cfg.initial_state[i];
+  if (featured) {
+    su.motor_tau = sc.extras.motor_tau;
+    for (int i = 0; i < 3; ++i) su.drag[i] = sc.extras.drag[i];
+    su.w0 = std::sqrt(sc.plant_mass * plant.g / (4.0 * plant.kt));
+    if (sc.extras.rigid_body) {
+      const RigidState r0 = rigid_from_state(cfg.initial_state, su.w0);
+      for (int i = 0; i < 4; ++i) su.q0[i] = r0[6 + i];
+      for (int i = 0; i < 3; ++i) su.om0[i] = r0[10 + i];
+    }
+    for (int i = 0; i < 12; ++i) {
+      su.delay[i] = sc.sensors.timing(i).delay_steps;
+      su.bias[i] = sc.sensors.bias[i];
+      su.noise_std[i] = sc.sensors.noise_std[i];
+    }
+  }
+  return su;
+}
+
+// What the lanes of one kernel call share: the run's length and the loop's structure.
+// Rows whose runs differ in it fly in separate calls.
+using Shape = std::tuple<bool, bool, bool, bool, bool, bool, bool, long, double, double, double>;
+
+Shape shape_of(const Scenario& sc, const SimConfig& cfg) {
+  const bool featured = sc.featured();
+  const bool lag = featured && sc.extras.motor_tau > 0.0;
+  const bool extended = featured && (lag || !sc.extras.drag.isZero(0.0));
+  const bool rigid = featured && sc.extras.rigid_body;
+  const bool sensing = featured && !sc.sensors.ideal();
+  return {featured, lag, extended, rigid, sensing, std::isfinite(sc.max_rotor_speed),
+          cfg.exact_position_rates, step_count(cfg), cfg.dt, cfg.position_error_bound,
+          cfg.yaw_error_bound};
+}
+
+void set_shape(Job& job, const Shape& s) {
+  std::tie(job.featured, job.lag, job.extended, job.rigid, job.sensing, job.limited,
+           job.exact_rates, job.n, job.dt, job.pos_bound, job.yaw_bound) = s;
+}
+
+// The rows of one kernel call and their setups: each setup's tables made when its first
+// row starts and let go when its last row has flown (a batch of many runs never holds
+// more than its lanes' tables).
+struct Rows {
+  const Job* job = nullptr;
+  std::vector<batch::Setup> setups;
+  std::vector<const RowRun*> runs;      // per setup
+  std::vector<long> setup_of, left;     // per row; per setup: rows not yet flown
+  std::vector<std::unique_ptr<Tables>> tables;
+
+  static const batch::Setup* setup(void* self, long row, long* id) {
+    Rows& r = *static_cast<Rows*>(self);
+    const long s = *id = r.setup_of[row];
+    if (!r.tables[s]) {
+      const RowRun& run = *r.runs[s];
+      r.tables[s] = std::make_unique<Tables>(r.setups[s], *r.job, *run.scenario, *run.config,
+                                             *run.reference);
+    }
+    return &r.setups[s];
+  }
+  static bool done(void* self, long row) {
+    Rows& r = *static_cast<Rows*>(self);
+    const long s = r.setup_of[row];
+    if (--r.left[s] > 0) return false;
+    r.tables[s].reset();
+    return true;
+  }
+};
+
+SimSummary summary_of(const LaneResult& r, const SimConfig& cfg) {
+  const double bound = stable_itse_bound(cfg.duration, cfg.position_error_bound,
+                                         cfg.outer.tilt_limit, cfg.yaw_error_bound);
+  SimSummary s;
+  s.itse = r.itse;
+  s.status = static_cast<Status>(r.status);
+  s.reason = reason_text(r.reason);
+  s.t_end = r.t_end;
+  s.steps = r.steps;
+  s.cost = s.status == Status::kDiverged ? divergence_penalty(r.t_end, cfg.duration, bound)
+                                         : r.itse;
+  s.effort.peak_thrust = r.peak_thrust;
+  s.effort.peak_rotor_speed = r.peak_rotor_speed;
+  s.effort.thrust_dev_sq = r.thrust_dev_sq;
+  s.effort.rotor_energy = r.rotor_energy;
+  return s;
+}
+
 }  // namespace
 
 std::vector<std::string> simd_targets() {
@@ -223,90 +325,81 @@ int simd_lanes() { return current() ? current()->lanes : 1; }
 
 bool batch_supported(const std::string& name) { return laws().count(name) > 0; }
 
+std::vector<SimSummary> simulate_rows(const std::string& name, const double* gains,
+                                      std::size_t count, const std::vector<RowRun>& runs,
+                                      const std::size_t* run_of, const double* thresholds) {
+  const auto law = laws().find(name);
+  if (law == laws().end())
+    throw std::invalid_argument("simulate_rows: '" + name + "' has no batched kernel");
+  const Target* target = current();
+  if (!target) throw std::invalid_argument("simulate_rows: the batched engine is off (scalar)");
+  for (std::size_t i = 0; i < count; ++i)
+    if (run_of[i] >= runs.size()) throw std::invalid_argument("simulate_rows: no such run");
+  std::vector<Shape> shapes;
+  for (const RowRun& r : runs) {
+    validate(*r.config);
+    validate(*r.scenario);
+    shapes.push_back(shape_of(*r.scenario, *r.config));
+  }
+  // The rows by shape, each group in row order.
+  std::map<Shape, std::vector<std::size_t>> groups;
+  for (std::size_t i = 0; i < count; ++i) groups[shapes[run_of[i]]].push_back(i);
+
+  const std::size_t np = param_spec(name).size();
+  std::vector<SimSummary> out(count);
+  for (const auto& [shape, rows] : groups) {
+    Job job;
+    job.law = law->second;
+    job.n_params = np;
+    job.per_axis = job.law == Law::kGeo ? 0 : np / 6;
+    set_shape(job, shape);
+    Rows ctx;
+    ctx.job = &job;
+    std::map<std::size_t, long> local;  // run -> setup id
+    std::vector<double> g, limits;
+    g.reserve(rows.size() * np);
+    for (std::size_t i : rows) {
+      const auto [it, fresh] = local.emplace(run_of[i], static_cast<long>(ctx.setups.size()));
+      if (fresh) {
+        const RowRun& run = runs[run_of[i]];
+        ctx.setups.push_back(make_setup(*run.scenario, *run.config));
+        ctx.runs.push_back(&run);
+        ctx.left.push_back(0);
+        if (job.sensing)
+          job.max_delay = std::max(job.max_delay, run.scenario->sensors.max_delay());
+      }
+      ctx.setup_of.push_back(it->second);
+      ++ctx.left[it->second];
+      g.insert(g.end(), gains + i * np, gains + (i + 1) * np);
+      limits.push_back(thresholds ? thresholds[i] : runs[run_of[i]].config->itse_threshold);
+    }
+    ctx.tables.resize(ctx.setups.size());
+    std::vector<LaneResult> results(rows.size());
+    job.count = static_cast<long>(rows.size());
+    job.gains = g.data();
+    job.thresholds = limits.data();
+    job.out = results.data();
+    job.setups = static_cast<long>(ctx.setups.size());
+    job.setup = &Rows::setup;
+    job.done = &Rows::done;
+    job.context = &ctx;
+    target->run(job);
+    for (std::size_t j = 0; j < rows.size(); ++j)
+      out[rows[j]] = summary_of(results[j], *runs[run_of[rows[j]]].config);
+  }
+  return out;
+}
+
 std::vector<SimSummary> simulate_batch(const std::string& name, const double* gains,
                                        std::size_t count, const Scenario& sc,
                                        const SimConfig& cfg, const Reference& ref,
                                        const double* thresholds) {
-  const auto law = laws().find(name);
-  if (law == laws().end())
+  if (!batch_supported(name))
     throw std::invalid_argument("simulate_batch: '" + name + "' has no batched kernel");
-  const Target* target = current();
-  if (!target) throw std::invalid_argument("simulate_batch: the batched engine is off (scalar)");
-  validate(cfg);
-  validate(sc);
-
-  Job job;
-  job.law = law->second;
-  job.n_params = param_spec(name).size();
-  job.per_axis = job.law == Law::kGeo ? 0 : job.n_params / 6;
-  job.count = static_cast<long>(count);
-  job.gains = gains;
-  std::vector<double> limits(count, cfg.itse_threshold);
-  if (thresholds) limits.assign(thresholds, thresholds + count);
-  job.thresholds = limits.data();
-  std::vector<LaneResult> results(count);
-  job.out = results.data();
-
-  job.n = step_count(cfg);
-  job.dt = cfg.dt;
-  job.mass = sc.plant_mass;
-  job.featured = sc.featured();
-  const QuadParams& plant = job.featured ? sc.plant : cfg.params;
-  job.plant = consts(plant);
-  job.model = consts(cfg.params);
-  job.tilt_limit = cfg.outer.tilt_limit;
-  job.tan_tilt = std::tan(cfg.outer.tilt_limit);
-  job.thrust_floor = cfg.outer.thrust_floor;
-  job.corner_scale = cfg.corner_scale;
-  job.exact_rates = cfg.exact_position_rates;
-  job.limited = std::isfinite(sc.max_rotor_speed);
-  job.max_rotor_speed = sc.max_rotor_speed;
-  job.pos_bound = cfg.position_error_bound;
-  job.yaw_bound = cfg.yaw_error_bound;
-  for (int i = 0; i < 12; ++i) job.s0[i] = cfg.initial_state[i];
-  if (job.featured) {
-    job.lag = sc.extras.motor_tau > 0.0;
-    job.extended = job.lag || !sc.extras.drag.isZero(0.0);
-    job.motor_tau = sc.extras.motor_tau;
-    for (int i = 0; i < 3; ++i) job.drag[i] = sc.extras.drag[i];
-    job.w0 = std::sqrt(sc.plant_mass * plant.g / (4.0 * plant.kt));
-    job.rigid = sc.extras.rigid_body;
-    if (job.rigid) {
-      const RigidState r0 = rigid_from_state(cfg.initial_state, job.w0);
-      for (int i = 0; i < 4; ++i) job.q0[i] = r0[6 + i];
-      for (int i = 0; i < 3; ++i) job.om0[i] = r0[10 + i];
-    }
-    job.sensing = !sc.sensors.ideal();
-    job.max_delay = sc.sensors.max_delay();
-    for (int i = 0; i < 12; ++i) {
-      job.delay[i] = sc.sensors.timing(i).delay_steps;
-      job.bias[i] = sc.sensors.bias[i];
-      job.noise_std[i] = sc.sensors.noise_std[i];
-    }
-  }
-  Tables tables(job, sc, cfg, ref);
-
-  target->run(job);
-
-  const double bound = stable_itse_bound(cfg.duration, cfg.position_error_bound,
-                                         cfg.outer.tilt_limit, cfg.yaw_error_bound);
-  std::vector<SimSummary> out(count);
-  for (std::size_t i = 0; i < count; ++i) {
-    const LaneResult& r = results[i];
-    SimSummary& s = out[i];
-    s.itse = r.itse;
-    s.status = static_cast<Status>(r.status);
-    s.reason = reason_text(r.reason);
-    s.t_end = r.t_end;
-    s.steps = r.steps;
-    s.cost = s.status == Status::kDiverged ? divergence_penalty(r.t_end, cfg.duration, bound)
-                                           : r.itse;
-    s.effort.peak_thrust = r.peak_thrust;
-    s.effort.peak_rotor_speed = r.peak_rotor_speed;
-    s.effort.thrust_dev_sq = r.thrust_dev_sq;
-    s.effort.rotor_energy = r.rotor_energy;
-  }
-  return out;
+  if (!current()) throw std::invalid_argument("simulate_batch: the batched engine is off (scalar)");
+  const std::vector<RowRun> runs = {{&sc, &cfg, &ref}};
+  const std::vector<std::size_t> run_of(count, 0);
+  return simulate_rows(name, gains, count, runs, run_of.data(), thresholds);
 }
 
 }  // namespace quadbench

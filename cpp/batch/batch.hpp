@@ -1,4 +1,4 @@
-// The batched engine: many candidates' runs of one law on one scenario, stepped in
+// The batched engine: many candidates' runs of one law, stepped in
 // SIMD lanes (kernel.hpp), with the scalar engine's results to the last bits of
 // sin, cos, atan and tanh. The scalar simulate() stays the reference implementation,
 // the only one that records, and the one Python laws and run-time registered laws use.
@@ -33,5 +33,23 @@ std::vector<SimSummary> simulate_batch(const std::string& name, const double* ga
                                        std::size_t count, const Scenario& sc,
                                        const SimConfig& cfg, const Reference& ref,
                                        const double* thresholds);
+
+// One run of simulate_rows: its scenario and seed (sc.seed), its config and reference.
+// Every row's run must have the same duration and dt.
+struct RowRun {
+  const Scenario* scenario;
+  const SimConfig* config;
+  const Reference* reference;
+};
+
+// simulate() of law `name` with each row i of gains (count x spec size, row-major, already
+// validated) on runs[run_of[i]], abandoned once its ITSE exceeds thresholds[i] (null: each
+// run's config's itse_threshold): rows of different scenarios and seeds side by side in
+// the lanes, each with its own constants and tables. Rows whose runs differ in the loop's
+// structure (plain or featured loop, rotor lag, drag, rigid body, sensors, rotor cap, exact
+// position rates, run length) fly in separate kernel calls. Throws as simulate_batch.
+std::vector<SimSummary> simulate_rows(const std::string& name, const double* gains,
+                                      std::size_t count, const std::vector<RowRun>& runs,
+                                      const std::size_t* run_of, const double* thresholds);
 
 }  // namespace quadbench

@@ -37,6 +37,36 @@ struct LaneResult {
 // Columns of the reference table, one row per control step k = 0..n (t = k dt).
 enum RefCol : int { kPos = 0, kVel = 3, kAcc = 6, kPsi = 9, kDpsi, kDdpsi, kSinPsi, kCosPsi, kRefCols };
 
+// What a lane's run reads that depends on its scenario and seed: the plant's and the laws'
+// constants, the initial state and the per-step tables. A Job's rows each name one (a
+// batch of one scenario: all the same one).
+struct Setup {
+  double mass = 5.2;        // the plant's mass
+  Consts plant{}, model{};  // the plant's constants, and those the laws assume
+  double tilt_limit = 0.0, tan_tilt = 0.0, thrust_floor = 0.0;
+  double corner_scale = 1.0;
+  double max_rotor_speed = 0.0;
+  double s0[12] = {};
+  double drag[3] = {};
+  double motor_tau = 0.0;
+  double w0 = 0.0;  // rotors' initial speed (hover of the plant)
+  double q0[4] = {}, om0[3] = {};  // the rigid body's initial attitude and rates
+  // Sensors: at step k with event[k][i], component i of the view becomes true
+  // state(k - delay[i]) + bias (+ noise[k][i]); held in between.
+  long delay[12] = {};
+  double bias[12] = {};
+  double noise_std[12] = {};
+  const double* ref = nullptr;           // (n + 1) x kRefCols
+  const double* dist = nullptr;          // n x 6 (acceleration m/s^2, wind m/s), or null: none
+  const unsigned char* event = nullptr;  // n x 12
+  const double* noise = nullptr;         // n x 12: noise_std * N(0, 1) at event steps
+  // The tables' rows are drawn on demand (a run that stops early never pays for the
+  // rest): extend(tables, k) makes every row up to step k available and returns the
+  // first step not yet drawn. Drawn in order, so each row is what a full draw gives.
+  long (*extend)(void* tables, long k) = nullptr;
+  void* tables = nullptr;
+};
+
 struct Job {
   // The candidates: count rows of n_params gains, and each one's ITSE threshold.
   Law law = Law::kBsc;
@@ -46,47 +76,29 @@ struct Job {
   const double* thresholds = nullptr;
   LaneResult* out = nullptr;
 
-  // The run.
+  // The rows' setups: row c flies setup(context, c, &id) (ids 0..setups-1), valid while
+  // some row of it is still to fly; done(context, c) once row c has flown, true if that
+  // was its setup's last row (whose tables are then gone).
+  long setups = 1;
+  const Setup* (*setup)(void* context, long row, long* id) = nullptr;
+  bool (*done)(void* context, long row) = nullptr;
+  void* context = nullptr;
+
+  // What every row shares: the run's length and the loop's structure.
   long n = 0;           // control steps
   double dt = 0.001;
-  double mass = 5.2;    // the plant's mass
-  Consts plant{}, model{};  // the plant's constants, and those the laws assume
-  double tilt_limit = 0.0, tan_tilt = 0.0, thrust_floor = 0.0;
-  double corner_scale = 1.0;
   bool exact_rates = false;
   bool limited = false;
-  double max_rotor_speed = 0.0;
   double pos_bound = 0.0, yaw_bound = 0.0;
-  double s0[12] = {};
-  const double* ref = nullptr;   // (n + 1) x kRefCols
-  const double* dist = nullptr;  // n x 6 (acceleration m/s^2, wind m/s), or null: none
-
   // Scenario features (the scalar engine's featured loop).
   bool featured = false;
   bool lag = false, extended = false;
-  double motor_tau = 0.0;
-  double drag[3] = {};
-  double w0 = 0.0;  // rotors' initial speed (hover of the plant)
   // The rigid-body plant (model/rigid_body.hpp): the lanes integrate the quaternion and
   // the body rates beside the position and velocity, and the laws see the 12-state of
-  // state_from_rigid. q0, om0: the initial state's (rigid_from_state).
+  // state_from_rigid.
   bool rigid = false;
-  double q0[4] = {}, om0[3] = {};
-  // Sensors: at step k with event[k][i], component i of the view becomes true
-  // state(k - delay[i]) + bias (+ noise[k][i]); held in between.
   bool sensing = false;
-  long delay[12] = {};
-  long max_delay = 0;
-  double bias[12] = {};
-  double noise_std[12] = {};
-  const unsigned char* event = nullptr;  // n x 12
-  const double* noise = nullptr;         // n x 12: noise_std * N(0, 1) at event steps
-
-  // The tables' rows are drawn on demand (a run that stops early never pays for the
-  // rest): extend(tables, k) makes every row up to step k available and returns the
-  // first step not yet drawn. Drawn in order, so each row is what a full draw gives.
-  long (*extend)(void* tables, long k) = nullptr;
-  void* tables = nullptr;
+  long max_delay = 0;  // over the rows' setups
 };
 
 // One kernel per instruction set compiled into this build (batch.cpp picks one).

@@ -12,7 +12,9 @@
 //
 // A lane whose run ends (diverged, abandoned, done) is refilled at once with the next
 // candidate, which starts at its own step 0: lanes run at different steps, so the
-// reference and the disturbance are read from tables by each lane's step.
+// reference and the disturbance are read from tables by each lane's step. Each row has
+// its own setup (scenario and seed: the plant's and the laws' constants, the tables;
+// job.hpp), held per lane, so rows of different scenarios and seeds share the vectors.
 //
 // Included only by kernel_*.cpp, each compiled for one instruction set. Everything
 // here has internal linkage, so no two targets' copies of a function can be merged.
@@ -52,12 +54,14 @@ class Lanes : LawLanes<Arch> {
   static constexpr int W = Base::W;
 
  public:
-  explicit Lanes(const Job& job) : Base(job), plant_(job) {}
+  explicit Lanes(const Job& job) : Base(job) {}
 
   void run() {
     if (j_.count <= 0) return;
     ring_size_ = j_.sensing ? j_.max_delay + 1 : 0;
     ring_ = ring_size_ ? new double[static_cast<std::size_t>(ring_size_) * 12 * W] : nullptr;
+    ready_ = new long[static_cast<std::size_t>(j_.setups)]();
+    for (int l = 0; l < W; ++l) cand_[l] = -1;  // a lane parks by a filled one, not these
     for (int l = 0; l < W; ++l) {
       if (next_ < j_.count)
         fill(l, next_++);
@@ -65,26 +69,15 @@ class Lanes : LawLanes<Arch> {
         park(l);
     }
     switch (j_.law) {
-      case Law::kPid:
-        loop<Law::kPid>();
-        break;
-      case Law::kBsc:
-        loop<Law::kBsc>();
-        break;
-      case Law::kIbsc:
-        loop<Law::kIbsc>();
-        break;
-      case Law::kSmc:
-        loop<Law::kSmc>();
-        break;
-      case Law::kIsmc:
-        loop<Law::kIsmc>();
-        break;
-      case Law::kGeo:
-        loop<Law::kGeo>();
-        break;
+      case Law::kPid: loop<Law::kPid>(); break;
+      case Law::kBsc: loop<Law::kBsc>(); break;
+      case Law::kIbsc: loop<Law::kIbsc>(); break;
+      case Law::kSmc: loop<Law::kSmc>(); break;
+      case Law::kIsmc: loop<Law::kIsmc>(); break;
+      case Law::kGeo: loop<Law::kGeo>(); break;
     }
     delete[] ring_;
+    delete[] ready_;
   }
 
  private:
@@ -96,21 +89,28 @@ class Lanes : LawLanes<Arch> {
     return n;
   }
 
-  // Lane l starts candidate c at rest, as the scalar loop starts a run.
+  // Lane l starts candidate c at rest, as the scalar loop starts a run, with its setup's
+  // constants and tables.
   void fill(int l, long c) {
     for (int f = 0; f < kFields; ++f) f_[f][l] = 0.0;
     cand_[l] = c;
     k_[l] = 0;
-    for (int i = 0; i < 12; ++i) f_[kS + i][l] = j_.s0[i];
-    for (int i = 0; i < 4; ++i) f_[kRotor + i][l] = j_.w0;
+    const Setup& su = *(lane_[l] = j_.setup(j_.context, c, &sid_[l]));
+    for (int i = 0; i < 12; ++i) f_[kS + i][l] = su.s0[i];
+    for (int i = 0; i < 4; ++i) f_[kRotor + i][l] = su.w0;
     if (j_.rigid) {
-      for (int i = 0; i < 4; ++i) f_[kQuat + i][l] = j_.q0[i];
-      for (int i = 0; i < 3; ++i) f_[kOmega + i][l] = j_.om0[i];
+      for (int i = 0; i < 4; ++i) f_[kQuat + i][l] = su.q0[i];
+      for (int i = 0; i < 3; ++i) f_[kOmega + i][l] = su.om0[i];
     }
+    double v[kPlantCount > kModelCount ? kPlantCount : kModelCount];
+    plant_values(su, v);
+    for (int i = 0; i < kPlantCount; ++i) f_[kPlant + i][l] = v[i];
+    model_values(su, v);
+    for (int i = 0; i < kModelCount; ++i) f_[kModel + i][l] = v[i];
     f_[kThreshold][l] = j_.thresholds[c];
     const double* g = j_.gains + c * j_.n_params;
     for (std::size_t i = 0; i < j_.n_params; ++i) f_[kGain + i][l] = g[i];
-    const double dt = j_.dt, cs = j_.corner_scale;
+    const double dt = j_.dt, cs = su.corner_scale;
     auto coeffs = [&](int slot, double corner) {  // FilteredDerivative(corner, dt)
       f_[kC1 + slot][l] = 2.0 * corner / (2.0 + corner * dt);
       f_[kC2 + slot][l] = (2.0 - corner * dt) / (2.0 + corner * dt);
@@ -134,11 +134,16 @@ class Lanes : LawLanes<Arch> {
     if (src < 0) return;
     for (int f = 0; f < kFields; ++f) f_[f][l] = f_[f][src];
     k_[l] = k_[src];
+    lane_[l] = lane_[src];
+    sid_[l] = sid_[src];
     for (long r = 0; r < ring_size_ * 12; ++r) ring_[r * W + l] = ring_[r * W + src];
   }
 
-  // Lane l's run is over: record it (if it is a candidate's) and refill the lane.
+  // Lane l's run is over: record it (if it is a candidate's) and refill the lane. Once a
+  // setup's tables are let go, the parked lanes that mirrored its lanes mirror live ones.
   void end(int l, int status, int reason, double t_end, long steps) {
+    const long id = sid_[l];
+    bool released = false;
     if (cand_[l] >= 0) {
       LaneResult& r = j_.out[cand_[l]];
       r.itse = f_[kItse][l];
@@ -150,16 +155,20 @@ class Lanes : LawLanes<Arch> {
       r.peak_rotor_speed = f_[kPeakSpeed][l];
       r.thrust_dev_sq = f_[kDevSq][l];
       r.rotor_energy = f_[kEnergy][l];
+      released = j_.done && j_.done(j_.context, cand_[l]);
     }
     if (next_ < j_.count)
       fill(l, next_++);
     else
       park(l);
+    if (released)
+      for (int m = 0; m < W; ++m)
+        if (cand_[m] < 0 && sid_[m] == id) park(m);
   }
 
   // The scalar engine's divergence() for lane l, with the reference at row k.
   int divergence(int l, long k) const {
-    const double* r = j_.ref + k * kRefCols;
+    const double* r = lane_[l]->ref + k * kRefCols;
     double s[12];
     for (int i = 0; i < 12; ++i) s[i] = f_[kS + i][l];
     for (double v : s)
@@ -173,62 +182,95 @@ class Lanes : LawLanes<Arch> {
     return kNone;
   }
 
-  // Column c of a per-step table (rows of `cols`) at each lane's step.
-  V gather(const double* table, int cols, int c) const {
-    if (synced_) return V(table[k_[0] * cols + c]);
-    const I rows = I::load_aligned(cols == kRefCols ? ref_row_ : dist_row_);
-    return V::gather(table + c, rows);
+  // Column c of the reference table at each lane's step; of the disturbance's (0 where
+  // a lane's setup has none).
+  V gather_ref(int c) const {
+    if (same_) {
+      const double* table = lane_[0]->ref;
+      if (synced_) return V(table[k_[0] * kRefCols + c]);
+      return V::gather(table + c, I::load_aligned(ref_row_));
+    }
+    alignas(64) double v[W];
+    for (int l = 0; l < W; ++l) v[l] = lane_[l]->ref[k_[l] * kRefCols + c];
+    return V::load_aligned(v);
+  }
+  V gather_dist(int c) const {
+    if (same_) {
+      const double* table = lane_[0]->dist;
+      if (!table) return V(0.0);
+      if (synced_) return V(table[k_[0] * 6 + c]);
+      return V::gather(table + c, I::load_aligned(dist_row_));
+    }
+    alignas(64) double v[W];
+    for (int l = 0; l < W; ++l) {
+      const double* table = lane_[l]->dist;
+      v[l] = table ? table[k_[l] * 6 + c] : 0.0;
+    }
+    return V::load_aligned(v);
   }
 
   // ---- one step of every lane ------------------------------------------------
 
   void sense(V* seen) {
-    if (synced_) {  // every lane at step k: the same slots and events, a vector per component
+    if (synced_ && same_) {  // every lane at step k of one setup: the same slots and events
+      const Setup& su = *lane_[0];
       const long k = k_[0];
       double* slot = ring_ + (k % ring_size_) * 12 * W;
       for (int i = 0; i < 12; ++i) ld(kS + i).store_unaligned(slot + i * W);
       for (int i = 0; i < 12; ++i) {
-        if (!j_.event[k * 12 + i]) continue;
-        const long src = k == 0 ? 0 : k - j_.delay[i];
-        V v = V::load_unaligned(ring_ + (src % ring_size_) * 12 * W + i * W) + V(j_.bias[i]);
-        if (j_.noise_std[i] > 0.0) v = v + V(j_.noise[k * 12 + i]);
+        if (!su.event[k * 12 + i]) continue;
+        const long src = k == 0 ? 0 : k - su.delay[i];
+        V v = V::load_unaligned(ring_ + (src % ring_size_) * 12 * W + i * W) + V(su.bias[i]);
+        if (su.noise_std[i] > 0.0) v = v + V(su.noise[k * 12 + i]);
         st(kHeld + i, v);
       }
       for (int i = 0; i < 12; ++i) seen[i] = ld(kHeld + i);
       return;
     }
     for (int l = 0; l < W; ++l) {
+      const Setup& su = *lane_[l];
       const long k = k_[l];
       double* slot = ring_ + (k % ring_size_) * 12 * W;
       for (int i = 0; i < 12; ++i) slot[i * W + l] = f_[kS + i][l];
       for (int i = 0; i < 12; ++i) {
-        if (!j_.event[k * 12 + i]) continue;
-        const long src = k == 0 ? 0 : k - j_.delay[i];
-        double v = ring_[(src % ring_size_) * 12 * W + i * W + l] + j_.bias[i];
-        if (j_.noise_std[i] > 0.0) v += j_.noise[k * 12 + i];
+        if (!su.event[k * 12 + i]) continue;
+        const long src = k == 0 ? 0 : k - su.delay[i];
+        double v = ring_[(src % ring_size_) * 12 * W + i * W + l] + su.bias[i];
+        if (su.noise_std[i] > 0.0) v += su.noise[k * 12 + i];
         f_[kHeld + i][l] = v;
       }
     }
     for (int i = 0; i < 12; ++i) seen[i] = ld(kHeld + i);
   }
 
+  // The tables' rows up to every lane's step.
+  void extend() {
+    for (int l = 0; l < W; ++l) {
+      long& ready = ready_[sid_[l]];
+      if (k_[l] >= ready) ready = lane_[l]->extend(lane_[l]->tables, k_[l]);
+    }
+  }
+
   template <Law L>
   void step_law() {
-    // The tables' rows up to every lane's step (the end check reads row n).
-    long need = 0;
-    for (int l = 0; l < W; ++l) need = k_[l] > need ? k_[l] : need;
-    if (need >= ready_) ready_ = j_.extend(j_.tables, need);
+    extend();  // the end check reads row n
     // Lanes whose run reached t = duration: the last state must be a valid flight too.
     for (int l = 0; l < W; ++l) {
-      if (k_[l] < j_.n) continue;
+      if (k_[l] < j_.n || cand_[l] < 0) continue;
       const double T = static_cast<double>(j_.n) * j_.dt;
       const int why = divergence(l, j_.n);
       end(l, why == kNone ? 0 : 1, why, T, j_.n);
     }
     if (live() == 0) return;
+    for (int l = 0; l < W; ++l)  // parked lanes mirror live ones, all before step n now
+      if (cand_[l] < 0 && k_[l] >= j_.n) park(l);
+    extend();  // the refilled lanes' rows
 
-    synced_ = true;
-    for (int l = 1; l < W; ++l) synced_ = synced_ && k_[l] == k_[0];
+    synced_ = same_ = true;
+    for (int l = 1; l < W; ++l) {
+      synced_ = synced_ && k_[l] == k_[0];
+      same_ = same_ && sid_[l] == sid_[0];
+    }
     if (!synced_)
       for (int l = 0; l < W; ++l) {
         ref_row_[l] = k_[l] * kRefCols;
@@ -240,15 +282,15 @@ class Lanes : LawLanes<Arch> {
     const V t = kd * V(j_.dt);
     Ref r;
     for (int i = 0; i < 3; ++i) {
-      r.pos[i] = gather(j_.ref, kRefCols, kPos + i);
-      r.vel[i] = gather(j_.ref, kRefCols, kVel + i);
-      r.acc[i] = gather(j_.ref, kRefCols, kAcc + i);
+      r.pos[i] = gather_ref(kPos + i);
+      r.vel[i] = gather_ref(kVel + i);
+      r.acc[i] = gather_ref(kAcc + i);
     }
-    r.psi = gather(j_.ref, kRefCols, kPsi);
-    r.dpsi = gather(j_.ref, kRefCols, kDpsi);
-    r.ddpsi = gather(j_.ref, kRefCols, kDdpsi);
-    r.spsi = gather(j_.ref, kRefCols, kSinPsi);
-    r.cpsi = gather(j_.ref, kRefCols, kCosPsi);
+    r.psi = gather_ref(kPsi);
+    r.dpsi = gather_ref(kDpsi);
+    r.ddpsi = gather_ref(kDdpsi);
+    r.spsi = gather_ref(kSinPsi);
+    r.cpsi = gather_ref(kCosPsi);
 
     V e[6];
     e[0] = r.pos[0] - s[0];
@@ -266,6 +308,10 @@ class Lanes : LawLanes<Arch> {
     if (!xsimd::all(fine)) {
       bool ended = false;
       for (int l = 0; l < W; ++l) {
+        if (cand_[l] < 0) {  // a parked lane's setup may be gone once no lane is live
+          if (live() > 0 && divergence(l, k_[l]) != kNone) park(l);
+          continue;
+        }
         const int why = divergence(l, k_[l]);
         if (why == kNone) continue;
         end(l, 1, why, static_cast<double>(k_[l]) * j_.dt, k_[l]);
@@ -274,6 +320,10 @@ class Lanes : LawLanes<Arch> {
       if (ended) return;  // the refilled lanes start over with the rest
     }
 
+    // The lanes' constants (their setups').
+    const PlantConsts<V> pc = this->plant_consts();
+    this->mc_ = this->model_consts();
+    const PaperPlant<V> plant(j_, pc);
     const M first = kd == V(0.0);
     // The true state's trigonometry: for the laws (unless they see the sensors' view) and
     // the paper plant's RK4 (unless it is the extended or rigid plant, which take their own).
@@ -306,22 +356,21 @@ class Lanes : LawLanes<Arch> {
     Input in;
     for (int i = 0; i < 4; ++i) in.U[i] = u.U[i];
     V w[4];
-    plant_.rotors(in.U, w);
+    plant.rotors(in.U, w);
     in.wr = -w[0] + w[1] - w[2] + w[3];
     st(kWrPrev, in.wr);
     V wind[3] = {V(0.0), V(0.0), V(0.0)};
-    for (int i = 0; i < 3; ++i) in.dist[i] = j_.dist ? gather(j_.dist, 6, i) : V(0.0);
+    for (int i = 0; i < 3; ++i) in.dist[i] = gather_dist(i);
     V w_cmd[4] = {w[0], w[1], w[2], w[3]};
     if (j_.featured) {
-      if (j_.dist)
-        for (int i = 0; i < 3; ++i) wind[i] = gather(j_.dist, 6, 3 + i);
+      for (int i = 0; i < 3; ++i) wind[i] = gather_dist(3 + i);
       if (j_.lag) {
         V w2[4];
         for (int i = 0; i < 4; ++i) {
           w[i] = ld(kRotor + i);
           w2[i] = w[i] * w[i];
         }
-        plant_.inputs_from(w2, in.U);
+        plant.inputs_from(w2, in.U);
       }
     }
 
@@ -339,9 +388,9 @@ class Lanes : LawLanes<Arch> {
       cubes = cubes + w[i] * w[i] * w[i];
     }
     st(kPeakSpeed, peak_w);
-    const V dev = u1 - V(j_.mass * j_.plant.g);
+    const V dev = u1 - pc.hover;
     st(kDevSq, ld(kDevSq) + dev * dev);
-    st(kEnergy, ld(kEnergy) + V(j_.plant.km) * cubes * V(j_.dt));
+    st(kEnergy, ld(kEnergy) + pc.km * cubes * V(j_.dt));
     const M over = itse > ld(kThreshold);
 
     if (j_.featured && j_.rigid) {
@@ -355,7 +404,7 @@ class Lanes : LawLanes<Arch> {
         x[6 + i] = ld(kQuat + i);
         x[13 + i] = j_.lag ? ld(kRotor + i) : w_cmd[i];
       }
-      RigidPlant<V>(j_).step(x, in.U, in.wr, in.dist, wind, w_cmd);
+      RigidPlant<V>(j_, pc).step(x, in.U, in.wr, in.dist, wind, w_cmd);
       V next[12];
       RigidPlant<V>::euler(x, s[5], next);
       for (int i = 0; i < 12; ++i) st(kS + i, next[i]);
@@ -368,10 +417,10 @@ class Lanes : LawLanes<Arch> {
       V x[16];
       for (int i = 0; i < 12; ++i) x[i] = s[i];
       for (int i = 0; i < 4; ++i) x[12 + i] = j_.lag ? ld(kRotor + i) : w_cmd[i];
-      plant_.rk4_ext(x, in, w_cmd, wind);
+      plant.rk4_ext(x, in, w_cmd, wind);
       for (int i = 0; i < 16; ++i) st(kS + i, x[i]);
     } else {
-      plant_.rk4_plant(s, trig, in);
+      plant.rk4_plant(s, trig, in);
       for (int i = 0; i < 12; ++i) st(kS + i, s[i]);
     }
     st(kStep, kd + V(1.0));
@@ -390,12 +439,14 @@ class Lanes : LawLanes<Arch> {
     while (live() > 0) step_law<L>();
   }
 
-  const PaperPlant<V> plant_;
+  const Setup* lane_[W] = {};  // each lane's row's setup
+  long sid_[W] = {};           // and its id
   long cand_[W] = {};
   long k_[W] = {};
   long next_ = 0;
-  long ready_ = 0;  // the first step whose table rows are not drawn yet
+  long* ready_ = nullptr;  // per setup: the first step whose table rows are not drawn yet
   bool synced_ = false;  // every lane at the same step: the tables' rows are broadcast
+  bool same_ = false;    // every lane on the same setup: its tables' rows are gathered
   alignas(64) std::int64_t ref_row_[W] = {}, dist_row_[W] = {};  // else gathered from these
   long ring_size_ = 0;
   double* ring_ = nullptr;  // ring_size x 12 x W: the sensors' last true states

@@ -6,6 +6,8 @@
 
 #include <xsimd/xsimd.hpp>
 
+#include <initializer_list>
+
 #include "batch/job.hpp"
 #include "batch/kernel_math.hpp"
 
@@ -33,8 +35,54 @@ enum Field : int {
   kOmega = 120,      // 3: the rigid body's body rates
   kDbY = 123,        // 3 filter outputs: geo's desired body rates' derivative (rigid body)
   kDbU = 126,        // 3 their previous inputs
-  kFields = 129
+  // The lane's setup's constants (Setup, job.hpp), as each lane's row flies its own:
+  kPlant = 129,      // kPlantCount: the plant's (PlantConsts' order)
+  kModel = 152,      // kModelCount: the laws' (ModelConsts' order)
+  kFields = 164
 };
+
+// One lane's plant constants per lane, with the products and reciprocals the scalar code
+// computes from them (the same doubles, so the same results).
+template <class V>
+struct PlantConsts {
+  V mass, inv_mass, g, Jxx, Jyy, Jzz, Jr, kt, km, l, inv_J[3], dyz, dzx, dxy, lkt, hover,
+      drag[3], tau, cap;
+};
+constexpr int kPlantCount = 23;
+// The laws' model constants and outer-loop settings.
+template <class V>
+struct ModelConsts {
+  V g, m, Jxx, Jyy, Jzz, Jr, dyz, dzx, dxy, tilt, tan_tilt, floor;
+};
+constexpr int kModelCount = 12;
+static_assert(kPlant + kPlantCount == kModel && kModel + kModelCount == kFields);
+
+// inputs_from_speeds_squared (mixing.cpp); w2.sum() as Eigen sums four doubles.
+template <class V>
+void inputs_from(const PlantConsts<V>& p, const V* w2, V* U) {
+  U[0] = p.kt * ((w2[0] + w2[2]) + (w2[1] + w2[3]));
+  U[1] = p.lkt * (w2[3] - w2[1]);
+  U[2] = p.lkt * (w2[2] - w2[0]);
+  U[3] = p.km * (w2[1] + w2[3] - w2[0] - w2[2]);
+}
+
+// The constants of PlantConsts and ModelConsts of a setup, in their order.
+inline void plant_values(const Setup& s, double* v) {
+  const Consts& p = s.plant;
+  const double vals[kPlantCount] = {s.mass, 1.0 / s.mass, p.g, p.Jxx, p.Jyy, p.Jzz, p.Jr,
+                                    p.kt, p.km, p.l, 1.0 / p.Jxx, 1.0 / p.Jyy, 1.0 / p.Jzz,
+                                    p.Jyy - p.Jzz, p.Jzz - p.Jxx, p.Jxx - p.Jyy, p.l * p.kt,
+                                    s.mass * p.g, s.drag[0], s.drag[1], s.drag[2], s.motor_tau,
+                                    s.max_rotor_speed * s.max_rotor_speed};
+  for (int i = 0; i < kPlantCount; ++i) v[i] = vals[i];
+}
+inline void model_values(const Setup& s, double* v) {
+  const Consts& p = s.model;
+  const double vals[kModelCount] = {p.g, p.m, p.Jxx, p.Jyy, p.Jzz, p.Jr, p.Jyy - p.Jzz,
+                                    p.Jzz - p.Jxx, p.Jxx - p.Jyy, s.tilt_limit, s.tan_tilt,
+                                    s.thrust_floor};
+  for (int i = 0; i < kModelCount; ++i) v[i] = vals[i];
+}
 
 // Sines and cosines of phi, theta, psi (AngleTrig, plant.hpp).
 template <class V>
@@ -68,6 +116,25 @@ class LaneFields {
   explicit LaneFields(const Job& job) : j_(job) {}
 
   V ld(int f) const { return V::load_aligned(f_[f]); }
+
+  // The lanes' constants (fields kPlant.., kModel..) as vectors.
+  PlantConsts<V> plant_consts() const {
+    PlantConsts<V> c;
+    int f = kPlant;
+    for (V* v : {&c.mass, &c.inv_mass, &c.g, &c.Jxx, &c.Jyy, &c.Jzz, &c.Jr, &c.kt, &c.km, &c.l,
+                 &c.inv_J[0], &c.inv_J[1], &c.inv_J[2], &c.dyz, &c.dzx, &c.dxy, &c.lkt,
+                 &c.hover, &c.drag[0], &c.drag[1], &c.drag[2], &c.tau, &c.cap})
+      *v = ld(f++);
+    return c;
+  }
+  ModelConsts<V> model_consts() const {
+    ModelConsts<V> c;
+    int f = kModel;
+    for (V* v : {&c.g, &c.m, &c.Jxx, &c.Jyy, &c.Jzz, &c.Jr, &c.dyz, &c.dzx, &c.dxy, &c.tilt,
+                 &c.tan_tilt, &c.floor})
+      *v = ld(f++);
+    return c;
+  }
   void st(int f, const V& v) { v.store_aligned(f_[f]); }
 
   // FilteredDerivative::update: y = c1 (u - u_prev) + c2 y, 0 on a lane's first step.

@@ -27,6 +27,9 @@ class LawLanes : protected LaneFields<Arch> {
 
   explicit LawLanes(const Job& job) : Base(job) {}
 
+  // The lanes' model constants, loaded for the step (kernel.hpp).
+  ModelConsts<V> mc_;
+
   V gain(int axis, int i) const { return ld(kGain + axis * static_cast<int>(j_.per_axis) + i); }
 
   template <Law L>
@@ -63,7 +66,7 @@ class LawLanes : protected LaneFields<Arch> {
   // BasicAxisLoop::advance (axis_loop.hpp) for the five laws of the paper.
   template <Law L>
   Out axis_loop(const V* s, const Trig& tr, const Ref& r, const V& wr, const M& first) {
-    const Consts& p = j_.model;
+    const ModelConsts<V>& p = mc_;
     const V half_dt(0.5 * j_.dt);
     V e[6];
     e[0] = r.pos[0] - s[0];
@@ -84,7 +87,7 @@ class LawLanes : protected LaneFields<Arch> {
     const V uy = law(1, r.acc[1]);
     const V uz = law(2, r.acc[2]);
     // attitude_command (outer_loop.cpp); sin, cos of psi_d from the table.
-    const V lift = max_of(uz + V(p.g), V(j_.thrust_floor));
+    const V lift = max_of(uz + p.g, p.floor);
     const V A = ux / lift, B = uy / lift;
     const M level = r.psi == V(0.0);
     const V sp = xsimd::select(level, V(0.0), r.spsi);
@@ -93,8 +96,8 @@ class LawLanes : protected LaneFields<Arch> {
     const V theta = xsimd::atan(tan_theta);
     const V phi = xsimd::atan((A * sp - B * cp) / xsimd::sqrt(V(1.0) + tan_theta * tan_theta));
     Out out;
-    out.theta_d = clamp(theta, V(-j_.tilt_limit), V(j_.tilt_limit));
-    out.phi_d = clamp(phi, V(-j_.tilt_limit), V(j_.tilt_limit));
+    out.theta_d = clamp(theta, -p.tilt, p.tilt);
+    out.phi_d = clamp(phi, -p.tilt, p.tilt);
     const V c1p = ld(kC1 + 3), c2p = ld(kC2 + 3), c1t = ld(kC1 + 4), c2t = ld(kC2 + 4);
     const V phi_d2 =
         filter(kAy + 1, kAu + 1, c1p, c2p, filter(kAy, kAu, c1p, c2p, out.phi_d, first), first);
@@ -106,15 +109,15 @@ class LawLanes : protected LaneFields<Arch> {
     const V v_theta = law(4, theta_d2);
     const V v_psi = law(5, r.ddpsi);
     const V dphi = s[9], dth = s[10], dpsi = s[11];
-    out.U[0] = lift * V(p.m) / (tr.cphi * tr.cth);
+    out.U[0] = lift * p.m / (tr.cphi * tr.cth);
     if constexpr (L == Law::kPid) {
       out.U[1] = v_phi;
       out.U[2] = v_theta;
       out.U[3] = v_psi;
     } else {
-      out.U[1] = V(p.Jxx) * v_phi - V(p.Jyy - p.Jzz) * dth * dpsi + V(p.Jr) * wr * dth;
-      out.U[2] = V(p.Jyy) * v_theta - V(p.Jzz - p.Jxx) * dphi * dpsi - V(p.Jr) * wr * dphi;
-      out.U[3] = V(p.Jzz) * v_psi - V(p.Jxx - p.Jyy) * dphi * dth;
+      out.U[1] = p.Jxx * v_phi - p.dyz * dth * dpsi + p.Jr * wr * dth;
+      out.U[2] = p.Jyy * v_theta - p.dzx * dphi * dpsi - p.Jr * wr * dphi;
+      out.U[3] = p.Jzz * v_psi - p.dxy * dphi * dth;
     }
     return out;
   }
@@ -169,18 +172,18 @@ class LawLanes : protected LaneFields<Arch> {
   }
 
   Out geo(const V* s, const Trig& tr, const Ref& r, const V& wr, const M& first) {
-    const Consts& p = j_.model;
+    const ModelConsts<V>& p = mc_;
     auto g = [&](int i) { return ld(kGain + i); };
     V a[3];
     for (int i = 0; i < 3; ++i) {
       const V e_x = s[i] - r.pos[i], e_v = s[6 + i] - r.vel[i];
       a[i] = -(g(2 * i) * e_x) - g(2 * i + 1) * e_v + r.acc[i];
     }
-    a[2] = a[2] + V(p.g);
-    a[2] = max_of(a[2], V(j_.thrust_floor));
+    a[2] = a[2] + p.g;
+    a[2] = max_of(a[2], p.floor);
     const V a_xy = xsimd::sqrt(a[0] * a[0] + a[1] * a[1]);
-    const M tilted = xsimd::atan2(a_xy, a[2]) > V(j_.tilt_limit);
-    const V f = a[2] * V(j_.tan_tilt) / a_xy;
+    const M tilted = xsimd::atan2(a_xy, a[2]) > p.tilt;
+    const V f = a[2] * p.tan_tilt / a_xy;
     a[0] = xsimd::select(tilted, a[0] * f, a[0]);
     a[1] = xsimd::select(tilted, a[1] * f, a[1]);
     const V norm = xsimd::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
@@ -188,7 +191,7 @@ class LawLanes : protected LaneFields<Arch> {
     const M3 R = rotation(tr.sphi, tr.cphi, tr.sth, tr.cth, tr.spsi, tr.cpsi);
     Out out;
     const V Rz[3] = {R.a[0][2], R.a[1][2], R.a[2][2]};
-    out.U[0] = V(p.m) * dot(a, Rz);
+    out.U[0] = p.m * dot(a, Rz);
 
     const V cps = r.cpsi, sps = r.spsi;
     const V h[3] = {cps * b3d[0] + sps * b3d[1], cps * b3d[1] - sps * b3d[0], b3d[2]};
@@ -204,7 +207,7 @@ class LawLanes : protected LaneFields<Arch> {
                   filter(kFy + 3, kFu + 3, ld(kC1 + 1), ld(kC2 + 1), Om_d[1], first), r.ddpsi};
 
     V Om[3] = {s[9], s[10], s[11]};
-    V gyro[3] = {V(p.Jr) * wr * s[10], V(-p.Jr) * wr * s[9], V(0.0)};
+    V gyro[3] = {p.Jr * wr * s[10], (-p.Jr) * wr * s[9], V(0.0)};
     if (j_.rigid) {
       // body_rates (geo.cpp) of the state and of the command; the command's through the
       // filters (roll's corner for yaw); the rigid body's gyroscopic sign.
@@ -214,8 +217,8 @@ class LawLanes : protected LaneFields<Arch> {
         const int c = i < 2 ? i : 0;
         dOm_d[i] = filter(kDbY + i, kDbU + i, ld(kC1 + c), ld(kC2 + c), Om_d[i], first);
       }
-      gyro[0] = V(-p.Jr) * wr * Om[1];
-      gyro[1] = V(p.Jr) * wr * Om[0];
+      gyro[0] = (-p.Jr) * wr * Om[1];
+      gyro[1] = p.Jr * wr * Om[0];
     }
     const M3 RtRd = tmul(R, Rd);
     const M3 RdtR = tmul(Rd, R);
@@ -227,7 +230,7 @@ class LawLanes : protected LaneFields<Arch> {
     const V e_Om[3] = {Om[0] - Om_ref.x[0], Om[1] - Om_ref.x[1], Om[2] - Om_ref.x[2]};
     const V3 c1 = cross(Om, Om_ref.x);
     const V3 ff = mul(RtRd, dOm_d);
-    const V J[3] = {V(p.Jxx), V(p.Jyy), V(p.Jzz)};
+    const V J[3] = {p.Jxx, p.Jyy, p.Jzz};
     const V JOm[3] = {J[0] * Om[0], J[1] * Om[1], J[2] * Om[2]};
     const V3 c2 = cross(Om, JOm);
     constexpr int kAtt[3] = {6, 9, 12};  // kR of phi, theta, psi; kOmega follows each

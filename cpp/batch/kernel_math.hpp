@@ -58,14 +58,5 @@ V clamp(const V& v, const V& lo, const V& hi) {
   return xsimd::select(v < lo, lo, xsimd::select(hi < v, hi, v));
 }
 
-// inputs_from_speeds_squared (mixing.cpp); w2.sum() as Eigen sums four doubles.
-template <class V>
-void inputs_from(const Consts& p, const V* w2, V* U) {
-  U[0] = V(p.kt) * ((w2[0] + w2[2]) + (w2[1] + w2[3]));
-  U[1] = V(p.l * p.kt) * (w2[3] - w2[1]);
-  U[2] = V(p.l * p.kt) * (w2[2] - w2[0]);
-  U[3] = V(p.km) * (w2[1] + w2[3] - w2[0] - w2[2]);
-}
-
 }  // namespace
 }  // namespace quadbench::batch

@@ -21,23 +21,21 @@ class PaperPlant {
   using Trig = batch::Trig<V>;
   using Input = batch::Input<V>;
 
-  explicit PaperPlant(const Job& job)
-      : j_(job),
-        inv_mass_(1.0 / job.mass),
-        inv_J_{1.0 / job.plant.Jxx, 1.0 / job.plant.Jyy, 1.0 / job.plant.Jzz} {}
+  // The lanes' constants c, loaded for the step.
+  PaperPlant(const Job& job, const PlantConsts<V>& c) : j_(job), c_(c) {}
 
   // plant_derivative (plant.hpp).
   void derivative(const V* s, const Trig& tr, const Input& in, V* ds) const {
-    const Consts& p = j_.plant;
-    const V a = in.U[0] * V(inv_mass_);
+    const PlantConsts<V>& p = c_;
+    const V a = in.U[0] * p.inv_mass;
     const V dphi = s[9], dth = s[10], dpsi = s[11];
     for (int i = 0; i < 6; ++i) ds[i] = s[6 + i];
     ds[6] = (tr.spsi * tr.sphi + tr.cpsi * tr.sth * tr.cphi) * a + in.dist[0];
     ds[7] = (tr.spsi * tr.sth * tr.cphi - tr.cpsi * tr.sphi) * a + in.dist[1];
-    ds[8] = V(-p.g) + tr.cth * tr.cphi * a + in.dist[2];
-    ds[9] = (V(p.Jyy - p.Jzz) * dth * dpsi - V(p.Jr) * in.wr * dth + in.U[1]) * V(inv_J_[0]);
-    ds[10] = (V(p.Jzz - p.Jxx) * dphi * dpsi + V(p.Jr) * in.wr * dphi + in.U[2]) * V(inv_J_[1]);
-    ds[11] = (V(p.Jxx - p.Jyy) * dphi * dth + in.U[3]) * V(inv_J_[2]);
+    ds[8] = (-p.g) + tr.cth * tr.cphi * a + in.dist[2];
+    ds[9] = (p.dyz * dth * dpsi - p.Jr * in.wr * dth + in.U[1]) * p.inv_J[0];
+    ds[10] = (p.dzx * dphi * dpsi + p.Jr * in.wr * dphi + in.U[2]) * p.inv_J[1];
+    ds[11] = (p.dxy * dphi * dth + in.U[3]) * p.inv_J[2];
   }
 
   // detail::shift (rk4.hpp): sin, cos of a + d from those of a.
@@ -86,7 +84,7 @@ class PaperPlant {
     for (int i = 0; i < 12; ++i) s[i] = s[i] + c * (k1[i] + V(2.0) * k2[i] + V(2.0) * k3[i] + k4[i]);
   }
 
-  void inputs_from(const V* w2, V* U) const { batch::inputs_from(j_.plant, w2, U); }
+  void inputs_from(const V* w2, V* U) const { batch::inputs_from(c_, w2, U); }
 
   // ext_derivative (plant_ext.hpp): rotor lag and drag.
   void ext_derivative(const V* x, const Input& in, const V* w_cmd, const V* wind, V* dx) const {
@@ -99,9 +97,9 @@ class PaperPlant {
     }
     derivative(x, trig_of(x), pin, dx);
     for (int i = 0; i < 3; ++i)
-      dx[6 + i] = dx[6 + i] - V(j_.drag[i]) * (x[6 + i] - wind[i]) * V(inv_mass_);
+      dx[6 + i] = dx[6 + i] - c_.drag[i] * (x[6 + i] - wind[i]) * c_.inv_mass;
     for (int i = 0; i < 4; ++i)
-      dx[12 + i] = j_.lag ? (w_cmd[i] - x[12 + i]) / V(j_.motor_tau) : V(0.0);
+      dx[12 + i] = j_.lag ? (w_cmd[i] - x[12 + i]) / c_.tau : V(0.0);
   }
 
   // rk4_ext_step: rk4_step on the 16-state plant, in place.
@@ -122,9 +120,8 @@ class PaperPlant {
 
   // rotors_for (mixing.cpp): the rotor speeds for U, and U itself limited to them.
   void rotors(V* U, V* w) const {
-    const Consts& p = j_.plant;
-    const V S = U[0] / V(p.kt), a = U[1] / V(p.l * p.kt), b = U[2] / V(p.l * p.kt),
-            c = U[3] / V(p.km);
+    const PlantConsts<V>& p = c_;
+    const V S = U[0] / p.kt, a = U[1] / p.lkt, b = U[2] / p.lkt, c = U[3] / p.km;
     V w2[4] = {V(0.25) * (S - c) - V(0.5) * b, V(0.25) * (S + c) - V(0.5) * a,
                V(0.25) * (S - c) + V(0.5) * b, V(0.25) * (S + c) + V(0.5) * a};
     if (!j_.limited) {
@@ -136,8 +133,8 @@ class PaperPlant {
       return;
     }
     // allocate_speeds_squared
-    const V cap(j_.max_rotor_speed * j_.max_rotor_speed);
-    const V collective = V(0.25) * U[0] / V(p.kt);
+    const V cap = p.cap;
+    const V collective = V(0.25) * U[0] / p.kt;
     V torque[4];
     for (int i = 0; i < 4; ++i) torque[i] = w2[i] - collective;
     V lo = xsimd::min(xsimd::min(torque[0], torque[1]), xsimd::min(torque[2], torque[3]));
@@ -156,7 +153,7 @@ class PaperPlant {
 
  private:
   const Job& j_;
-  const double inv_mass_, inv_J_[3];  // the plant's, for products instead of divisions
+  const PlantConsts<V>& c_;  // with the reciprocals, for products instead of divisions
 };
 
 }  // namespace

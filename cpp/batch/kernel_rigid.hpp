@@ -14,6 +14,7 @@
 #include <cmath>
 
 #include "batch/job.hpp"
+#include "batch/kernel_fields.hpp"
 #include "batch/kernel_math.hpp"
 
 namespace quadbench::batch {
@@ -26,13 +27,13 @@ class RigidPlant {
  public:
   static constexpr int W = static_cast<int>(V::size);
 
-  explicit RigidPlant(const Job& job) : j_(job) {}
+  RigidPlant(const Job& job, const PlantConsts<V>& c) : j_(job), c_(c) {}
 
   // rigid_derivative: the step's held input (U, wr, the disturbance's acceleration dist,
   // the air's velocity wind, the rotor commands w_cmd) -> dx.
   void derivative(const V* x, const V* U_in, const V& wr_in, const V* dist, const V* wind,
                   const V* w_cmd, V* dx) const {
-    const Consts& p = j_.plant;
+    const PlantConsts<V>& p = c_;
     V U[4] = {U_in[0], U_in[1], U_in[2], U_in[3]};
     V wr = wr_in;
     if (j_.lag) {
@@ -41,26 +42,26 @@ class RigidPlant {
       inputs_from(p, w2, U);
       wr = -x[13] + x[14] - x[15] + x[16];
     }
-    const V mass(j_.mass);
+    const V mass = p.mass;
     const V w = x[6], qx = x[7], qy = x[8], qz = x[9];
     const V om0 = x[10], om1 = x[11], om2 = x[12];
     for (int i = 0; i < 3; ++i) dx[i] = x[3 + i];
     const V a = U[0] / mass;
     dx[3] = V(2.0) * (qx * qz + w * qy) * a + dist[0];
     dx[4] = V(2.0) * (qy * qz - w * qx) * a + dist[1];
-    dx[5] = (V(1.0) - V(2.0) * (qx * qx + qy * qy)) * a - V(p.g) + dist[2];
+    dx[5] = (V(1.0) - V(2.0) * (qx * qx + qy * qy)) * a - p.g + dist[2];
     for (int i = 0; i < 3; ++i)
-      dx[3 + i] = dx[3 + i] - V(j_.drag[i]) * (x[3 + i] - wind[i]) / mass;
+      dx[3 + i] = dx[3 + i] - p.drag[i] * (x[3 + i] - wind[i]) / mass;
     dx[6] = V(-0.5) * (qx * om0 + qy * om1 + qz * om2);
     dx[7] = V(0.5) * (w * om0 + qy * om2 - qz * om1);
     dx[8] = V(0.5) * (w * om1 + qz * om0 - qx * om2);
     dx[9] = V(0.5) * (w * om2 + qx * om1 - qy * om0);
-    const V J[3] = {V(p.Jxx), V(p.Jyy), V(p.Jzz)};
-    const V L0 = J[0] * om0, L1 = J[1] * om1, L2 = J[2] * om2 + V(-p.Jr) * wr;
+    const V J[3] = {p.Jxx, p.Jyy, p.Jzz};
+    const V L0 = J[0] * om0, L1 = J[1] * om1, L2 = J[2] * om2 + (-p.Jr) * wr;
     const V gyro[3] = {om1 * L2 - om2 * L1, om2 * L0 - om0 * L2, om0 * L1 - om1 * L0};
     for (int i = 0; i < 3; ++i) dx[10 + i] = (U[1 + i] - gyro[i]) / J[i];
     for (int i = 0; i < 4; ++i)
-      dx[13 + i] = j_.lag ? (w_cmd[i] - x[13 + i]) / V(j_.motor_tau) : V(0.0);
+      dx[13 + i] = j_.lag ? (w_cmd[i] - x[13 + i]) / p.tau : V(0.0);
   }
 
   // rk4_rigid_step, in place: rk4_step, then q / |q| with |q|^2 summed as Eigen sums it.
@@ -118,6 +119,7 @@ class RigidPlant {
 
  private:
   const Job& j_;
+  const PlantConsts<V>& c_;
 };
 
 }  // namespace

@@ -220,10 +220,13 @@ def robust_runs(
         dask_address=dask_address,
         max_rotor_speed=max_rotor_speed,
     ) as ev:
-        for s in seeds:
-            r = ev(gains[None, :], seed=int(s))
-            itse.append(float(r.itse[0]))
-            status.append("ok" if r.status[0] == "ok" else "diverged")
+        # every seed one row (of its own seed), side by side in the batched engine
+        seeds = [int(s) for s in seeds]
+        if seeds:
+            k = len(seeds)
+            r = ev.each(np.repeat(gains[None, :], k, axis=0), [scenario] * k, seeds)
+            itse = [float(v) for v in r.itse]
+            status = ["ok" if st == "ok" else "diverged" for st in r.status]
     return tuple(itse), tuple(status)
 
 

@@ -30,6 +30,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "pyquad.metrics",
             "pyquad.names",
             "pyquad.progress",
+            "pyquad.rows",
             "pyquad.shipped",
             "pyquad.controllers",
             "pyquad.scenarios",

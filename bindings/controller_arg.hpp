@@ -1,0 +1,43 @@
+// A controller argument of the bindings: a registered law's name or a PythonController.
+#pragma once
+
+#include <pybind11/pybind11.h>
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "control/registry.hpp"
+#include "python_law.hpp"
+
+namespace quadbench::bindings {
+
+struct ControllerArg {
+  std::string name;
+  const ParamSpec* spec = nullptr;
+  std::shared_ptr<const py_law::PythonLawSpec> python;
+
+  explicit ControllerArg(const pybind11::object& c) {
+    namespace py = pybind11;
+    if (py::isinstance<py::str>(c)) {
+      name = c.cast<std::string>();
+      spec = &param_spec(name);
+    } else if (py::isinstance<py_law::PythonLawSpec>(c)) {
+      python = c.cast<std::shared_ptr<py_law::PythonLawSpec>>();
+      name = python->label;
+      spec = &python->spec;
+    } else {
+      throw std::invalid_argument(
+          "controller: expected a controller name or a PythonController, got " +
+          py::repr(c).cast<std::string>());
+    }
+  }
+
+  std::unique_ptr<Controller> make(const std::vector<double>& gains) const {
+    if (python) return std::make_unique<py_law::PythonLaw>(python, gains);
+    return make_controller(name, gains);
+  }
+};
+
+}  // namespace quadbench::bindings

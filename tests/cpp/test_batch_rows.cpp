@@ -1,0 +1,241 @@
+// simulate_rows against the scalar simulate(), on every instruction set this CPU has:
+// random gains rows of every law, each row on its own scenario and seed (plant mass,
+// disturbances, sensors, rotor lag, cap, drag, rigid body or the paper's plant, the laws'
+// model and outer loop, trajectories), drawn from a pool so that rows of one kernel call
+// mix setups and shapes; many rows diverge, some are abandoned by a threshold. Every
+// field of every run bit for bit.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "batch/batch.hpp"
+#include "control/registry.hpp"
+#include "featured_case.hpp"
+#include "sim/paths.hpp"
+#include "sim/simulator.hpp"
+#include "test_helpers.hpp"
+
+namespace quadbench {
+namespace {
+
+const char* const kLaws[] = {"pid", "bsc", "ibsc", "smc", "ismc", "geo"};
+
+struct Flight {
+  Scenario sc;
+  SimConfig cfg;
+  std::shared_ptr<const Reference> ref;
+};
+
+// Scenarios of every kind; each is flown with several seeds.
+std::vector<Flight> pool() {
+  std::vector<Flight> out;
+  SimConfig cfg;
+  cfg.duration = 1.2;
+  auto spiral = std::make_shared<SpiralReference>();
+  auto add = [&](Scenario sc, SimConfig c, std::shared_ptr<const Reference> ref) {
+    out.push_back({std::move(sc), c, ref ? ref : spiral});
+  };
+  add(make_scenario("nominal"), cfg, nullptr);
+  add(make_scenario("robust"), cfg, nullptr);
+  for (double m : {3.0, 5.9, 8.5}) {  // the paper's loop at other masses and disturbances
+    Scenario sc = make_scenario("robust");
+    sc.plant_mass = m;
+    sc.dist_amplitude = m / 2.0;
+    add(sc, cfg, nullptr);
+  }
+  {  // a cap on the paper's loop
+    Scenario sc = make_scenario("robust");
+    sc.max_rotor_speed = 1400.0;
+    add(sc, cfg, nullptr);
+  }
+  {  // everything featured, two masses
+    Scenario sc = featured_case();
+    add(sc, cfg, nullptr);
+    sc.plant_mass = 4.1;
+    sc.extras.motor_tau = 0.03;
+    add(sc, cfg, nullptr);
+  }
+  {  // lag and drag, no sensors, on a circle and a lemniscate
+    Scenario sc = make_scenario("nominal");
+    sc.extras.motor_tau = 0.02;
+    sc.extras.drag = Eigen::Vector3d(0.3, 0.3, 0.1);
+    add(sc, cfg, std::make_shared<CircleReference>(3.0, 0.5, 2.0));
+    sc.extras.motor_tau = 0.05;
+    sc.plant_mass = 6.0;
+    add(sc, cfg, std::make_shared<LemniscateReference>(4.0, 0.4, 1.0));
+  }
+  {  // sensors only: delays, bias, noise, of two kinds
+    Scenario sc = make_scenario("nominal");
+    sc.sensors.position = {4, 3};
+    sc.sensors.imu = {1, 2};
+    sc.sensors.noise_std.setConstant(2e-4);
+    sc.sensors.bias[5] = 0.01;
+    add(sc, cfg, nullptr);
+    sc.sensors.position = {1, 6};
+    sc.sensors.bias[2] = -0.05;
+    sc.plant_mass = 7.0;
+    add(sc, cfg, nullptr);
+  }
+  {  // rigid bodies: with a cap and lag, with gusts and sensors, with another model
+    Scenario sc = make_scenario("robust");
+    sc.extras.rigid_body = true;
+    sc.max_rotor_speed = 1500.0;
+    add(sc, cfg, nullptr);
+    sc.max_rotor_speed = 1300.0;
+    sc.extras.motor_tau = 0.02;
+    sc.plant_mass = 5.5;
+    add(sc, cfg, nullptr);
+    Scenario g = featured_case();
+    g.extras.rigid_body = true;
+    add(g, cfg, nullptr);
+    Scenario h = make_scenario("nominal");
+    h.extras.rigid_body = true;
+    h.plant.Jxx = h.plant.Jyy = 0.0682;
+    h.plant.Jzz = 0.129;
+    h.custom_model = true;
+    SimConfig c = cfg;
+    c.params = h.plant;
+    add(h, c, std::make_shared<HoverReference>(Eigen::Vector3d(1.0, -1.0, 2.0), 0.3));
+  }
+  {  // the laws' side: tilt limit, thrust floor, corner unit, exact rates, initial state
+    Scenario sc = make_scenario("robust");
+    sc.plant_mass = 5.0;
+    SimConfig c = cfg;
+    c.outer.tilt_limit = 0.4;
+    c.outer.thrust_floor = 2.0;
+    c.corner_scale = 2.0 * 3.141592653589793;
+    c.initial_state[2] = 0.5;
+    c.initial_state[5] = 0.2;
+    add(sc, c, nullptr);
+    c.exact_position_rates = true;
+    add(sc, c, nullptr);
+    Scenario f = featured_case();
+    f.plant.Jzz = 0.02;
+    add(f, c, nullptr);
+  }
+  return out;
+}
+
+// Random rows (as test_batch_rigid.cpp): a third around the example gains, the rest
+// anywhere in the bounds; a quarter with a finite ITSE threshold.
+void draw(const std::string& law, int n, std::mt19937_64& rng, std::vector<double>& rows,
+          std::vector<double>& limits) {
+  const ParamSpec& spec = param_spec(law);
+  const std::vector<double> base = test::example_gains(law);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < base.size(); ++j) {
+      const double lo = spec.lower[j], hi = spec.upper[j];
+      const double v = i % 3 != 2 ? base[j] * (0.7 + 0.6 * u(rng)) : lo + (hi - lo) * u(rng);
+      rows.push_back(std::clamp(v, lo, hi));
+    }
+    limits.push_back(i % 4 == 1 ? 1e-4 + 1e-2 * u(rng) : INFINITY);
+  }
+}
+
+bool same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+class RowsEveryTarget : public ::testing::Test {
+ protected:
+  void SetUp() override { before_ = simd_target(); }
+  void TearDown() override { set_simd_target(before_); }
+  std::string before_;
+};
+
+TEST_F(RowsEveryTarget, RowsOfTheirOwnScenarioAndSeedAgreeWithTheScalarEngineBitForBit) {
+  ASSERT_FALSE(simd_targets().empty()) << "no SIMD kernel for this CPU";
+  const std::vector<Flight> scenarios = pool();
+  // Each scenario with seeds 0..2: the runs rows are drawn from.
+  std::vector<Flight> runs;
+  for (const Flight& r : scenarios)
+    for (std::uint64_t seed : {0, 1, 2}) {
+      Flight x = r;
+      x.sc.seed = seed;
+      runs.push_back(x);
+    }
+  std::vector<RowRun> row_runs;
+  for (const Flight& r : runs) row_runs.push_back({&r.sc, &r.cfg, r.ref.get()});
+  std::mt19937_64 rng(5);
+  int ok = 0, diverged = 0, abandoned = 0, compared = 0;
+  for (const char* law : kLaws) {
+    const int n = 72;
+    std::vector<double> rows, limits;
+    draw(law, n, rng, rows, limits);
+    std::vector<std::size_t> run_of(n);
+    for (int i = 0; i < n; ++i) run_of[i] = rng() % runs.size();
+    const std::size_t np = param_spec(law).size();
+    std::vector<SimSummary> want(n);
+    for (int i = 0; i < n; ++i) {
+      const Flight& r = runs[run_of[i]];
+      SimConfig one = r.cfg;
+      one.itse_threshold = limits[i];
+      const std::vector<double> g(rows.begin() + i * np, rows.begin() + (i + 1) * np);
+      want[i] = simulate(*make_controller(law, g), r.sc, one, *r.ref);
+      ok += want[i].status == Status::kOk;
+      diverged += want[i].status == Status::kDiverged;
+      abandoned += want[i].status == Status::kAbandoned;
+    }
+    for (const std::string& target : simd_targets()) {
+      set_simd_target(target);
+      const std::vector<SimSummary> got =
+          simulate_rows(law, rows.data(), n, row_runs, run_of.data(), limits.data());
+      ASSERT_EQ(got.size(), static_cast<std::size_t>(n));
+      for (int i = 0; i < n; ++i) {
+        const SimSummary &b = got[i], &s = want[i];
+        const std::string at = std::string(law) + " row " + std::to_string(i) + " run " +
+                               std::to_string(run_of[i]) + " " + target;
+        ++compared;
+        EXPECT_EQ(b.status, s.status) << at;
+        EXPECT_EQ(b.reason, s.reason) << at;
+        EXPECT_EQ(b.steps, s.steps) << at;
+        EXPECT_TRUE(same(b.t_end, s.t_end)) << at << ": " << b.t_end << " vs " << s.t_end;
+        EXPECT_TRUE(same(b.itse, s.itse)) << at << ": " << b.itse << " vs " << s.itse;
+        EXPECT_TRUE(same(b.cost, s.cost)) << at;
+        EXPECT_TRUE(same(b.effort.peak_thrust, s.effort.peak_thrust)) << at;
+        EXPECT_TRUE(same(b.effort.peak_rotor_speed, s.effort.peak_rotor_speed)) << at;
+        EXPECT_TRUE(same(b.effort.thrust_dev_sq, s.effort.thrust_dev_sq)) << at;
+        EXPECT_TRUE(same(b.effort.rotor_energy, s.effort.rotor_energy)) << at;
+      }
+    }
+  }
+  // The rows cover every way a run ends.
+  EXPECT_GT(ok, 40);
+  EXPECT_GT(diverged, 40);
+  EXPECT_GT(abandoned, 20);
+  EXPECT_GT(compared, 0);
+}
+
+TEST_F(RowsEveryTarget, NoRowsAndOneRowPerSetup) {
+  ASSERT_FALSE(simd_targets().empty());
+  const std::vector<Flight> runs = pool();
+  std::vector<RowRun> row_runs;
+  for (const Flight& r : runs) row_runs.push_back({&r.sc, &r.cfg, r.ref.get()});
+  EXPECT_TRUE(simulate_rows("bsc", nullptr, 0, row_runs, nullptr, nullptr).empty());
+  const std::vector<double> g = test::example_gains("ismc");
+  std::vector<double> rows;
+  std::vector<std::size_t> run_of;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    rows.insert(rows.end(), g.begin(), g.end());
+    run_of.push_back(runs.size() - 1 - i);
+  }
+  const std::vector<SimSummary> got =
+      simulate_rows("ismc", rows.data(), runs.size(), row_runs, run_of.data(), nullptr);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const Flight& r = runs[run_of[i]];
+    const SimSummary s = simulate(*make_controller("ismc", g), r.sc, r.cfg, *r.ref);
+    EXPECT_EQ(got[i].status, s.status) << i;
+    EXPECT_TRUE(same(got[i].itse, s.itse)) << i << ": " << got[i].itse << " vs " << s.itse;
+    EXPECT_TRUE(same(got[i].effort.rotor_energy, s.effort.rotor_energy)) << i;
+  }
+  const std::size_t bad = runs.size();
+  EXPECT_THROW(simulate_rows("ismc", rows.data(), 1, row_runs, &bad, nullptr),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace quadbench
