@@ -21,10 +21,12 @@ from pathlib import Path
 
 def run_map(path: str, out: Path, extra: list[str]) -> float:
     env = {**os.environ, "QUADBENCH_EACH": path}
-    cmd = [sys.executable, "-m", "quadbench_cli.main", "map", "--no-progress", "--out", str(out),
+    # run in out's parent with a relative --out: the same command (provenance) in both
+    out.parent.mkdir(parents=True, exist_ok=True)
+    cmd = [sys.executable, "-m", "quadbench_cli.main", "map", "--no-progress", "--out", out.name,
            *extra]  # fmt: skip
     t0 = time.perf_counter()
-    subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL)
+    subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL, cwd=out.parent)
     return time.perf_counter() - t0
 
 
@@ -43,7 +45,7 @@ def main() -> None:
             order = ("calls", "rows") if i % 2 == 0 else ("rows", "calls")
             outs = {}
             for path in order:
-                outs[path] = Path(tmp) / f"{path}{i}"
+                outs[path] = Path(tmp) / f"{path}{i}" / "out"
                 times[path].append(run_map(path, outs[path], a.extra))
                 print(f"{path:5s} run {i}: {times[path][-1]:7.1f} s", flush=True)
             same = results(outs["calls"]) == results(outs["rows"])

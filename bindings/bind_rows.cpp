@@ -7,6 +7,8 @@
 
 #include <cmath>
 #include <limits>
+#include <map>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 
@@ -48,14 +50,23 @@ py::dict evaluate_rows(const py::object& controller, const Array& batch, const p
   if (run_of.ndim() != 1 || run_of.shape(0) != k)
     bad("run_of: expected " + std::to_string(k) + " run indices (one per row)");
   // The runs: (scenario, seed, max_rotor_speed or None), each set up once.
+  // Runs of the same trajectory share one Reference, so that the batched engine draws its
+  // table once (a reference is its trajectory section's, whatever the seed or plant).
   std::vector<ScenarioSetup> setups;
   setups.reserve(runs.size());
+  std::map<std::string, std::shared_ptr<const Reference>> references;
   for (const py::handle& item : runs) {
     const py::tuple t = item.cast<py::tuple>();
     if (t.size() != 3) bad("runs: expected (scenario, seed, max_rotor_speed) tuples");
-    setups.push_back(scenario_setup(t[0].cast<py::object>(), duration, dt,
-                                    t[1].cast<std::uint64_t>(), limit_of(t[2]),
-                                    std::numeric_limits<double>::infinity()));
+    const py::object scenario = t[0].cast<py::object>();
+    setups.push_back(scenario_setup(scenario, duration, dt, t[1].cast<std::uint64_t>(),
+                                    limit_of(t[2]), std::numeric_limits<double>::infinity()));
+    const bool named = py::isinstance<py::str>(scenario);
+    const std::string key =
+        named ? std::string("built-in spiral")
+              : py::repr(scenario.cast<py::dict>()["trajectory"]).cast<std::string>();
+    auto [it, fresh] = references.emplace(key, setups.back().reference);
+    if (!fresh) setups.back().reference = it->second;
   }
   std::vector<std::size_t> which(k);
   for (py::ssize_t i = 0; i < k; ++i) {

@@ -104,16 +104,55 @@ const char* reason_text(int r) {
   }
 }
 
+// A reference's table, one row per step k = 0..n (the last, at t = duration, is the end
+// check's), drawn on demand in blocks: shared by the runs that fly the same reference
+// (a map's cells and seeds), since it does not depend on the seed.
+class RefTable {
+ public:
+  RefTable(long n, double dt, const Reference& ref) : n_(n), dt_(dt), ref_(ref) {
+    rows_.reset(new double[static_cast<std::size_t>(n_ + 1) * batch::kRefCols]);
+  }
+  const double* rows() const { return rows_.get(); }
+
+  void extend(long upto) {
+    for (long k = done_; k <= upto; ++k) row(k);
+    done_ = std::max(done_, upto + 1);
+  }
+
+ private:
+  void row(long k) {
+    const ReferenceSample r = ref_.at(static_cast<double>(k) * dt_);
+    double* row = rows_.get() + k * batch::kRefCols;
+    for (int i = 0; i < 3; ++i) {
+      row[batch::kPos + i] = r.pos[i];
+      row[batch::kVel + i] = r.vel[i];
+      row[batch::kAcc + i] = r.acc[i];
+    }
+    row[batch::kPsi] = r.psi;
+    row[batch::kDpsi] = r.dpsi;
+    row[batch::kDdpsi] = r.ddpsi;
+    row[batch::kSinPsi] = std::sin(r.psi);
+    row[batch::kCosPsi] = std::cos(r.psi);
+  }
+
+  const long n_;
+  const double dt_;
+  const Reference& ref_;
+  long done_ = 0;
+  std::unique_ptr<double[]> rows_;
+};
+
 // Everything of a run that does not depend on the candidate, step by step: the
-// reference, the disturbance and the sensors' noise, drawn exactly as the scalar loop
-// draws them (their streams depend only on the scenario's seed), in order and only as far
-// as some lane has got (Setup::extend).
+// reference (shared: RefTable), the disturbance and the sensors' noise, drawn exactly as
+// the scalar loop draws them (their streams depend only on the scenario's seed), in order
+// and only as far as some lane has got (Setup::extend).
 class Tables {
  public:
-  Tables(Setup& su, const Job& job, const Scenario& sc, const SimConfig& cfg, const Reference& ref)
-      : n_(job.n), dt_(cfg.dt), sc_(sc), ref_(ref), noise_stream_(stream_seed(sc.seed, 1)) {
-    ref_rows_.reset(new double[static_cast<std::size_t>(n_ + 1) * batch::kRefCols]);
-    su.ref = ref_rows_.get();
+  Tables(Setup& su, const Job& job, const Scenario& sc, const SimConfig& cfg,
+         const Reference& ref, std::shared_ptr<RefTable> ref_table)
+      : n_(job.n), dt_(cfg.dt), sc_(sc), ref_table_(std::move(ref_table)),
+        noise_stream_(stream_seed(sc.seed, 1)) {
+    su.ref = ref_table_->rows();
     if (job.featured) {
       dset_.emplace(featured_disturbances(sc), sc.plant_mass, cfg.dt, sc.seed, &ref);
       if (dset_->empty()) dset_.reset();
@@ -139,9 +178,8 @@ class Tables {
   // Rows up to step k (at least), in blocks; returns the first step not drawn.
   long extend(long k) {
     const long upto = std::min(n_, std::max(k, done_ + kBlock - 1));
-    for (long i = done_; i <= upto; ++i) {
-      reference_row(i);
-      if (i == n_) continue;  // the last reference row, at t = duration, is the end check's
+    ref_table_->extend(upto);
+    for (long i = done_; i <= std::min(upto, n_ - 1); ++i) {
       if (dist_) disturbance_row(i);
       if (sensing_) sensor_row(i);
     }
@@ -151,21 +189,6 @@ class Tables {
 
  private:
   static constexpr long kBlock = 512;
-
-  void reference_row(long k) {
-    const ReferenceSample r = ref_.at(static_cast<double>(k) * dt_);
-    double* row = ref_rows_.get() + k * batch::kRefCols;
-    for (int i = 0; i < 3; ++i) {
-      row[batch::kPos + i] = r.pos[i];
-      row[batch::kVel + i] = r.vel[i];
-      row[batch::kAcc + i] = r.acc[i];
-    }
-    row[batch::kPsi] = r.psi;
-    row[batch::kDpsi] = r.dpsi;
-    row[batch::kDdpsi] = r.ddpsi;
-    row[batch::kSinPsi] = std::sin(r.psi);
-    row[batch::kCosPsi] = std::cos(r.psi);
-  }
 
   void disturbance_row(long k) {
     double* row = dist_.get() + k * 6;
@@ -200,13 +223,13 @@ class Tables {
   const long n_;
   const double dt_;
   const Scenario& sc_;
-  const Reference& ref_;
+  std::shared_ptr<RefTable> ref_table_;
   std::optional<DisturbanceSet> dset_;
   std::optional<Disturbance> paper_;
   Stream noise_stream_;
   bool sensing_ = false;
   long done_ = 0;
-  std::unique_ptr<double[]> ref_rows_, dist_, noise_;
+  std::unique_ptr<double[]> dist_, noise_;
   std::unique_ptr<unsigned char[]> event_;
 };
 
@@ -271,14 +294,18 @@ struct Rows {
   std::vector<const RowRun*> runs;      // per setup
   std::vector<long> setup_of, left;     // per row; per setup: rows not yet flown
   std::vector<std::unique_ptr<Tables>> tables;
+  std::map<const Reference*, std::weak_ptr<RefTable>> ref_tables;  // shared while in use
 
   static const batch::Setup* setup(void* self, long row, long* id) {
     Rows& r = *static_cast<Rows*>(self);
     const long s = *id = r.setup_of[row];
     if (!r.tables[s]) {
       const RowRun& run = *r.runs[s];
+      std::weak_ptr<RefTable>& shared = r.ref_tables[run.reference];
+      std::shared_ptr<RefTable> ref = shared.lock();
+      if (!ref) shared = ref = std::make_shared<RefTable>(r.job->n, r.job->dt, *run.reference);
       r.tables[s] = std::make_unique<Tables>(r.setups[s], *r.job, *run.scenario, *run.config,
-                                             *run.reference);
+                                             *run.reference, std::move(ref));
     }
     return &r.setups[s];
   }

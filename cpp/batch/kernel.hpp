@@ -185,7 +185,7 @@ class Lanes : LawLanes<Arch> {
   // Column c of the reference table at each lane's step; of the disturbance's (0 where
   // a lane's setup has none).
   V gather_ref(int c) const {
-    if (same_) {
+    if (ref_same_) {
       const double* table = lane_[0]->ref;
       if (synced_) return V(table[k_[0] * kRefCols + c]);
       return V::gather(table + c, I::load_aligned(ref_row_));
@@ -266,10 +266,11 @@ class Lanes : LawLanes<Arch> {
       if (cand_[l] < 0 && k_[l] >= j_.n) park(l);
     extend();  // the refilled lanes' rows
 
-    synced_ = same_ = true;
+    synced_ = same_ = ref_same_ = true;
     for (int l = 1; l < W; ++l) {
       synced_ = synced_ && k_[l] == k_[0];
       same_ = same_ && sid_[l] == sid_[0];
+      ref_same_ = ref_same_ && lane_[l]->ref == lane_[0]->ref;
     }
     if (!synced_)
       for (int l = 0; l < W; ++l) {
@@ -447,6 +448,7 @@ class Lanes : LawLanes<Arch> {
   long* ready_ = nullptr;  // per setup: the first step whose table rows are not drawn yet
   bool synced_ = false;  // every lane at the same step: the tables' rows are broadcast
   bool same_ = false;    // every lane on the same setup: its tables' rows are gathered
+  bool ref_same_ = false;  // every lane on the same reference table (setups may share one)
   alignas(64) std::int64_t ref_row_[W] = {}, dist_row_[W] = {};  // else gathered from these
   long ring_size_ = 0;
   double* ring_ = nullptr;  // ring_size x 12 x W: the sensors' last true states

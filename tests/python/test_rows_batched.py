@@ -13,6 +13,7 @@ from click.testing import CliRunner
 from quadbench_cli.main import cli
 
 import pyquad
+from pyquad.engine import EFFORTS
 from pyquad import _core
 from pyquad.gains import example_gains
 from pyquad.parallel import Evaluator, each_path
@@ -75,7 +76,7 @@ def _assert_same(got, want) -> None:
     for field in ("itse", "cost", "t_end"):
         assert _bits(getattr(got, field)) == _bits([getattr(w, field)[0] for w in want]), field
     assert list(got.steps) == [int(w.steps[0]) for w in want]
-    for k in pyquad.EFFORTS:
+    for k in EFFORTS:
         assert _bits(got.effort[k]) == _bits([w.effort[k][0] for w in want]), k
 
 
@@ -129,10 +130,12 @@ def test_a_map_writes_the_same_files_batched_and_one_call_per_row(tmp_path, monk
     files = {}
     for path in ("calls", "rows"):
         monkeypatch.setenv("QUADBENCH_EACH", path)
-        out = tmp_path / path
+        (tmp_path / path).mkdir()
+        monkeypatch.chdir(tmp_path / path)  # the same --out in both commands (provenance)
+        out = tmp_path / path / "o"
         args = ["map", "--ctrl", "pid", "--ctrl", "geo", "--points", "4", "--seeds", "3",
                 "--duration", "1.5", "--workers", "2", "--no-figures", "--no-progress",
-                "--out", str(out)]  # fmt: skip
+                "--out", "o"]  # fmt: skip
         r = CliRunner().invoke(cli, args)
         assert r.exit_code == 0, r.output
         files[path] = {p.name: p.read_bytes() for p in sorted(out.iterdir()) if p.is_file()}
