@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "batch/job.hpp"
+#include "batch/tables.hpp"
 #include "control/registry.hpp"
 #include "model/rigid_body.hpp"
 #include "sim/cost.hpp"
@@ -104,135 +105,6 @@ const char* reason_text(int r) {
   }
 }
 
-// A reference's table, one row per step k = 0..n (the last, at t = duration, is the end
-// check's), drawn on demand in blocks: shared by the runs that fly the same reference
-// (a map's cells and seeds), since it does not depend on the seed.
-class RefTable {
- public:
-  RefTable(long n, double dt, const Reference& ref) : n_(n), dt_(dt), ref_(ref) {
-    rows_.reset(new double[static_cast<std::size_t>(n_ + 1) * batch::kRefCols]);
-  }
-  const double* rows() const { return rows_.get(); }
-
-  void extend(long upto) {
-    for (long k = done_; k <= upto; ++k) row(k);
-    done_ = std::max(done_, upto + 1);
-  }
-
- private:
-  void row(long k) {
-    const ReferenceSample r = ref_.at(static_cast<double>(k) * dt_);
-    double* row = rows_.get() + k * batch::kRefCols;
-    for (int i = 0; i < 3; ++i) {
-      row[batch::kPos + i] = r.pos[i];
-      row[batch::kVel + i] = r.vel[i];
-      row[batch::kAcc + i] = r.acc[i];
-    }
-    row[batch::kPsi] = r.psi;
-    row[batch::kDpsi] = r.dpsi;
-    row[batch::kDdpsi] = r.ddpsi;
-    row[batch::kSinPsi] = std::sin(r.psi);
-    row[batch::kCosPsi] = std::cos(r.psi);
-  }
-
-  const long n_;
-  const double dt_;
-  const Reference& ref_;
-  long done_ = 0;
-  std::unique_ptr<double[]> rows_;
-};
-
-// Everything of a run that does not depend on the candidate, step by step: the
-// reference (shared: RefTable), the disturbance and the sensors' noise, drawn exactly as
-// the scalar loop draws them (their streams depend only on the scenario's seed), in order
-// and only as far as some lane has got (Setup::extend).
-class Tables {
- public:
-  Tables(Setup& su, const Job& job, const Scenario& sc, const SimConfig& cfg,
-         const Reference& ref, std::shared_ptr<RefTable> ref_table)
-      : n_(job.n), dt_(cfg.dt), sc_(sc), ref_table_(std::move(ref_table)),
-        noise_stream_(stream_seed(sc.seed, 1)) {
-    su.ref = ref_table_->rows();
-    if (job.featured) {
-      dset_.emplace(featured_disturbances(sc), sc.plant_mass, cfg.dt, sc.seed, &ref);
-      if (dset_->empty()) dset_.reset();
-    } else if (sc.dist_amplitude != 0.0) {
-      paper_.emplace(sc);
-    }
-    su.dist = nullptr;
-    if (dset_ || paper_) {
-      dist_.reset(new double[static_cast<std::size_t>(n_) * 6]);
-      su.dist = dist_.get();
-    }
-    if (job.sensing) {
-      event_.reset(new unsigned char[static_cast<std::size_t>(n_) * 12]);
-      noise_.reset(new double[static_cast<std::size_t>(n_) * 12]);
-      su.event = event_.get();
-      su.noise = noise_.get();
-    }
-    sensing_ = job.sensing;
-    su.extend = [](void* self, long k) { return static_cast<Tables*>(self)->extend(k); };
-    su.tables = this;
-  }
-
-  // Rows up to step k (at least), in blocks; returns the first step not drawn.
-  long extend(long k) {
-    const long upto = std::min(n_, std::max(k, done_ + kBlock - 1));
-    ref_table_->extend(upto);
-    for (long i = done_; i <= std::min(upto, n_ - 1); ++i) {
-      if (dist_) disturbance_row(i);
-      if (sensing_) sensor_row(i);
-    }
-    done_ = std::max(done_, upto + 1);
-    return done_;
-  }
-
- private:
-  static constexpr long kBlock = 512;
-
-  void disturbance_row(long k) {
-    double* row = dist_.get() + k * 6;
-    const double t = static_cast<double>(k) * dt_;
-    if (dset_) {
-      const DisturbanceSample d = dset_->sample(t);
-      for (int i = 0; i < 3; ++i) {
-        row[i] = d.accel[i];
-        row[3 + i] = d.wind[i];
-      }
-    } else {
-      const Eigen::Vector3d d = paper_->sample(t);
-      for (int i = 0; i < 3; ++i) {
-        row[i] = d[i];
-        row[3 + i] = 0.0;
-      }
-    }
-  }
-
-  // SensorModel's draws: one sample per component at k = 0 and at each of its group's
-  // arrivals, in component order.
-  void sensor_row(long k) {
-    const SensorConfig& c = sc_.sensors;
-    for (int i = 0; i < 12; ++i) {
-      const bool event = c.event(i, k);
-      event_[k * 12 + i] = event ? 1 : 0;
-      noise_[k * 12 + i] =
-          event && c.noise_std[i] > 0.0 ? c.noise_std[i] * noise_stream_.normal() : 0.0;
-    }
-  }
-
-  const long n_;
-  const double dt_;
-  const Scenario& sc_;
-  std::shared_ptr<RefTable> ref_table_;
-  std::optional<DisturbanceSet> dset_;
-  std::optional<Disturbance> paper_;
-  Stream noise_stream_;
-  bool sensing_ = false;
-  long done_ = 0;
-  std::unique_ptr<double[]> dist_, noise_;
-  std::unique_ptr<unsigned char[]> event_;
-};
-
 // A run's setup (job.hpp): what its lanes read of its scenario, config and seed.
 batch::Setup make_setup(const Scenario& sc, const SimConfig& cfg) {
   batch::Setup su;
@@ -295,6 +167,7 @@ struct Rows {
   std::vector<long> setup_of, left;     // per row; per setup: rows not yet flown
   std::vector<std::unique_ptr<Tables>> tables;
   std::map<const Reference*, std::weak_ptr<RefTable>> ref_tables;  // shared while in use
+  std::map<double, std::weak_ptr<WaveTable>> waves;                 // by frequency
 
   static const batch::Setup* setup(void* self, long row, long* id) {
     Rows& r = *static_cast<Rows*>(self);
@@ -304,8 +177,15 @@ struct Rows {
       std::weak_ptr<RefTable>& shared = r.ref_tables[run.reference];
       std::shared_ptr<RefTable> ref = shared.lock();
       if (!ref) shared = ref = std::make_shared<RefTable>(r.job->n, r.job->dt, *run.reference);
-      r.tables[s] = std::make_unique<Tables>(r.setups[s], *r.job, *run.scenario, *run.config,
-                                             *run.reference, std::move(ref));
+      std::shared_ptr<WaveTable> wave;
+      const Scenario& sc = *run.scenario;
+      if (!r.job->featured && sc.dist_amplitude != 0.0) {
+        std::weak_ptr<WaveTable>& w = r.waves[sc.dist_frequency];
+        wave = w.lock();
+        if (!wave) w = wave = std::make_shared<WaveTable>(r.job->n, r.job->dt, sc.dist_frequency);
+      }
+      r.tables[s] = std::make_unique<Tables>(r.setups[s], *r.job, sc, *run.config,
+                                             *run.reference, std::move(ref), std::move(wave));
     }
     return &r.setups[s];
   }

@@ -182,29 +182,20 @@ class Lanes : LawLanes<Arch> {
     return kNone;
   }
 
-  // Column c of the reference table at each lane's step; of the disturbance's (0 where
-  // a lane's setup has none).
-  V gather_ref(int c) const {
-    if (ref_same_) {
-      const double* table = lane_[0]->ref;
-      if (synced_) return V(table[k_[0] * kRefCols + c]);
-      return V::gather(table + c, I::load_aligned(ref_row_));
-    }
-    alignas(64) double v[W];
-    for (int l = 0; l < W; ++l) v[l] = lane_[l]->ref[k_[l] * kRefCols + c];
-    return V::load_aligned(v);
-  }
-  V gather_dist(int c) const {
-    if (same_) {
-      const double* table = lane_[0]->dist;
+  // Column c of the reference table (ref) or of the disturbance's (0 where a lane's setup
+  // has none) at each lane's step: broadcast or gathered from one table, else lane by lane.
+  V gather(bool ref, int c) const {
+    const int cols = ref ? kRefCols : 6;
+    if (ref ? ref_same_ : same_) {
+      const double* table = ref ? lane_[0]->ref : lane_[0]->dist;
       if (!table) return V(0.0);
-      if (synced_) return V(table[k_[0] * 6 + c]);
-      return V::gather(table + c, I::load_aligned(dist_row_));
+      if (synced_) return V(table[k_[0] * cols + c]);
+      return V::gather(table + c, I::load_aligned(ref ? ref_row_ : dist_row_));
     }
     alignas(64) double v[W];
     for (int l = 0; l < W; ++l) {
-      const double* table = lane_[l]->dist;
-      v[l] = table ? table[k_[l] * 6 + c] : 0.0;
+      const double* table = ref ? lane_[l]->ref : lane_[l]->dist;
+      v[l] = table ? table[k_[l] * cols + c] : 0.0;
     }
     return V::load_aligned(v);
   }
@@ -283,15 +274,15 @@ class Lanes : LawLanes<Arch> {
     const V t = kd * V(j_.dt);
     Ref r;
     for (int i = 0; i < 3; ++i) {
-      r.pos[i] = gather_ref(kPos + i);
-      r.vel[i] = gather_ref(kVel + i);
-      r.acc[i] = gather_ref(kAcc + i);
+      r.pos[i] = gather(true, kPos + i);
+      r.vel[i] = gather(true, kVel + i);
+      r.acc[i] = gather(true, kAcc + i);
     }
-    r.psi = gather_ref(kPsi);
-    r.dpsi = gather_ref(kDpsi);
-    r.ddpsi = gather_ref(kDdpsi);
-    r.spsi = gather_ref(kSinPsi);
-    r.cpsi = gather_ref(kCosPsi);
+    r.psi = gather(true, kPsi);
+    r.dpsi = gather(true, kDpsi);
+    r.ddpsi = gather(true, kDdpsi);
+    r.spsi = gather(true, kSinPsi);
+    r.cpsi = gather(true, kCosPsi);
 
     V e[6];
     e[0] = r.pos[0] - s[0];
@@ -361,10 +352,10 @@ class Lanes : LawLanes<Arch> {
     in.wr = -w[0] + w[1] - w[2] + w[3];
     st(kWrPrev, in.wr);
     V wind[3] = {V(0.0), V(0.0), V(0.0)};
-    for (int i = 0; i < 3; ++i) in.dist[i] = gather_dist(i);
+    for (int i = 0; i < 3; ++i) in.dist[i] = gather(false, i);
     V w_cmd[4] = {w[0], w[1], w[2], w[3]};
     if (j_.featured) {
-      for (int i = 0; i < 3; ++i) wind[i] = gather_dist(3 + i);
+      for (int i = 0; i < 3; ++i) wind[i] = gather(false, 3 + i);
       if (j_.lag) {
         V w2[4];
         for (int i = 0; i < 4; ++i) {
