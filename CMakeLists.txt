@@ -41,7 +41,13 @@ elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64|ARM64)$")
   # the whole build rounds each product and sum, as the x86-64 baseline does.
   add_compile_options($<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>)
 endif()
-set_source_files_properties(${QUADBENCH_KERNELS} PROPERTIES COMPILE_FLAGS "-ffp-contract=off")
+set(QUADBENCH_KERNEL_FLAGS "-ffp-contract=off")
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC turns the copies of a lane block's 12 states (fields <-> vectors) into memcpy,
+  # whose start-up costs more than the dozen vector moves; arithmetic is unaffected.
+  string(APPEND QUADBENCH_KERNEL_FLAGS " -fno-tree-loop-distribute-patterns")
+endif()
+set_source_files_properties(${QUADBENCH_KERNELS} PROPERTIES COMPILE_FLAGS "${QUADBENCH_KERNEL_FLAGS}")
 
 # Three layers, each using only the ones above it: model (physics), control (laws),
 # sim (scenarios, references, the loop, cost).

@@ -313,35 +313,30 @@ class Lanes : LawLanes<Arch> {
     }
 
     // The lanes' constants (their setups').
-    const PlantConsts<V> pc = this->plant_consts();
-    this->mc_ = this->model_consts();
+    this->load(pc_);
+    this->load(this->mc_);
+    const PlantConsts<V>& pc = pc_;
     const PaperPlant<V> plant(j_, pc);
     const M first = kd == V(0.0);
     // The true state's trigonometry: for the laws (unless they see the sensors' view) and
     // the paper plant's RK4 (unless it is the extended or rigid plant, which take their own).
-    Trig trig;
-    if (!j_.featured || !j_.sensing || !(j_.rigid || j_.extended)) trig = trig_of(s);
+    // (Built in place: a copy of these vectors costs as much as a few of their products.)
+    const bool sensing = j_.featured && j_.sensing;
+    Trig trig, seen_own;
+    if (!sensing || !(j_.rigid || j_.extended)) trig_into(s, trig);
     V wr_prev = ld(kWrPrev);
-    Out u;
-    if (j_.featured) {
-      V seen_buf[12];
-      const V* seen = s;
-      if (j_.sensing) {
-        sense(seen_buf);
-        seen = seen_buf;
-      }
-      if (j_.lag) wr_prev = -ld(kRotor) + ld(kRotor + 1) - ld(kRotor + 2) + ld(kRotor + 3);
-      const Trig seen_trig = j_.sensing ? trig_of(seen) : trig;
+    V seen_buf[12];
+    if (sensing) sense(seen_buf);
+    const V* seen = sensing ? seen_buf : s;
+    if (j_.featured && j_.lag) wr_prev = -ld(kRotor) + ld(kRotor + 1) - ld(kRotor + 2) + ld(kRotor + 3);
+    if (sensing) trig_into(seen, seen_own);
+    const Trig& seen_trig = sensing ? seen_own : trig;
+    const Out u = [&] {
       if constexpr (L == Law::kGeo)
-        u = this->geo(seen, seen_trig, r, wr_prev, first);
+        return this->geo(seen, seen_trig, r, wr_prev, first);
       else
-        u = this->template axis_loop<L>(seen, seen_trig, r, wr_prev, first);
-    } else {
-      if constexpr (L == Law::kGeo)
-        u = this->geo(s, trig, r, wr_prev, first);
-      else
-        u = this->template axis_loop<L>(s, trig, r, wr_prev, first);
-    }
+        return this->template axis_loop<L>(seen, seen_trig, r, wr_prev, first);
+    }();
     e[3] = u.phi_d - s[3];
     e[4] = u.theta_d - s[4];
 
@@ -431,6 +426,7 @@ class Lanes : LawLanes<Arch> {
     while (live() > 0) step_law<L>();
   }
 
+  PlantConsts<V> pc_;          // the lanes' plant constants, loaded for the step
   const Setup* lane_[W] = {};  // each lane's row's setup
   long sid_[W] = {};           // and its id
   long cand_[W] = {};

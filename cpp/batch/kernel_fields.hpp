@@ -91,11 +91,15 @@ struct Trig {
 };
 
 template <class V>
-Trig<V> trig_of(const V* s) {
-  Trig<V> t;
+void trig_into(const V* s, Trig<V>& t) {  // in place: no copy of the six vectors
   sincos(s[3], t.sphi, t.cphi);
   sincos(s[4], t.sth, t.cth);
   sincos(s[5], t.spsi, t.cpsi);
+}
+template <class V>
+Trig<V> trig_of(const V* s) {
+  Trig<V> t;
+  trig_into(s, t);
   return t;
 }
 
@@ -117,23 +121,19 @@ class LaneFields {
 
   V ld(int f) const { return V::load_aligned(f_[f]); }
 
-  // The lanes' constants (fields kPlant.., kModel..) as vectors.
-  PlantConsts<V> plant_consts() const {
-    PlantConsts<V> c;
+  // The lanes' constants (fields kPlant.., kModel..) as vectors, loaded in place.
+  void load(PlantConsts<V>& c) const {
     int f = kPlant;
     for (V* v : {&c.mass, &c.inv_mass, &c.g, &c.Jxx, &c.Jyy, &c.Jzz, &c.Jr, &c.kt, &c.km, &c.l,
                  &c.inv_J[0], &c.inv_J[1], &c.inv_J[2], &c.dyz, &c.dzx, &c.dxy, &c.lkt,
                  &c.hover, &c.drag[0], &c.drag[1], &c.drag[2], &c.tau, &c.cap})
       *v = ld(f++);
-    return c;
   }
-  ModelConsts<V> model_consts() const {
-    ModelConsts<V> c;
+  void load(ModelConsts<V>& c) const {
     int f = kModel;
     for (V* v : {&c.g, &c.m, &c.Jxx, &c.Jyy, &c.Jzz, &c.Jr, &c.dyz, &c.dzx, &c.dxy, &c.tilt,
                  &c.tan_tilt, &c.floor})
       *v = ld(f++);
-    return c;
   }
   void st(int f, const V& v) { v.store_aligned(f_[f]); }
 
