@@ -31,6 +31,7 @@ from ..results.maps import ControllerMap, MapAxis, MapResult
 from ..scenarios import Scenario
 from ..tuning.store import one_writer
 from . import map_grid as mg
+from . import margin_axes as ax
 from .map_store import MapStore
 from .margin_common import (
     DEFAULT_MARGIN_SEEDS,
@@ -76,9 +77,17 @@ def fly_row(
     return {"stable": all_ok, "itse": itse, "runs": runs}
 
 
-def _row_cells(sc: Scenario, x: MapAxis, y: MapAxis, j: int) -> list[Scenario | None]:
-    cells = [mg.cell_scenario(sc, x.name, xv, y.name, y.values[j]) for xv in x.values]
+def _row_cells(sc: Scenario, x: MapAxis, y: MapAxis, j: int, columns=None) -> list:
+    """Row j's cells: ``mg.cell_scenario`` of each x value at y's j-th, from ``columns`` (the
+    base with each x value, ``_columns``) when given, so that they are not made again."""
+    columns = _columns(sc, x) if columns is None else columns
+    cells = [ax.with_value(col, y.name, y.values[j]) for col in columns]
     return [None if mg.derived_unstable(c) else c for c in cells]
+
+
+def _columns(sc: Scenario, x: MapAxis) -> list[Scenario]:
+    """The base with each of x's values: cell_scenario's first step, the same for every row."""
+    return [ax.with_value(sc, x.name, xv) for xv in x.values]
 
 
 def _settings(entries, sc: Scenario, x: MapAxis, y: MapAxis, seeds, run) -> dict[str, Any]:
@@ -164,6 +173,7 @@ def robustness_map(
     rows = {controller_label(c): list(rows.get(controller_label(c), [])) for c, _ in entries}
     # One writer per checkpoint folder (flock, released when the process ends).
     lock = one_writer(Path(checkpoint_dir), "map") if store is not None else nullcontext()
+    cols = _columns(sc, xa)
     with lock:
         total = len(entries) * len(ya.values)
         with progress_bar(total, "map", "row", progress, sum(len(v) for v in rows.values())) as bar:
@@ -178,7 +188,8 @@ def robustness_map(
                     for j in range(len(done), len(ya.values)):
                         done.append(
                             fly_row(
-                                ev, np.asarray(e.gains, float), _row_cells(sc, xa, ya, j), seed_list
+                                ev, np.asarray(e.gains, float), _row_cells(sc, xa, ya, j, cols),
+                                seed_list,
                             )
                         )
                         if store is not None:

@@ -142,3 +142,20 @@ def test_a_map_writes_the_same_files_batched_and_one_call_per_row(tmp_path, monk
     assert set(files["calls"]) == set(files["rows"]) and "map_pid.csv" in files["rows"]
     for name in files["rows"]:
         assert files["rows"][name] == files["calls"][name], name
+
+
+def test_a_maps_row_cells_are_cell_scenarios():
+    """The map makes each column (the base at one x value) once: its cells are those of
+    ``map_grid.cell_scenario``, as before."""
+    from pyquad.studies import map_grid as mg
+    from pyquad.studies.maps import _columns, _row_cells
+
+    sc = load_scenario("robust")
+    xa = mg.plan_axis(sc, "mass", None, 5, "x_range")
+    ya = mg.plan_axis(sc, "cap", None, 4, "y_range")
+    cols = _columns(sc, xa)
+    for j in range(4):
+        got = _row_cells(sc, xa, ya, j, cols)
+        want = [mg.cell_scenario(sc, "mass", v, "cap", ya.values[j]) for v in xa.values]
+        for g, w in zip(got, want):
+            assert g is None if mg.derived_unstable(w) else dict(g.data) == dict(w.data)
