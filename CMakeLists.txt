@@ -41,7 +41,13 @@ elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64|ARM64)$")
   # the whole build rounds each product and sum, as the x86-64 baseline does.
   add_compile_options($<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>)
 endif()
-set_source_files_properties(${QUADBENCH_KERNELS} PROPERTIES COMPILE_FLAGS "-ffp-contract=off")
+set(QUADBENCH_KERNEL_FLAGS "-ffp-contract=off")
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC turns the copies of a lane block's 12 states (fields <-> vectors) into memcpy,
+  # whose start-up costs more than the dozen vector moves; arithmetic is unaffected.
+  string(APPEND QUADBENCH_KERNEL_FLAGS " -fno-tree-loop-distribute-patterns")
+endif()
+set_source_files_properties(${QUADBENCH_KERNELS} PROPERTIES COMPILE_FLAGS "${QUADBENCH_KERNEL_FLAGS}")
 
 # Three layers, each using only the ones above it: model (physics), control (laws),
 # sim (scenarios, references, the loop, cost).
@@ -93,7 +99,8 @@ if(QUADBENCH_BUILD_TESTS)
     tests/cpp/test_scenario_parts.cpp
     tests/cpp/test_plant_ext.cpp
     tests/cpp/test_batch.cpp
-    tests/cpp/test_batch_rigid.cpp)
+    tests/cpp/test_batch_rigid.cpp
+    tests/cpp/test_batch_rows.cpp)
   target_link_libraries(quadbench_tests PRIVATE quadbench::quadbench GTest::gtest GTest::gtest_main)
   target_compile_definitions(quadbench_tests PRIVATE QUADBENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   include(GoogleTest)
@@ -116,6 +123,7 @@ if(QUADBENCH_BUILD_PYTHON)
     bindings/module.cpp
     bindings/bind_controllers.cpp
     bindings/bind_simulation.cpp
+    bindings/bind_rows.cpp
     bindings/python_law.cpp
     bindings/plugin_law.cpp
     bindings/scenario_setup.cpp)
