@@ -173,7 +173,10 @@ def load_gains_set(
             out[c] = _example_entry(c)
         elif gains_dir is not None:
             p = gains_file_in(gains_dir, c)
-            out[c] = _entry_from_file(p, c, str(p))
+            # a shipped set is named by its place in the package, never a machine's path
+            where = str(p) if gains_set is None else f"{LEAGUE_GAINS_DIR}/{gains_set}/{p.name}"
+            source = str(p) if gains_set is None else f"shipped {gains_set} gains (pyquad/data/{where})"
+            out[c] = _entry_from_file(p, c, source)
         else:
             out[c] = _shipped_entry(c)
     return out
