@@ -175,7 +175,9 @@ def load_gains_set(
             p = gains_file_in(gains_dir, c)
             # a shipped set is named by its place in the package, never a machine's path
             where = str(p) if gains_set is None else f"{LEAGUE_GAINS_DIR}/{gains_set}/{p.name}"
-            source = str(p) if gains_set is None else f"shipped {gains_set} gains (pyquad/data/{where})"
+            source = (
+                str(p) if gains_set is None else f"shipped {gains_set} gains (pyquad/data/{where})"
+            )
             out[c] = _entry_from_file(p, c, source)
         else:
             out[c] = _shipped_entry(c)

@@ -31,8 +31,8 @@ from typing import Any
 import numpy as np
 
 from .engine import CONTROLLERS, EvalResult, evaluate
-from .rows import EACH_PATHS, each_path, evaluate_calls, evaluate_rows_chunk  # noqa: F401
 from .pools import SerialExecutor, connect, process_pool, thread_pool
+from .rows import EACH_PATHS, each_path, evaluate_calls, evaluate_rows_chunk  # noqa: F401
 
 
 def evaluate_chunk(

@@ -23,9 +23,9 @@ from .engine import (
     EvalResult,
     ScenarioLike,
     _engine_scenario,
-    evaluate,
     _run_settings,
     chosen_engine,
+    evaluate,
     param_spec,
     resolve_scenario,
 )
@@ -105,8 +105,9 @@ def evaluate_rows(
 
 def _plain(r: EvalResult) -> dict[str, np.ndarray]:
     """A result as the workers send it back: plain arrays."""
+    effort = {f"effort.{k}": v for k, v in r.effort.items()}
     return {"itse": r.itse, "cost": r.cost, "status": np.asarray(r.status, dtype=str),
-            "t_end": r.t_end, "steps": r.steps, **{f"effort.{k}": v for k, v in r.effort.items()}}  # fmt: skip
+            "t_end": r.t_end, "steps": r.steps, **effort}  # fmt: skip
 
 
 def evaluate_rows_chunk(controller, gains, scenarios, seeds, thresholds, duration, dt, limit=None):
@@ -140,5 +141,7 @@ def each_path() -> str:
     """The path ``Evaluator.each`` takes (``EACH_PATHS``), from QUADBENCH_EACH."""
     path = os.environ.get("QUADBENCH_EACH", "rows")
     if path not in EACH_PATHS:
-        raise ValueError(f"QUADBENCH_EACH: {path!r} is not allowed; allowed: {', '.join(EACH_PATHS)}")
+        raise ValueError(
+            f"QUADBENCH_EACH: {path!r} is not allowed; allowed: {', '.join(EACH_PATHS)}"
+        )
     return path

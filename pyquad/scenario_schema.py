@@ -294,7 +294,9 @@ TRAJECTORIES: dict[str, dict[str, Key]] = {
     "circle": {
         "radius": Key(2.0, POSITIVE, "a number > 0", "m"),
         # exactly one of omega and speed (circle_rate): omega = speed / radius
-        "omega": Key(None, REAL, f"a finite number (or give speed; neither: {CIRCLE_OMEGA})", "rad/s"),
+        "omega": Key(
+            None, REAL, f"a finite number (or give speed; neither: {CIRCLE_OMEGA})", "rad/s"
+        ),
         "speed": Key(None, POSITIVE, "a number > 0 (or give omega)", "m/s"),
         "height": Key(1.0, REAL, "a finite number", "m"),
         "ramp": RAMP,

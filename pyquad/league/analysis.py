@@ -225,27 +225,38 @@ def analyse(
         median_seed = min(ss, key=lambda s: (abs(s.score - med), s.tuner_seed)).tuner_seed
         summaries.append(
             LawSummary(
-                law=law, seeds=len(ss), score=med, score_low=lo, score_high=hi,
+                law=law,
+                seeds=len(ss),
+                score=med,
+                score_low=lo,
+                score_high=hi,
                 failure_rate=_median([s.failure_rate for s in ss]),
-                rmse=_median([s.rmse for s in ss]), max_error=_median([s.max_error for s in ss]),
-                cvar=_median([s.cvar for s in ss]), peak_tw=_median([s.peak_tw for s in ss]),
+                rmse=_median([s.rmse for s in ss]),
+                max_error=_median([s.max_error for s in ss]),
+                cvar=_median([s.cvar for s in ss]),
+                peak_tw=_median([s.peak_tw for s in ss]),
                 saturation_time=_median([s.saturation_time for s in ss]),
                 tilt_time=_median([s.tilt_time for s in ss]),
                 rotor_energy=_median([s.rotor_energy for s in ss]),
                 step_us=_median([s.step_us for s in ss]),
                 train_cost=_median([s.train_cost for s in ss]),
-                train_test_gap=_median(gaps[law]), median_seed=median_seed,
+                train_test_gap=_median(gaps[law]),
+                median_seed=median_seed,
             )  # fmt: skip
         )
     summaries.sort(key=lambda s: (math.inf if math.isnan(s.score) else s.score, s.law))
     pairs = _pairs(summaries, per_law)
     laws = _ranked(summaries, pairs)
-    lex = sorted(per_law, key=lambda law: tuple(np.median([s.lexicographic for s in per_law[law]], axis=0)))
+    lex = sorted(
+        per_law, key=lambda law: tuple(np.median([s.lexicographic for s in per_law[law]], axis=0))
+    )
     tau = _kendall([s.law for s in laws], lex)
     cells = _cells(per_law, by_key, names, definition)
     winners = {}
     for test in names:  # no winner where every law failed every flight
-        here = [c for c in cells if c.test == test and c.failure_rate < 1 and not math.isnan(c.score)]
+        here = [
+            c for c in cells if c.test == test and c.failure_rate < 1 and not math.isnan(c.score)
+        ]
         if here:
             winners[test] = min(here, key=lambda c: (c.score, c.law)).law
     hardest = max(
@@ -283,9 +294,7 @@ def _ranked(summaries: Sequence[LawSummary], pairs: Sequence[Pair]) -> list[LawS
     out = []
     for i, s in enumerate(summaries):
         tied = tuple(
-            (p.b if p.a == s.law else p.a)
-            for p in pairs
-            if s.law in (p.a, p.b) and not p.separated
+            (p.b if p.a == s.law else p.a) for p in pairs if s.law in (p.a, p.b) and not p.separated
         )
         out.append(replace(s, rank=i + 1, tied_with=tied))
     return out

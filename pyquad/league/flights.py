@@ -28,9 +28,7 @@ from .store import FlightRow
 SATURATION_SHARE = 0.98
 
 
-def fly(
-    law: str, gains: Any, scenario: str, seed: int, failure_error: float
-) -> dict[str, Any]:
+def fly(law: str, gains: Any, scenario: str, seed: int, failure_error: float) -> dict[str, Any]:
     """The figures of one flight as FlightRow's fields (without the keys law, seed, test)."""
     sc = resolve_scenario(scenario)
     try:

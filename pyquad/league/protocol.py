@@ -171,7 +171,9 @@ def protocol_path(name_or_path: PathLike) -> Path:
 
 def protocol_text(name_or_path: PathLike) -> str:
     try:
-        return read_text(protocol_path(name_or_path), what="protocol file", max_bytes=MAX_PROTOCOL_BYTES)
+        return read_text(
+            protocol_path(name_or_path), what="protocol file", max_bytes=MAX_PROTOCOL_BYTES
+        )
     except FileReadError as exc:
         raise ProtocolError(str(exc)) from None
 

@@ -333,8 +333,7 @@ class LeagueDB:
         """Every tuning, each checked (digest, then values); LeagueError naming its key."""
         with self._guard():
             rows = self.conn.execute(
-                f"SELECT {', '.join(_TUNING_COLS)}, digest FROM tunings "
-                "ORDER BY rowid"
+                f"SELECT {', '.join(_TUNING_COLS)}, digest FROM tunings ORDER BY rowid"
             ).fetchall()
         out = []
         for r in rows:

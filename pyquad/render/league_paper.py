@@ -20,9 +20,7 @@ def verdict_table(check: Any) -> Table:
         (c.upper(), pv[c], _share(check.unstable_share[c]), _share(check.verdict_share[c]))
         for c in laws
     )
-    raw = tuple(
-        (c, pv[c], check.unstable_share[c], check.verdict_share[c]) for c in laws
-    )
+    raw = tuple((c, pv[c], check.unstable_share[c], check.verdict_share[c]) for c in laws)
     return Table(
         f"Table 4's verdicts over {len(check.seeds)} tuner seeds (unstable: at least half of "
         "the disturbance seeds diverge)",
@@ -37,7 +35,13 @@ def pairs_check_table(check: Any) -> Table:
     """Per pair of Table 3 (the paper ranks A ahead of B): how often the seeds agree, and
     whether the two laws' seed distributions separate in the paper's direction."""
     rows = tuple(
-        (p.a.upper(), p.b.upper(), _share(p.share), f"{p.p_holm:.3g}", "yes" if p.reproduced else "no")
+        (
+            p.a.upper(),
+            p.b.upper(),
+            _share(p.share),
+            f"{p.p_holm:.3g}",
+            "yes" if p.reproduced else "no",
+        )
         for p in check.pairs
     )
     raw = tuple((p.a, p.b, p.share, p.p_holm, p.reproduced) for p in check.pairs)
@@ -60,9 +64,7 @@ def pairs_check_table(check: Any) -> Table:
 
 
 def seeds_table(check: Any) -> Table:
-    rows = tuple(
-        (str(s.tuner_seed), f"{s.pairs} of 10", f"{s.verdicts} of 5") for s in check.seeds
-    )
+    rows = tuple((str(s.tuner_seed), f"{s.pairs} of 10", f"{s.verdicts} of 5") for s in check.seeds)
     raw = tuple((s.tuner_seed, s.pairs, s.verdicts) for s in check.seeds)
     return Table(
         "Agreement with the paper per tuner seed",

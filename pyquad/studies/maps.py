@@ -188,7 +188,9 @@ def robustness_map(
                     for j in range(len(done), len(ya.values)):
                         done.append(
                             fly_row(
-                                ev, np.asarray(e.gains, float), _row_cells(sc, xa, ya, j, cols),
+                                ev,
+                                np.asarray(e.gains, float),
+                                _row_cells(sc, xa, ya, j, cols),
                                 seed_list,
                             )
                         )

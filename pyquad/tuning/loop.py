@@ -137,6 +137,7 @@ class GenerationLoop:
         if batch is None:
             return False
         parent = batch.parent_cost if self.opts.early_abandon else None
+
         def flight(x: np.ndarray, thresholds: Any, pair: tuple[str, int]) -> Any:
             return evaluate_batch(x, thresholds, pair[0], pair[1])
 

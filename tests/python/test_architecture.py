@@ -254,4 +254,6 @@ def test_every_command_renders_its_help():
         r = CliRunner().invoke(cli, [name, "--help"])
         assert r.exit_code == 0, (name, r.output)
         if any(p.name in ("controller", "controllers") for p in cli.commands[name].params):
-            assert "[" + "|".join(pyquad.CONTROLLERS) + "|FILE.py:CLASS|FILE.so:NAME]" in r.output, name
+            assert (
+                "[" + "|".join(pyquad.CONTROLLERS) + "|FILE.py:CLASS|FILE.so:NAME]" in r.output
+            ), name

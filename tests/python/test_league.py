@@ -77,7 +77,8 @@ def test_the_shipped_protocols_load_and_hold_the_conditions_they_promise():
 
 BAD = [
     (SMALL.replace("budget = 40", "budget = 40\nbudgett = 3"), ["unknown key", "tuning.budgett"]),
-    (SMALL.replace('"robust"\nseeds = 2', '"robust"\nseeds = 0'), ["test[0].seeds", "0", "1 .. 1000"]),
+    (SMALL.replace('"robust"\nseeds = 2', '"robust"\nseeds = 0'),
+     ["test[0].seeds", "0", "1 .. 1000"]),
     (SMALL.replace('seeds = 1\n', 'seeds = [3]\n'),
      ["test[1]", "repeats the training flight", "figure8", "seed 3"]),
     (SMALL.replace('"robust"\nseeds', '"no-such"\nseeds'), ["test[0].scenario", "no-such"]),
@@ -211,7 +212,9 @@ run_league(sys.argv[1], ["bsc"], sys.argv[2], workers=1, progress=False)
 
 
 def test_kill_9_mid_tuning_loses_nothing_but_the_tuning_in_flight(tmp_path):
-    text = SMALL.replace("budget = 40", "budget = 3000").replace("tuner_seeds = 2", "tuner_seeds = 1")
+    text = SMALL.replace("budget = 40", "budget = 3000").replace(
+        "tuner_seeds = 2", "tuner_seeds = 1"
+    )
     p = protocol(tmp_path, text)
     whole = tmp_path / "whole.sqlite"
     run_league(whole, ["bsc"], p, workers=1, progress=False)
@@ -238,7 +241,8 @@ import math
 class YawShy:
     '''Hover's z PD and attitude levelling; raises once the reference asks for yaw.'''
     name = "yaw_shy"
-    params = [("z.kp", 0.0, 50.0), ("z.kd", 0.0, 50.0), ("phi.kp", 0.0, 1e4), ("phi.kd", 0.0, 200.0)]
+    params = [("z.kp", 0.0, 50.0), ("z.kd", 0.0, 50.0),
+              ("phi.kp", 0.0, 1e4), ("phi.kd", 0.0, 200.0)]
 
     def __init__(self, gains):
         self.kp, self.kd, self.ka, self.kw = (float(v) for v in gains)
@@ -247,7 +251,8 @@ class YawShy:
         if reference[0, 3] != 0.0:
             raise RuntimeError("yaw_shy cannot yaw")
         s = state.tolist()
-        uz = reference[2, 2] + self.kp * (reference[0, 2] - s[2]) + self.kd * (reference[1, 2] - s[8])
+        uz = (reference[2, 2] + self.kp * (reference[0, 2] - s[2])
+              + self.kd * (reference[1, 2] - s[8]))
         u1 = (uz + 9.81) * 5.2 / (math.cos(s[3]) * math.cos(s[4]))
         return [u1, 3.8e-3 * (-self.ka * s[3] - self.kw * s[9]),
                 3.8e-3 * (-self.ka * s[4] - self.kw * s[10]), 0.0]
@@ -333,8 +338,8 @@ def test_the_paper_check_counts_pairs_and_verdicts_as_the_flights_say(tmp_path):
         )
         assert s.pairs == agree
         for law in laws:
-            fails = [f.status != "ok" for f in flights
-                     if (f.law, f.tuner_seed, f.test) == (law, s.tuner_seed, "Table 4: robust")]  # fmt: skip
+            key = (law, s.tuner_seed, "Table 4: robust")
+            fails = [f.status != "ok" for f in flights if (f.law, f.tuner_seed, f.test) == key]
             assert s.verdict[law] == ("unstable" if 2 * sum(fails) >= len(fails) else "stable")
         assert s.verdicts == sum(s.verdict[c] == verdicts[c] for c in laws)
     assert not any(p.reproduced for p in check.pairs)  # 3 seeds can never separate a pair
@@ -345,7 +350,6 @@ def test_the_paper_check_counts_pairs_and_verdicts_as_the_flights_say(tmp_path):
 
 def test_the_cli_runs_reports_exports_and_lists(tmp_path):
     from click.testing import CliRunner
-
     from quadbench_cli.main import cli
 
     runner = CliRunner()
@@ -364,7 +368,9 @@ def test_the_cli_runs_reports_exports_and_lists(tmp_path):
                                 "--ctrl", "bsc", "--no-progress"])  # fmt: skip
     assert "4 already done, 0 run now" in again.output
     out = tmp_path / "report"
-    rep = runner.invoke(cli, ["league", "report", "--db", str(db), "--out", str(out), "--no-figures"])
+    rep = runner.invoke(
+        cli, ["league", "report", "--db", str(db), "--out", str(out), "--no-figures"]
+    )
     assert rep.exit_code == 0, rep.output
     assert (out / "index.html").is_file() and (out / "leaderboard.csv").is_file()
     exp = runner.invoke(cli, ["league", "export", "--db", str(db), "--out", str(tmp_path / "g")])
@@ -378,13 +384,13 @@ def test_the_cli_runs_reports_exports_and_lists(tmp_path):
 
 def test_readings_over_tuner_seeds_run_each_reading_as_a_league(tmp_path):
     from click.testing import CliRunner
-
     from quadbench_cli.main import cli
 
     out = tmp_path / "r"
     args = ["readings", "--reading", "rotors-2x-tilt-30", "--tuner-seeds", "2", "--population",
-            "5", "--iterations", "1", "--seeds", "2", "--out", str(out), "--quiet",
-            "--ctrl", "pid", "--ctrl", "bsc", "--ctrl", "ibsc", "--ctrl", "smc", "--ctrl", "ismc"]  # fmt: skip
+            "5", "--iterations", "1", "--seeds", "2", "--out", str(out), "--quiet"]  # fmt: skip
+    for law in ("pid", "bsc", "ibsc", "smc", "ismc"):
+        args += ["--ctrl", law]
     res = CliRunner().invoke(cli, args)
     assert res.exit_code == 0, res.output
     assert "rotors-2x-tilt-30 | 2 |" in res.output
@@ -401,9 +407,9 @@ LEAGUES = Path(__file__).resolve().parents[2] / "docs" / "league" / "data"
 @pytest.mark.parametrize("db", sorted(LEAGUES.glob("*.sqlite")), ids=lambda p: p.stem)
 def test_the_shipped_league_gains_are_each_laws_median_seed(db):
     from click.testing import CliRunner
+    from quadbench_cli.main import cli
 
     from pyquad.gains_sets import gains_set_names, load_gains_set, load_one
-    from quadbench_cli.main import cli
 
     name = "paper-league" if db.stem == "paper" else db.stem
     assert name in gains_set_names()

@@ -13,8 +13,8 @@ from click.testing import CliRunner
 from quadbench_cli.main import cli
 
 import pyquad
-from pyquad.engine import EFFORTS
 from pyquad import _core
+from pyquad.engine import EFFORTS
 from pyquad.gains import example_gains
 from pyquad.parallel import Evaluator, each_path
 from pyquad.rows import evaluate_rows
@@ -116,8 +116,9 @@ def test_a_rotor_limit_and_the_scenarios_own_run_settings():
     g = np.repeat(example_gains("bsc")[None, :], 3, axis=0)
     got = evaluate_rows("bsc", g, [sc, "nominal", sc], [0, 1, 2], max_rotor_speed=1350.0,
                         duration=SHORT, dt=0.001)  # fmt: skip
+    flights = ((sc, 0), ("nominal", 1), (sc, 2))
     want = [pyquad.evaluate("bsc", g[:1], s, SHORT, 0.001, seed, max_rotor_speed=1350.0,
-                            engine="scalar") for s, seed in ((sc, 0), ("nominal", 1), (sc, 2))]  # fmt: skip
+                            engine="scalar") for s, seed in flights]  # fmt: skip
     _assert_same(got, want)
     with pytest.raises(ValueError, match="as many scenarios"):
         evaluate_rows("bsc", g, [sc], [0, 1, 2])

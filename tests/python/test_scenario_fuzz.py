@@ -122,7 +122,9 @@ def filled(keys: dict[str, Any]) -> st.SearchStrategy[dict[str, Any]]:
     required = {k: near[k] for k, spec in keys.items() if spec.default is None and k not in skip}
     return st.fixed_dictionaries(
         required,
-        optional={k: v for k, v in near.items() if k in keys and k not in required and k not in skip},
+        optional={
+            k: v for k, v in near.items() if k in keys and k not in required and k not in skip
+        },
     )
 
 
