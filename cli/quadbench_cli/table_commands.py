@@ -62,7 +62,7 @@ def _gains(
     gains_set: str | None = None,
 ) -> dict[str, GainsEntry]:
     if sum((example, gains_dir is not None, gains_set is not None)) > 1:
-        raise click.UsageError("give one of --gains-dir, --gains-set or --example-gains")
+        raise click.UsageError("give only one of --gains-dir, --gains-set and --example-gains")
     try:
         if controllers:
             return load_gains_set(gains_dir, controllers, example=example, gains_set=gains_set)

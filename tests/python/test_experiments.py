@@ -361,7 +361,9 @@ def test_cli_bad_options_give_clear_errors(tmp_path):
     out = _bad(tmp_path, ["nominal", "--gains-dir", str(gdir), "--ctrl", "bsc", *base])
     assert "gains.json" in out and "missing" in out
     out = _bad(tmp_path, ["nominal", "--gains-dir", str(gdir), "--example-gains", *base])
-    assert "not both" in out
+    assert "only one of --gains-dir, --gains-set and --example-gains" in out
+    out = _bad(tmp_path, ["nominal", "--gains-set", "nope", *base])
+    assert "gains set: unknown name 'nope'" in out and "paper-league" in out
     out = _bad(tmp_path, ["reproduce", "--budget", "huge", "--out", str(tmp_path / "r")])
     assert "huge" in out
 

@@ -65,7 +65,7 @@ def built(toolchain, tmp_path_factory):
 def pd_key(toolchain, tmp_path_factory):
     """The example plugin built by the documented command."""
     out = tmp_path_factory.mktemp("pd") / "pd_plugin.so"
-    cmd = [sys.executable, "-m", "pyquad.build_law", str(PD_CPP), "-o", str(out)]
+    cmd = [sys.executable, "-P", "-m", "pyquad.build_law", str(PD_CPP), "-o", str(out)]
     r = subprocess.run(cmd, capture_output=True, text=True, check=False)
     assert r.returncode == 0, r.stderr
     printed = r.stdout.splitlines()[0]
@@ -361,7 +361,7 @@ def test_build_law_says_when_there_is_no_compiler(tmp_path, monkeypatch):
     with pytest.raises(BuildError, match="no C\\+\\+ compiler found"):
         build_law([PD_CPP], tmp_path / "x.so")
     r = subprocess.run(
-        [sys.executable, "-m", "pyquad.build_law", str(PD_CPP)],
+        [sys.executable, "-P", "-m", "pyquad.build_law", str(PD_CPP)],
         capture_output=True,
         text=True,
         env={**os.environ, "CXX": "no-such-compiler-here"},
