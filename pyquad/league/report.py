@@ -54,6 +54,7 @@ def load_league(db_path: PathLike) -> tuple[LeagueResult, dict[str, Any]]:
             "tests": db.tests(),
             "laws": db.laws(),
             "meta": db.provenance(),
+            "db_dir": str(Path(db_path).resolve().parent),
         }
     result = analyse(data["definition"], data["tunings"], data["flights"], data["tests"])
     if not result.laws:
@@ -133,6 +134,8 @@ def hardest_flights(
     of it (no flight for a law that cannot fly it any more)."""
     test = result.hardest_test
     scenario = data["tests"][test][0]
+    if "/" in scenario or scenario.endswith(".toml"):  # a file, from the database's folder
+        scenario = str(Path(data["db_dir"]) / scenario)
     rows: list[FlightRow] = data["flights"]
     seed = min(f.seed for f in rows if f.test == test)
     runs = {}

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import datetime
 import hashlib
+import os
 import shutil
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, as_completed
@@ -78,6 +79,15 @@ def law_source(law: str) -> str:
         raise ValueError(f"ctrl: cannot read {str(path)!r} ({exc.strerror})") from None
     kind = "plugin file" if path.suffix == ".so" else "python file"
     return f"{kind} {path.name} sha256 {digest}"
+
+
+def _stored_scenario(scenario: str, db_path: PathLike) -> str:
+    """How the tests table names a scenario: a built-in's name, or a file's path relative to
+    the database's folder (the report flies it again from there; no machine's path is kept
+    in a database that may be shared)."""
+    if "/" not in scenario and not scenario.endswith(".toml"):
+        return scenario
+    return os.path.relpath(scenario, Path(db_path).resolve().parent)
 
 
 def tune_one(spec: dict[str, Any]) -> dict[str, Any]:
@@ -160,9 +170,9 @@ def run_league(
             db.check_law(law, sources[law], list(specs[law].lower), list(specs[law].upper))
         db.set_provenance("protocol_sha256", p.text_digest)
         db.set_provenance("protocol_source", Path(p.source).name)
-        for t in p.tests:  # a built-in's name, or a file's resolved path (to fly it again)
-            db.check_test(t.name, t.flight.scenario, scenario_digest(t.flight.scenario),
-                          t.training_flight)  # fmt: skip
+        for t in p.tests:  # a built-in's name, or a file's path from the database's folder
+            db.check_test(t.name, _stored_scenario(t.flight.scenario, db_path),
+                          scenario_digest(t.flight.scenario), t.training_flight)  # fmt: skip
         tuned = {(t.law, t.tuner_seed): t for t in db.tunings()}
         _, flown = db.done()
         tasks = []
