@@ -390,7 +390,12 @@ def _interrupt(args, wait: float, group: bool = False, sig=signal.SIGINT):
         os.killpg(p.pid, sig)
     else:
         p.send_signal(sig)
-    _, err = p.communicate(timeout=30)
+    try:
+        _, err = p.communicate(timeout=30)
+    except subprocess.TimeoutExpired:  # never leave it running: it would slow every later test
+        os.killpg(p.pid, signal.SIGKILL)
+        p.communicate()
+        raise
     return p.returncode, time.monotonic() - t0, err.decode()
 
 
