@@ -380,8 +380,14 @@ def test_blocked_duplicate_elimination_decides_as_pymoo_does():
 
 
 def _interrupt(args, wait: float, group: bool = False, sig=signal.SIGINT):
+    # SIGINT as a terminal gives it, whatever this test inherited: a shell's background job
+    # starts with SIGINT ignored, and Python keeps an ignored SIGINT ignored.
     p = subprocess.Popen(
-        [QUADBENCH, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
+        [QUADBENCH, *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     time.sleep(wait)
     assert p.poll() is None, "the command ended before it was interrupted"
