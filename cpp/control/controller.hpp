@@ -10,6 +10,8 @@
 //     measured state and reference sample to U1..U4 and a commanded attitude.
 #pragma once
 
+#include <array>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -34,6 +36,9 @@ struct ControlContext {
   // not body rates, and the rotors' gyroscopic moment has the rigid body's sign. Laws that
   // need body rates (geo) convert; the paper's five fly as written.
   bool rigid_body = false;
+  // The vehicle's rotor-speed limit (rad/s; inf: none), the scenario's max_rotor_speed: a law
+  // that plans within its actuators' range (mpc) reads it.
+  double max_rotor_speed = std::numeric_limits<double>::infinity();
 };
 
 // What a law sees at one control step t_k.
@@ -43,6 +48,10 @@ struct ControlInput {
   const AngleTrig& trig;       // sines and cosines of state's phi, theta, psi
   const ReferenceSample& ref;  // reference at t
   double wr_prev;              // rotor relative speed of the previous step, rad/s (0 at t = 0)
+  // The four rotor speeds (rad/s) as an ESC reports them: the plant's rotor states where
+  // rotor lag is modelled, else the previous step's commanded (allocated) speeds; at t = 0
+  // the plant's hover speed. For laws that work in increments of the actuators (indi).
+  std::array<double, 4> w_prev{};
 };
 
 struct ControlOutput {

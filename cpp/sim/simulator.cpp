@@ -154,6 +154,8 @@ template <bool Featured, class Start>
   const double hover_thrust = sc.plant_mass * p.g;
   State s = cfg.initial_state;
   double wr_prev = 0.0;  // the previous step's Wr: this step's depends on the U being computed
+  std::array<double, 4> w_prev;  // the rotors' speeds as the law sees them (ControlInput)
+  w_prev.fill(std::sqrt(hover_thrust / (4.0 * p.kt)));
   SimSummary out;
   PlantInput in;
 
@@ -186,10 +188,11 @@ template <bool Featured, class Start>
       if (lag) {  // the gyroscopic term's Wr from the rotors' actual speeds
         const Eigen::Vector4d w = rigid ? Eigen::Vector4d(rs.tail<4>()) : Eigen::Vector4d(xs.tail<4>());
         wr_prev = -w[0] + w[1] - w[2] + w[3];
+        for (int i = 0; i < 4; ++i) w_prev[i] = w[i];
       }
-      u = advance(law, ControlInput{t, seen, AngleTrig::of(seen), r, wr_prev});
+      u = advance(law, ControlInput{t, seen, AngleTrig::of(seen), r, wr_prev, w_prev});
     } else {
-      u = advance(law, ControlInput{t, s, trig, r, wr_prev});
+      u = advance(law, ControlInput{t, s, trig, r, wr_prev, w_prev});
     }
     // Attitude errors against the commanded (saturated) attitude (Eq. 68).
     e[kPhi] = u.phi_d - s[3];
@@ -202,6 +205,7 @@ template <bool Featured, class Start>
     if (limited || (Featured && rigid)) in.U = inputs_from_speeds_squared(p, rot.w.cwiseAbs2());
     in.wr = rot.wr;
     wr_prev = rot.wr;
+    for (int i = 0; i < 4; ++i) w_prev[i] = rot.w[i];
     [[maybe_unused]] DisturbanceSample ds;
     [[maybe_unused]] const Eigen::Vector4d w_cmd = rot.w;
     if constexpr (Featured) {
@@ -288,9 +292,10 @@ SimSummary dispatch(Start&& start, const Scenario& sc, const SimConfig& cfg, con
 
 SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig& cfg,
                     const Reference& ref, Recording* rec) {
-  const ControlContext ctx{cfg.params,       cfg.outer,
-                           cfg.dt,           cfg.corner_scale,
-                           cfg.exact_position_rates, sc.extras.rigid_body};
+  const ControlContext ctx{cfg.params,           cfg.outer,
+                           cfg.dt,               cfg.corner_scale,
+                           cfg.exact_position_rates, sc.extras.rigid_body,
+                           sc.max_rotor_speed};
   if (const auto* axis = dynamic_cast<const AxisController*>(&ctrl)) {
     if (cfg.exact_position_rates)
       return dispatch([&] { return ExactRatesAxisLoop(*axis, ctx); }, sc, cfg, ref, rec);
