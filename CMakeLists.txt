@@ -100,7 +100,8 @@ if(QUADBENCH_BUILD_TESTS)
     tests/cpp/test_plant_ext.cpp
     tests/cpp/test_batch.cpp
     tests/cpp/test_batch_rigid.cpp
-    tests/cpp/test_batch_rows.cpp)
+    tests/cpp/test_batch_rows.cpp
+    tests/cpp/test_lane_recipe.cpp)
   target_link_libraries(quadbench_tests PRIVATE quadbench::quadbench GTest::gtest GTest::gtest_main)
   target_compile_definitions(quadbench_tests PRIVATE QUADBENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   include(GoogleTest)

@@ -279,6 +279,16 @@ void bind_simulation(py::module_& m) {
         "The batched engine's instruction sets this build and CPU have, best first.");
   m.def("simd_target", &simd_target, "The instruction set the batched engine uses ('scalar': off).");
   m.def("simd_lanes", &simd_lanes, "Candidates per vector of the target in use.");
+  m.def(
+      "batched_controllers",
+      [] {
+        std::vector<std::string> out;
+        for (const std::string& name : controller_names())
+          if (batch_supported(name)) out.push_back(name);
+        return out;
+      },
+      "The registry's laws that the batched engine flies (cpp/batch/lanes/list.hpp); the "
+      "others fly on the scalar engine.");
   m.def("set_simd_target", &set_simd_target, py::arg("name"),
         "Use this instruction set: 'auto', 'scalar' or one of simd_targets().");
 

@@ -75,9 +75,11 @@ const Target*& current() {
 }
 
 const std::map<std::string, Law>& laws() {
-  static const std::map<std::string, Law> m = {{"pid", Law::kPid},   {"bsc", Law::kBsc},
-                                               {"ibsc", Law::kIbsc}, {"smc", Law::kSmc},
-                                               {"ismc", Law::kIsmc}, {"geo", Law::kGeo}};
+  static const std::map<std::string, Law> m = {
+#define QUADBENCH_LANE_NAME(e, name, lane) {name, Law::e},
+      QUADBENCH_LANE_LAWS(QUADBENCH_LANE_NAME)
+#undef QUADBENCH_LANE_NAME
+  };
   return m;
 }
 
@@ -232,14 +234,12 @@ int simd_lanes() { return current() ? current()->lanes : 1; }
 
 bool batch_supported(const std::string& name) { return laws().count(name) > 0; }
 
-std::vector<SimSummary> simulate_rows(const std::string& name, const double* gains,
-                                      std::size_t count, const std::vector<RowRun>& runs,
-                                      const std::size_t* run_of, const double* thresholds) {
-  const auto law = laws().find(name);
-  if (law == laws().end())
-    throw std::invalid_argument("simulate_rows: '" + name + "' has no batched kernel");
-  const Target* target = current();
-  if (!target) throw std::invalid_argument("simulate_rows: the batched engine is off (scalar)");
+namespace {
+
+std::vector<SimSummary> rows_on(KernelFn run, Law law, const std::string& name,
+                                const double* gains, std::size_t count,
+                                const std::vector<RowRun>& runs, const std::size_t* run_of,
+                                const double* thresholds) {
   for (std::size_t i = 0; i < count; ++i)
     if (run_of[i] >= runs.size()) throw std::invalid_argument("simulate_rows: no such run");
   std::vector<Shape> shapes;
@@ -253,12 +253,16 @@ std::vector<SimSummary> simulate_rows(const std::string& name, const double* gai
   for (std::size_t i = 0; i < count; ++i) groups[shapes[run_of[i]]].push_back(i);
 
   const std::size_t np = param_spec(name).size();
+  if (np > batch::kMaxGains)
+    throw std::invalid_argument("simulate_rows: '" + name + "' takes " + std::to_string(np) +
+                                " gains; a batched law takes at most " +
+                                std::to_string(batch::kMaxGains));
   std::vector<SimSummary> out(count);
   for (const auto& [shape, rows] : groups) {
     Job job;
-    job.law = law->second;
+    job.law = law;
     job.n_params = np;
-    job.per_axis = job.law == Law::kGeo ? 0 : np / 6;
+    job.per_axis = param_spec(name).uniform() ? np / 6 : 0;
     set_shape(job, shape);
     Rows ctx;
     ctx.job = &job;
@@ -290,11 +294,32 @@ std::vector<SimSummary> simulate_rows(const std::string& name, const double* gai
     job.setup = &Rows::setup;
     job.done = &Rows::done;
     job.context = &ctx;
-    target->run(job);
+    run(job);
     for (std::size_t j = 0; j < rows.size(); ++j)
       out[rows[j]] = summary_of(results[j], *runs[run_of[rows[j]]].config);
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<SimSummary> simulate_rows(const std::string& name, const double* gains,
+                                      std::size_t count, const std::vector<RowRun>& runs,
+                                      const std::size_t* run_of, const double* thresholds) {
+  const auto law = laws().find(name);
+  if (law == laws().end())
+    throw std::invalid_argument("simulate_rows: '" + name + "' has no batched kernel");
+  const Target* target = current();
+  if (!target) throw std::invalid_argument("simulate_rows: the batched engine is off (scalar)");
+  return rows_on(target->run, law->second, name, gains, count, runs, run_of, thresholds);
+}
+
+std::vector<SimSummary> simulate_rows_with(KernelFn run, const std::string& name,
+                                           const double* gains, std::size_t count,
+                                           const std::vector<RowRun>& runs,
+                                           const std::size_t* run_of, const double* thresholds) {
+  if (!run) throw std::invalid_argument("simulate_rows_with: no kernel");
+  return rows_on(run, Law{}, name, gains, count, runs, run_of, thresholds);
 }
 
 std::vector<SimSummary> simulate_batch(const std::string& name, const double* gains,

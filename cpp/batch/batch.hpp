@@ -11,6 +11,10 @@
 
 namespace quadbench {
 
+namespace batch {
+struct Job;
+}
+
 // The instruction sets this build has kernels for and this CPU runs, best first
 // ("avx512", "avx2", "sse2", "neon"); "scalar" means the batched engine is off.
 std::vector<std::string> simd_targets();
@@ -23,7 +27,7 @@ void set_simd_target(const std::string& name);
 // Lanes per vector of the target in use (1 for "scalar").
 int simd_lanes();
 
-// Whether the built-in law `name` has a batched kernel (all six built-in laws do).
+// Whether the built-in law `name` has a batched kernel (the laws of batch/lanes/list.hpp).
 bool batch_supported(const std::string& name);
 
 // simulate() of law `name` with each row of gains (count x spec size, row-major,
@@ -51,5 +55,15 @@ struct RowRun {
 std::vector<SimSummary> simulate_rows(const std::string& name, const double* gains,
                                       std::size_t count, const std::vector<RowRun>& runs,
                                       const std::size_t* run_of, const double* thresholds);
+
+// simulate_rows with a kernel of one's own: run(job) flies a job's rows, as the run_<isa>
+// functions of job.hpp do (e.g. a Lanes<Arch, MyLane<Arch>> of a lane law compiled
+// elsewhere); `name` is the registry entry whose spec the gains follow. For a law outside
+// batch/lanes/list.hpp (tests/cpp/test_lane_recipe.cpp flies a throwaway law so).
+using KernelFn = void (*)(const batch::Job&);
+std::vector<SimSummary> simulate_rows_with(KernelFn run, const std::string& name,
+                                           const double* gains, std::size_t count,
+                                           const std::vector<RowRun>& runs,
+                                           const std::size_t* run_of, const double* thresholds);
 
 }  // namespace quadbench

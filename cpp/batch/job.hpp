@@ -5,9 +5,19 @@
 
 #include <cstddef>
 
+#include "batch/lanes/list.hpp"
+
 namespace quadbench::batch {
 
-enum class Law : int { kPid = 0, kBsc, kIbsc, kSmc, kIsmc, kGeo };
+// The laws with a batched kernel (lanes/list.hpp).
+enum class Law : int {
+#define QUADBENCH_LANE_ENUM(e, name, lane) e,
+  QUADBENCH_LANE_LAWS(QUADBENCH_LANE_ENUM)
+#undef QUADBENCH_LANE_ENUM
+};
+
+// The most gains a batched law takes (its lanes hold them in fields, kernel_fields.hpp).
+constexpr std::size_t kMaxGains = 48;
 
 // Why a lane's run stopped (the scalar engine's reasons, in its order of checks).
 enum Reason : int {
@@ -70,6 +80,7 @@ struct Setup {
 struct Job {
   // The candidates: count rows of n_params gains, and each one's ITSE threshold.
   Law law = Law::kBsc;
+  // n_params <= kMaxGains (kernel_fields.hpp); per_axis: gains per axis of a uniform spec, else 0
   std::size_t per_axis = 0, n_params = 0;
   long count = 0;
   const double* gains = nullptr;

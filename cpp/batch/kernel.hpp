@@ -6,7 +6,8 @@
 // functions as one lane of these (model/kmath.hpp), with the same reciprocal products
 // and clamps: the two engines agree bit for bit. A change of arithmetic here must be
 // made there too (tests/python/test_batched.py and test_rigid_batched.py fail otherwise).
-// Its parts: the lanes' fields (kernel_fields.hpp), the laws (kernel_laws.hpp), the
+// Its parts: the lanes' fields (kernel_fields.hpp), the laws (one file each in lanes/, with
+// what they see of the kernel in kernel_law_io.hpp; the list in lanes/list.hpp), the
 // paper's plant and the mixing (kernel_plant.hpp), the rigid-body plant
 // (kernel_rigid.hpp) and the vector numerics they share (kernel_math.hpp).
 //
@@ -27,7 +28,8 @@
 
 #include "batch/job.hpp"
 #include "batch/kernel_fields.hpp"
-#include "batch/kernel_laws.hpp"
+#include "batch/kernel_law_io.hpp"
+#include "batch/kernel_lanes.hpp"
 #include "batch/kernel_math.hpp"
 #include "batch/kernel_plant.hpp"
 #include "batch/kernel_rigid.hpp"
@@ -37,21 +39,23 @@ namespace {
 
 constexpr double kHalfPi = 1.5707963267948966;
 
-template <class Arch>
-class Lanes : LawLanes<Arch> {
-  using Base = LawLanes<Arch>;
+// The lanes of one law (a lane law of lanes/list.hpp).
+template <class Arch, class LaneLaw>
+class Lanes : LaneFields<Arch> {
+  using Base = LaneFields<Arch>;
   using V = typename Base::V;
   using M = typename Base::M;
   using I = xsimd::batch<std::int64_t, Arch>;
   using Trig = batch::Trig<V>;
   using Input = batch::Input<V>;
-  using Ref = typename Base::Ref;
-  using Out = typename Base::Out;
+  using Ref = batch::Ref<V>;
+  using Out = LawOut<V>;
   using Base::f_;
   using Base::j_;
   using Base::ld;
   using Base::st;
   static constexpr int W = Base::W;
+  static_assert(LaneLaw::kCount <= kLawFields, "a lane law has at most kLawFields fields");
 
  public:
   explicit Lanes(const Job& job) : Base(job) {}
@@ -68,14 +72,7 @@ class Lanes : LawLanes<Arch> {
       else
         park(l);
     }
-    switch (j_.law) {
-      case Law::kPid: loop<Law::kPid>(); break;
-      case Law::kBsc: loop<Law::kBsc>(); break;
-      case Law::kIbsc: loop<Law::kIbsc>(); break;
-      case Law::kSmc: loop<Law::kSmc>(); break;
-      case Law::kIsmc: loop<Law::kIsmc>(); break;
-      case Law::kGeo: loop<Law::kGeo>(); break;
-    }
+    while (live() > 0) step();
     delete[] ring_;
     delete[] ready_;
   }
@@ -97,7 +94,7 @@ class Lanes : LawLanes<Arch> {
     k_[l] = 0;
     const Setup& su = *(lane_[l] = j_.setup(j_.context, c, &sid_[l]));
     for (int i = 0; i < 12; ++i) f_[kS + i][l] = su.s0[i];
-    for (int i = 0; i < 4; ++i) f_[kRotor + i][l] = su.w0;
+    for (int i = 0; i < 4; ++i) f_[kRotor + i][l] = f_[kWPrev + i][l] = su.w0;
     if (j_.rigid) {
       for (int i = 0; i < 4; ++i) f_[kQuat + i][l] = su.q0[i];
       for (int i = 0; i < 3; ++i) f_[kOmega + i][l] = su.om0[i];
@@ -110,17 +107,7 @@ class Lanes : LawLanes<Arch> {
     f_[kThreshold][l] = j_.thresholds[c];
     const double* g = j_.gains + c * j_.n_params;
     for (std::size_t i = 0; i < j_.n_params; ++i) f_[kGain + i][l] = g[i];
-    const double dt = j_.dt, cs = su.corner_scale;
-    auto coeffs = [&](int slot, double corner) {  // FilteredDerivative(corner, dt)
-      f_[kC1 + slot][l] = 2.0 * corner / (2.0 + corner * dt);
-      f_[kC2 + slot][l] = (2.0 - corner * dt) / (2.0 + corner * dt);
-    };
-    if (j_.law == Law::kGeo) {
-      coeffs(0, cs * g[8]);
-      coeffs(1, cs * g[11]);
-    } else {
-      for (int a = 0; a < 6; ++a) coeffs(a, cs * g[a * j_.per_axis + j_.per_axis - 1]);
-    }
+    LaneLaw::init(LawInit{g, j_.per_axis, j_.dt, su.corner_scale, &su, &f_[kLaw][l], W});
   }
 
   // A lane with no candidate left mirrors a live one, so that it never feeds the
@@ -242,8 +229,7 @@ class Lanes : LawLanes<Arch> {
     }
   }
 
-  template <Law L>
-  void step_law() {
+  void step() {
     extend();  // the end check reads row n
     // Lanes whose run reached t = duration: the last state must be a valid flight too.
     for (int l = 0; l < W; ++l) {
@@ -314,7 +300,7 @@ class Lanes : LawLanes<Arch> {
 
     // The lanes' constants (their setups').
     this->load(pc_);
-    this->load(this->mc_);
+    this->load(mc_);
     const PlantConsts<V>& pc = pc_;
     const PaperPlant<V> plant(j_, pc);
     const M first = kd == V(0.0);
@@ -331,12 +317,10 @@ class Lanes : LawLanes<Arch> {
     if (j_.featured && j_.lag) wr_prev = -ld(kRotor) + ld(kRotor + 1) - ld(kRotor + 2) + ld(kRotor + 3);
     if (sensing) trig_into(seen, seen_own);
     const Trig& seen_trig = sensing ? seen_own : trig;
-    const Out u = [&] {
-      if constexpr (L == Law::kGeo)
-        return this->geo(seen, seen_trig, r, wr_prev, first);
-      else
-        return this->template axis_loop<L>(seen, seen_trig, r, wr_prev, first);
-    }();
+    V w_prev[4];
+    for (int i = 0; i < 4; ++i) w_prev[i] = ld((j_.featured && j_.lag ? kRotor : kWPrev) + i);
+    LawIO<Arch> io(f_, j_.per_axis);
+    const Out u = LaneLaw::step(io, LawIn<V, M>{seen, seen_trig, r, wr_prev, w_prev, first, mc_, j_});
     e[3] = u.phi_d - s[3];
     e[4] = u.theta_d - s[4];
 
@@ -346,6 +330,7 @@ class Lanes : LawLanes<Arch> {
     plant.rotors(in.U, w);
     in.wr = -w[0] + w[1] - w[2] + w[3];
     st(kWrPrev, in.wr);
+    for (int i = 0; i < 4; ++i) st(kWPrev + i, w[i]);
     V wind[3] = {V(0.0), V(0.0), V(0.0)};
     for (int i = 0; i < 3; ++i) in.dist[i] = gather(false, i);
     V w_cmd[4] = {w[0], w[1], w[2], w[3]};
@@ -421,12 +406,8 @@ class Lanes : LawLanes<Arch> {
     }
   }
 
-  template <Law L>
-  void loop() {
-    while (live() > 0) step_law<L>();
-  }
-
   PlantConsts<V> pc_;          // the lanes' plant constants, loaded for the step
+  ModelConsts<V> mc_;          // and the laws' model constants
   const Setup* lane_[W] = {};  // each lane's row's setup
   long sid_[W] = {};           // and its id
   long cand_[W] = {};
@@ -440,6 +421,19 @@ class Lanes : LawLanes<Arch> {
   long ring_size_ = 0;
   double* ring_ = nullptr;  // ring_size x 12 x W: the sensors' last true states
 };
+
+// The batched engine for the job's law (lanes/list.hpp).
+template <class Arch>
+void run_kernel(const Job& job) {
+  switch (job.law) {
+#define QUADBENCH_LANE_CASE(e, name, LaneLaw) \
+  case Law::e:                                 \
+    Lanes<Arch, LaneLaw<Arch>>(job).run();     \
+    break;
+    QUADBENCH_LANE_LAWS(QUADBENCH_LANE_CASE)
+#undef QUADBENCH_LANE_CASE
+  }
+}
 
 }  // namespace
 }  // namespace quadbench::batch

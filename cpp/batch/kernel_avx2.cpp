@@ -4,5 +4,5 @@
 #include "batch/kernel.hpp"
 
 namespace quadbench::batch {
-void run_avx2(const Job& job) { Lanes<xsimd::avx2>(job).run(); }
+void run_avx2(const Job& job) { run_kernel<xsimd::avx2>(job); }
 }  // namespace quadbench::batch

@@ -2,5 +2,5 @@
 #include "batch/kernel.hpp"
 
 namespace quadbench::batch {
-void run_avx512(const Job& job) { Lanes<xsimd::avx512f>(job).run(); }
+void run_avx512(const Job& job) { run_kernel<xsimd::avx512f>(job); }
 }  // namespace quadbench::batch

@@ -1,6 +1,6 @@
 // The batched kernel's per-lane storage (kernel.hpp): each candidate's fields as aligned rows
-// of W doubles, with the loads, stores and filters that the laws (kernel_laws.hpp) and the
-// loop share, and the angles' sines and cosines that the laws and the plants take. Included
+// of W doubles, with the loop's loads and stores (the laws' own: kernel_law_io.hpp), and the
+// angles' sines and cosines that the laws and the plants take. Included
 // only by kernel_*.cpp (through kernel.hpp); internal linkage, as kernel.hpp.
 #pragma once
 
@@ -14,32 +14,27 @@
 namespace quadbench::batch {
 namespace {
 
-// Per-lane fields, each an aligned row of W doubles.
+// Per-lane fields, each an aligned row of W doubles: the loop's, the row's constants and
+// gains, then the law's own region, which each lane law lays out (kernel_law_io.hpp).
 enum Field : int {
   kS = 0,            // 12 plant states
   kRotor = 12,       // 4 rotor speeds (featured: rotor lag)
   kWrPrev = 16,      // the previous step's Wr
   kStep = 17,        // the lane's step k, as a double
   kItse, kPeakThrust, kPeakSpeed, kDevSq, kEnergy, kThreshold,
-  kXi = 24,          // 6 integrals of e (axis laws)
-  kEPrev = 30,       // 6 previous e
-  kFy = 36,          // 6 filter outputs (axis laws: de; geo: 0, 1 d, 2, 3 dd)
-  kFu = 42,          // 6 filter previous inputs
-  kC1 = 48,          // 6 filter coefficients c1 (axis laws: per axis; geo: phi, theta)
-  kC2 = 54,          // 6 filter coefficients c2
-  kAy = 60,          // 4 attitude command filters: d phi, dd phi, d theta, dd theta
-  kAu = 64,          // 4 their previous inputs
-  kGain = 68,        // up to 36 gains (axis laws: axis * per_axis + i; geo: 14)
-  kHeld = 104,       // 12: the sensors' held view
-  kQuat = 116,       // 4: the rigid body's attitude quaternion (w, x, y, z)
-  kOmega = 120,      // 3: the rigid body's body rates
-  kDbY = 123,        // 3 filter outputs: geo's desired body rates' derivative (rigid body)
-  kDbU = 126,        // 3 their previous inputs
+  kHeld = 24,        // 12: the sensors' held view
+  kQuat = 36,        // 4: the rigid body's attitude quaternion (w, x, y, z)
+  kOmega = 40,       // 3: the rigid body's body rates
+  kWPrev = 43,       // 4: the previous step's allocated rotor speeds (ControlInput::w_prev)
   // The lane's setup's constants (Setup, job.hpp), as each lane's row flies its own:
-  kPlant = 129,      // kPlantCount: the plant's (PlantConsts' order)
-  kModel = 152,      // kModelCount: the laws' (ModelConsts' order)
-  kFields = 164
+  kPlant = 47,       // kPlantCount: the plant's (PlantConsts' order)
+  kModel = 70,       // kModelCount: the laws' (ModelConsts' order)
+  kGain = 82,        // up to kMaxGains: the row's gains
+  kLaw = 130,        // kLawFields: the law's own (its lane file's layout)
+  kFields = 194
 };
+constexpr int kLawFields = 64;
+static_assert(kGain + static_cast<int>(kMaxGains) == kLaw && kLaw + kLawFields == kFields);
 
 // One lane's plant constants per lane, with the products and reciprocals the scalar code
 // computes from them (the same doubles, so the same results).
@@ -55,7 +50,7 @@ struct ModelConsts {
   V g, m, Jxx, Jyy, Jzz, Jr, dyz, dzx, dxy, tilt, tan_tilt, floor;
 };
 constexpr int kModelCount = 12;
-static_assert(kPlant + kPlantCount == kModel && kModel + kModelCount == kFields);
+static_assert(kPlant + kPlantCount == kModel && kModel + kModelCount == kGain);
 
 // inputs_from_speeds_squared (mixing.cpp); w2.sum() as Eigen sums four doubles.
 template <class V>
@@ -136,14 +131,6 @@ class LaneFields {
       *v = ld(f++);
   }
   void st(int f, const V& v) { v.store_aligned(f_[f]); }
-
-  // FilteredDerivative::update: y = c1 (u - u_prev) + c2 y, 0 on a lane's first step.
-  V filter(int y_field, int u_field, const V& c1, const V& c2, const V& u, const M& first) {
-    const V y = xsimd::select(first, V(0.0), c1 * (u - ld(u_field)) + c2 * ld(y_field));
-    st(y_field, y);
-    st(u_field, u);
-    return y;
-  }
 
   const Job& j_;
   alignas(64) double f_[kFields][W] = {};

@@ -8,5 +8,5 @@
 #include "batch/kernel.hpp"
 
 namespace quadbench::batch {
-void run_neon(const Job& job) { Lanes<xsimd::neon64>(job).run(); }
+void run_neon(const Job& job) { run_kernel<xsimd::neon64>(job); }
 }  // namespace quadbench::batch

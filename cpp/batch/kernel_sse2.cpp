@@ -2,5 +2,5 @@
 #include "batch/kernel.hpp"
 
 namespace quadbench::batch {
-void run_sse2(const Job& job) { Lanes<xsimd::sse2>(job).run(); }
+void run_sse2(const Job& job) { run_kernel<xsimd::sse2>(job); }
 }  // namespace quadbench::batch

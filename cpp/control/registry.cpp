@@ -28,7 +28,7 @@ std::deque<ControllerEntry> builtin() {
        SmcController::Spec(), make_law<SmcController>},
       {"ismc", "integral sliding mode (Eq. 64/65, 66)", false, IsmcController::Spec(),
        make_law<IsmcController>},
-      {"geo", "geometric tracking on SE(3) (Lee, Leok, McClamroch 2010)", true,
+      {"geo", "geometric tracking on SE(3), Lee, Leok and McClamroch (2010)", true,
        GeoController::Spec(), make_law<GeoController>},
   };
 }

@@ -112,16 +112,22 @@ def _controllers_words(controllers: tuple[str, ...]) -> str:
     return words
 
 
+def _law_description(controller: str) -> str:
+    """The registry's one line for a built-in law (geo: "geometric tracking on SE(3) (Lee,
+    Leok, McClamroch 2010)"), else what the law is."""
+    from pyquad import _core
+
+    for info in _core.controller_info():
+        if info["name"] == controller:
+            return str(info["description"])
+    return "a law written in Python or C++ outside quadbench"
+
+
 def _beyond_note(controllers: tuple[str, ...]) -> tuple[str, ...]:
     beyond = [c for c in controllers if c not in PAPER_CONTROLLERS]
     if not beyond:
         return ()
-    names = ", ".join(
-        "GEO: geometric tracking on SE(3), Lee, Leok and McClamroch (2010)"
-        if c == "geo"
-        else f"{c.upper()}: a law written in Python"
-        for c in beyond
-    )
+    names = ", ".join(f"{c.upper()}: {_law_description(c)}" for c in beyond)
     return (f"\u2020 Beyond the paper, which has no such law ({names}).",)
 
 

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "batch/batch.hpp"
+#include "batch_compare.hpp"
 #include "control/registry.hpp"
 #include "featured_case.hpp"
 #include "sim/simulator.hpp"
@@ -17,7 +18,6 @@
 namespace quadbench {
 namespace {
 
-const char* const kLaws[] = {"pid", "bsc", "ibsc", "smc", "ismc", "geo"};
 
 // Rotor lag, drag, gusts on top of the paper's disturbance, noisy delayed sensors.
 Scenario featured() {
@@ -56,7 +56,7 @@ TEST_F(EveryTarget, ExampleGainsAgreeWithTheScalarEngine) {
   cfg.duration = 2.0;
   for (const std::string& target : simd_targets()) {
     set_simd_target(target);
-    for (const char* law : kLaws) {
+    for (const std::string& law : test::batched_laws()) {
       expect_agreement(law, make_scenario("nominal"), cfg);
       expect_agreement(law, make_scenario("robust", 1), cfg);
       expect_agreement(law, featured(), cfg);

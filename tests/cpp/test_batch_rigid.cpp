@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "batch/batch.hpp"
+#include "batch_compare.hpp"
 #include "control/registry.hpp"
 #include "featured_case.hpp"
 #include "sim/simulator.hpp"
@@ -20,7 +21,8 @@
 namespace quadbench {
 namespace {
 
-const char* const kLaws[] = {"pid", "bsc", "ibsc", "smc", "ismc", "geo"};
+using test::expect_same_run;
+using test::same;
 
 // The shipped `realistic` airframe: a 5 kg class frame's inertia, which the laws know.
 QuadParams airframe() {
@@ -91,32 +93,7 @@ std::vector<Case> cases() {
   return out;
 }
 
-// Random rows: a third around the example gains (most fly), the rest anywhere inside the
-// law's bounds (most diverge); a quarter of them with a finite ITSE threshold.
-void draw(const std::string& law, int n, std::uint64_t seed, std::vector<double>& rows,
-          std::vector<double>& limits) {
-  const ParamSpec& spec = param_spec(law);
-  const std::vector<double> base = test::example_gains(law);
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  for (int i = 0; i < n; ++i) {
-    for (std::size_t j = 0; j < base.size(); ++j) {
-      const double lo = spec.lower[j], hi = spec.upper[j];
-      double v = i % 3 == 0 ? base[j] * (0.7 + 0.6 * u(rng)) : lo + (hi - lo) * u(rng);
-      rows.push_back(std::clamp(v, lo, hi));
-    }
-    limits.push_back(i % 4 == 1 ? 1e-4 + 1e-2 * u(rng) : INFINITY);
-  }
-}
-
-bool same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
-
-class RigidEveryTarget : public ::testing::Test {
- protected:
-  void SetUp() override { before_ = simd_target(); }
-  void TearDown() override { set_simd_target(before_); }
-  std::string before_;
-};
+using RigidEveryTarget = test::EveryTargetTest;
 
 TEST_F(RigidEveryTarget, RandomRowsAgreeWithTheScalarEngineBitForBit) {
   ASSERT_FALSE(simd_targets().empty()) << "no SIMD kernel for this CPU";
@@ -124,10 +101,11 @@ TEST_F(RigidEveryTarget, RandomRowsAgreeWithTheScalarEngineBitForBit) {
   int ok = 0, diverged = 0, abandoned = 0, runs = 0;
   std::uint64_t seed = 11;
   for (const Case& c : cases()) {
-    for (const char* law : kLaws) {
+    for (const std::string& law : test::batched_laws()) {
       std::vector<double> rows, limits;
       const int n = 18;
-      draw(law, n, seed++, rows, limits);
+      std::mt19937_64 rng(seed++);
+      test::draw_rows(law, n, rng, 1, rows, limits);
       const std::size_t np = param_spec(law).size();
       std::vector<SimSummary> want(n);
       for (int i = 0; i < n; ++i) {
@@ -145,19 +123,9 @@ TEST_F(RigidEveryTarget, RandomRowsAgreeWithTheScalarEngineBitForBit) {
             simulate_batch(law, rows.data(), n, c.sc, c.cfg, ref, limits.data());
         ASSERT_EQ(got.size(), static_cast<std::size_t>(n));
         for (int i = 0; i < n; ++i) {
-          const SimSummary &b = got[i], &s = want[i];
-          const std::string at = c.name + " " + law + " row " + std::to_string(i) + " " + target;
           ++runs;
-          EXPECT_EQ(b.status, s.status) << at;
-          EXPECT_EQ(b.reason, s.reason) << at;
-          EXPECT_EQ(b.steps, s.steps) << at;
-          EXPECT_TRUE(same(b.t_end, s.t_end)) << at << ": " << b.t_end << " vs " << s.t_end;
-          EXPECT_TRUE(same(b.itse, s.itse)) << at << ": " << b.itse << " vs " << s.itse;
-          EXPECT_TRUE(same(b.cost, s.cost)) << at;
-          EXPECT_TRUE(same(b.effort.peak_thrust, s.effort.peak_thrust)) << at;
-          EXPECT_TRUE(same(b.effort.peak_rotor_speed, s.effort.peak_rotor_speed)) << at;
-          EXPECT_TRUE(same(b.effort.thrust_dev_sq, s.effort.thrust_dev_sq)) << at;
-          EXPECT_TRUE(same(b.effort.rotor_energy, s.effort.rotor_energy)) << at;
+          expect_same_run(got[i], want[i], c.name + " " + law + " row " + std::to_string(i) +
+                                               " " + target);
         }
       }
     }
@@ -176,7 +144,7 @@ TEST_F(RigidEveryTarget, ExampleGainsFlyTheRigidBodyAsTheScalarEngine) {
   c.cfg.duration = 4.0;
   for (const std::string& target : simd_targets()) {
     set_simd_target(target);
-    for (const char* law : kLaws) {
+    for (const std::string& law : test::batched_laws()) {
       const std::vector<double> g = test::example_gains(law);
       const SimSummary s = simulate(*make_controller(law, g), c.sc, c.cfg, ref);
       const SimSummary b = simulate_batch(law, g.data(), 1, c.sc, c.cfg, ref, nullptr)[0];

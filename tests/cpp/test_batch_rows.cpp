@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "batch/batch.hpp"
+#include "batch_compare.hpp"
 #include "control/registry.hpp"
 #include "featured_case.hpp"
 #include "sim/paths.hpp"
@@ -23,7 +24,8 @@
 namespace quadbench {
 namespace {
 
-const char* const kLaws[] = {"pid", "bsc", "ibsc", "smc", "ismc", "geo"};
+using test::expect_same_run;
+using test::same;
 
 struct Flight {
   Scenario sc;
@@ -121,31 +123,7 @@ std::vector<Flight> pool() {
   return out;
 }
 
-// Random rows (as test_batch_rigid.cpp): a third around the example gains, the rest
-// anywhere in the bounds; a quarter with a finite ITSE threshold.
-void draw(const std::string& law, int n, std::mt19937_64& rng, std::vector<double>& rows,
-          std::vector<double>& limits) {
-  const ParamSpec& spec = param_spec(law);
-  const std::vector<double> base = test::example_gains(law);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  for (int i = 0; i < n; ++i) {
-    for (std::size_t j = 0; j < base.size(); ++j) {
-      const double lo = spec.lower[j], hi = spec.upper[j];
-      const double v = i % 3 != 2 ? base[j] * (0.7 + 0.6 * u(rng)) : lo + (hi - lo) * u(rng);
-      rows.push_back(std::clamp(v, lo, hi));
-    }
-    limits.push_back(i % 4 == 1 ? 1e-4 + 1e-2 * u(rng) : INFINITY);
-  }
-}
-
-bool same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
-
-class RowsEveryTarget : public ::testing::Test {
- protected:
-  void SetUp() override { before_ = simd_target(); }
-  void TearDown() override { set_simd_target(before_); }
-  std::string before_;
-};
+using RowsEveryTarget = test::EveryTargetTest;
 
 TEST_F(RowsEveryTarget, RowsOfTheirOwnScenarioAndSeedAgreeWithTheScalarEngineBitForBit) {
   ASSERT_FALSE(simd_targets().empty()) << "no SIMD kernel for this CPU";
@@ -162,10 +140,10 @@ TEST_F(RowsEveryTarget, RowsOfTheirOwnScenarioAndSeedAgreeWithTheScalarEngineBit
   for (const Flight& r : runs) row_runs.push_back({&r.sc, &r.cfg, r.ref.get()});
   std::mt19937_64 rng(5);
   int ok = 0, diverged = 0, abandoned = 0, compared = 0;
-  for (const char* law : kLaws) {
+  for (const std::string& law : test::batched_laws()) {
     const int n = 72;
     std::vector<double> rows, limits;
-    draw(law, n, rng, rows, limits);
+    test::draw_rows(law, n, rng, 2, rows, limits);
     std::vector<std::size_t> run_of(n);
     for (int i = 0; i < n; ++i) run_of[i] = rng() % runs.size();
     const std::size_t np = param_spec(law).size();
@@ -186,20 +164,10 @@ TEST_F(RowsEveryTarget, RowsOfTheirOwnScenarioAndSeedAgreeWithTheScalarEngineBit
           simulate_rows(law, rows.data(), n, row_runs, run_of.data(), limits.data());
       ASSERT_EQ(got.size(), static_cast<std::size_t>(n));
       for (int i = 0; i < n; ++i) {
-        const SimSummary &b = got[i], &s = want[i];
-        const std::string at = std::string(law) + " row " + std::to_string(i) + " run " +
-                               std::to_string(run_of[i]) + " " + target;
         ++compared;
-        EXPECT_EQ(b.status, s.status) << at;
-        EXPECT_EQ(b.reason, s.reason) << at;
-        EXPECT_EQ(b.steps, s.steps) << at;
-        EXPECT_TRUE(same(b.t_end, s.t_end)) << at << ": " << b.t_end << " vs " << s.t_end;
-        EXPECT_TRUE(same(b.itse, s.itse)) << at << ": " << b.itse << " vs " << s.itse;
-        EXPECT_TRUE(same(b.cost, s.cost)) << at;
-        EXPECT_TRUE(same(b.effort.peak_thrust, s.effort.peak_thrust)) << at;
-        EXPECT_TRUE(same(b.effort.peak_rotor_speed, s.effort.peak_rotor_speed)) << at;
-        EXPECT_TRUE(same(b.effort.thrust_dev_sq, s.effort.thrust_dev_sq)) << at;
-        EXPECT_TRUE(same(b.effort.rotor_energy, s.effort.rotor_energy)) << at;
+        expect_same_run(got[i], want[i],
+                        law + " row " + std::to_string(i) + " run " + std::to_string(run_of[i]) +
+                            " " + target);
       }
     }
   }

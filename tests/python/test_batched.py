@@ -19,7 +19,7 @@ from pyquad.gains import example_gains
 from pyquad.scenarios import builtin_scenarios, load_scenario
 from pyquad.shipped import tuned_gains
 
-LAWS = ("pid", "bsc", "ibsc", "smc", "ismc", "geo")
+LAWS = tuple(_core.batched_controllers())  # every law with a lane (cpp/batch/lanes/list.hpp)
 FIELDS = ("itse", "cost", "t_end")  # compared bit for bit between batches
 EFFORTS = ("peak_thrust", "peak_rotor_speed", "thrust_rms_deviation", "rotor_energy")
 

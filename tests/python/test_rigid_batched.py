@@ -16,7 +16,7 @@ from pyquad.engine import evaluate, param_spec
 from pyquad.gains import example_gains
 from pyquad.shipped import tuned_gains
 
-LAWS = ("pid", "bsc", "ibsc", "smc", "ismc", "geo")
+LAWS = tuple(_core.batched_controllers())  # every law with a lane (cpp/batch/lanes/list.hpp)
 FIELDS = ("itse", "cost", "t_end", "steps", "status")
 EFFORTS = ("peak_thrust", "peak_rotor_speed", "thrust_rms_deviation", "rotor_energy")
 

@@ -80,7 +80,7 @@ def _assert_same(got, want) -> None:
         assert _bits(got.effort[k]) == _bits([w.effort[k][0] for w in want]), k
 
 
-@pytest.mark.parametrize("law", pyquad.CONTROLLERS)
+@pytest.mark.parametrize("law", _core.batched_controllers())
 def test_rows_of_their_own_scenario_and_seed_equal_one_scalar_call_each(law):
     assert _core.simd_target() != "scalar"
     rng = np.random.default_rng(pyquad.CONTROLLERS.index(law))
