@@ -3,13 +3,13 @@
 # they were made: FPA-GA, population 80 x 1000 iterations, seed 0, nominal, 2 workers.
 # Run it when the engine's numerics change, then scripts/regenerate_results.sh.
 # Resumable: a killed run continues from its checkpoint in build/retune.
-# Usage: scripts/retune_shipped.sh [CTRL ...]   (default: all six)
+# Usage: scripts/retune_shipped.sh [CTRL ...]   (default: every registered law)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 venv=${QUADBENCH_VENV:-.venv}
 out=build/retune
 ctrls=("$@")
-((${#ctrls[@]})) || ctrls=(pid bsc ibsc smc ismc geo)
+((${#ctrls[@]})) || mapfile -t ctrls < <("$venv/bin/python" -P -c "import pyquad; print(*pyquad.CONTROLLERS, sep=chr(10))")
 for c in "${ctrls[@]}"; do
   resume=()
   [[ -f $out/$c/checkpoint.json ]] && resume=(--resume)

@@ -73,7 +73,7 @@ def _print_front(front: ParetoFront, out: Path) -> None:
     "controllers",
     multiple=True,
     metavar="all|[" + "|".join(pyquad.CONTROLLERS) + "|FILE.py:CLASS|FILE.so:NAME]",
-    help="Controller (repeatable), or 'all' for the six overlaid with the budget table. "
+    help="Controller (repeatable), or 'all' for every law overlaid with the budget table. "
     "Default: all.",
 )
 @click.option(

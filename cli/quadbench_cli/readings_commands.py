@@ -48,8 +48,8 @@ from .options import (
     "controllers",
     type=CTRL,
     multiple=True,
-    help="Controller (repeatable). Default: all six (the paper's five, which are counted "
-    "against the paper, and geo, shown only).",
+    help="Controller (repeatable). Default: all of them (the paper's five, which are counted "
+    "against the paper, and those beyond it, shown only).",
 )
 @seed_option("Tuner seed.")
 @click.option(

@@ -44,7 +44,7 @@ from .options import (
     "controllers",
     type=CTRL,
     multiple=True,
-    help="Controller (repeatable). Default: all six.",
+    help="Controller (repeatable). Default: all of them.",
 )
 @seed_option("Tuner seed.")
 @workers_option("Tuner worker processes")
