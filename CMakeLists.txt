@@ -54,6 +54,7 @@ set_source_files_properties(${QUADBENCH_KERNELS} PROPERTIES COMPILE_FLAGS "${QUA
 add_library(quadbench STATIC
   ${QUADBENCH_KERNELS}
   cpp/batch/batch.cpp
+  cpp/batch/lane_consts.cpp
   cpp/model/mixing.cpp
   cpp/model/rigid_body.cpp
   cpp/model/kmath.cpp

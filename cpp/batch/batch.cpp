@@ -1,5 +1,7 @@
 #include "batch/batch.hpp"
 
+#include "batch/lane_consts.hpp"
+
 #include <cmath>
 #include <cstdlib>
 #include <algorithm>
@@ -267,7 +269,7 @@ std::vector<SimSummary> rows_on(KernelFn run, Law law, const std::string& name,
     Rows ctx;
     ctx.job = &job;
     std::map<std::size_t, long> local;  // run -> setup id
-    std::vector<double> g, limits;
+    std::vector<double> g, limits, consts;
     g.reserve(rows.size() * np);
     for (std::size_t i : rows) {
       const auto [it, fresh] = local.emplace(run_of[i], static_cast<long>(ctx.setups.size()));
@@ -282,12 +284,20 @@ std::vector<SimSummary> rows_on(KernelFn run, Law law, const std::string& name,
       ctx.setup_of.push_back(it->second);
       ++ctx.left[it->second];
       g.insert(g.end(), gains + i * np, gains + (i + 1) * np);
+      const RowRun& run = runs[run_of[i]];
+      const std::vector<double> c =
+          batch::lane_constants(name, gains + i * np, np, run.config->params, run.config->dt);
+      if (consts.empty() && !c.empty()) job.n_consts = c.size();
+      if (c.size() != job.n_consts)
+        throw std::logic_error("simulate_rows: '" + name + "' has lane constants of two sizes");
+      consts.insert(consts.end(), c.begin(), c.end());
       limits.push_back(thresholds ? thresholds[i] : runs[run_of[i]].config->itse_threshold);
     }
     ctx.tables.resize(ctx.setups.size());
     std::vector<LaneResult> results(rows.size());
     job.count = static_cast<long>(rows.size());
     job.gains = g.data();
+    job.consts = consts.empty() ? nullptr : consts.data();
     job.thresholds = limits.data();
     job.out = results.data();
     job.setups = static_cast<long>(ctx.setups.size());

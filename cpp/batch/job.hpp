@@ -84,6 +84,9 @@ struct Job {
   std::size_t per_axis = 0, n_params = 0;
   long count = 0;
   const double* gains = nullptr;
+  // Per row, n_consts constants of the law's lane (lane_consts.hpp; none for most laws).
+  std::size_t n_consts = 0;
+  const double* consts = nullptr;
   const double* thresholds = nullptr;
   LaneResult* out = nullptr;
 

@@ -107,7 +107,8 @@ class Lanes : LaneFields<Arch> {
     f_[kThreshold][l] = j_.thresholds[c];
     const double* g = j_.gains + c * j_.n_params;
     for (std::size_t i = 0; i < j_.n_params; ++i) f_[kGain + i][l] = g[i];
-    LaneLaw::init(LawInit{g, j_.per_axis, j_.dt, su.corner_scale, &su, &f_[kLaw][l], W});
+    const double* consts = j_.n_consts ? j_.consts + c * j_.n_consts : nullptr;
+    LaneLaw::init(LawInit{g, consts, j_.per_axis, j_.dt, su.corner_scale, &su, &f_[kLaw][l], W});
   }
 
   // A lane with no candidate left mirrors a live one, so that it never feeds the

@@ -50,6 +50,7 @@ struct LawIn {
 // A lane's start: its row's gains and setup, and where its law's fields go.
 struct LawInit {
   const double* gains;      // the row's n_params gains
+  const double* consts;     // its lane constants (lane_consts.hpp), or null: none
   std::size_t per_axis;     // gains per axis (a uniform spec), else 0
   double dt, corner_scale;  // the control step; the readings' corner unit (ControlContext)
   const Setup* setup;       // the row's scenario and seed
