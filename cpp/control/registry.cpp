@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "control/bsc.hpp"
+#include "control/cascade.hpp"
 #include "control/geo.hpp"
 #include "control/ibsc.hpp"
 #include "control/ismc.hpp"
@@ -30,6 +31,8 @@ std::deque<ControllerEntry> builtin() {
        make_law<IsmcController>},
       {"geo", "geometric tracking on SE(3) (Lee, Leok, McClamroch 2010)", true,
        GeoController::Spec(), make_law<GeoController>},
+      {"cascade", "PX4's cascaded P/PID (position, velocity, attitude, rate)", true,
+       CascadeController::Spec(), make_law<CascadeController>},
   };
 }
 
