@@ -102,7 +102,7 @@ class CascadeRun final : public ControlRun {
 
     // Anti-windup (PX4's): no vertical integration further into the thrust floor; the
     // horizontal integrator tracks the tilt limit's cut (gain 2 / MPC_XY_VEL_P_ACC).
-    const double arw = 2.0 / c_.vel_p[0];
+    const double arw = c_.vel_p[0] > 0.0 ? 2.0 / c_.vel_p[0] : 0.0;  // 0: open (tests only)
     const double e_int[3] = {e_v[0] - arw * (a[0] - ax), e_v[1] - arw * (a[1] - ay),
                              at_floor && e_v[2] <= 0.0 ? 0.0 : e_v[2]};
     for (int i = 0; i < 3; ++i) vel_int_[i] += c_.vel_i[i] * e_int[i] * dt;

@@ -1,9 +1,12 @@
-// One suite over every built-in controller (the five of Sec. 3 and geo), plus the
+// One suite over every built-in controller (the five of Sec. 3, geo and cascade), plus the
 // simulator's contract: divergence, early abandon and seeded reproducibility.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "control/axis_controller.hpp"
 #include "control/registry.hpp"
@@ -17,6 +20,9 @@ namespace {
 struct Case {
   std::string name;
   std::size_t params;  // Table 2
+  // Gains that destabilise the law, by name, over its example gains; empty: the per-axis
+  // rule of unstable() (a law whose names are not "axis.symbol" must give them).
+  std::vector<std::pair<std::string, double>> unstable = {};
 };
 
 class EveryController : public ::testing::TestWithParam<Case> {
@@ -28,10 +34,16 @@ class EveryController : public ::testing::TestWithParam<Case> {
   // the filter's lag then destabilises the attitude loop of every per-axis law.
   // geo differentiates no error, so it gets no damping (kOmega = 0) instead: the
   // zero-order hold's lag then makes its stiffest attitude loop grow.
+  // A law with free names gives its own (Case::unstable).
   std::unique_ptr<Controller> unstable() const {
     const ParamSpec& spec = param_spec(GetParam().name);
     std::vector<double> g = test::example_gains(GetParam().name);
-    for (std::size_t i = 0; i < g.size(); ++i) {
+    for (const auto& [name, value] : GetParam().unstable) {
+      const auto at = std::find(spec.names.begin(), spec.names.end(), name);
+      EXPECT_NE(at, spec.names.end()) << name;
+      if (at != spec.names.end()) g[at - spec.names.begin()] = value;
+    }
+    for (std::size_t i = 0; i < g.size() && GetParam().unstable.empty(); ++i) {
       const std::string& n = spec.names[i];
       if (n.rfind("phi.", 0) != 0 && n.rfind("theta.", 0) != 0) continue;
       const std::string sym = n.substr(n.find('.') + 1);
@@ -44,13 +56,19 @@ class EveryController : public ::testing::TestWithParam<Case> {
 TEST_P(EveryController, ParameterCountAndNamesFollowTable2) {
   const ParamSpec& spec = param_spec(GetParam().name);
   EXPECT_EQ(spec.size(), GetParam().params);
-  ASSERT_EQ(spec.axis_symbols.size(), 6u);
-  std::size_t count = 0;
-  for (const auto& axis : spec.axis_symbols) count += axis.size();
-  EXPECT_EQ(spec.size(), count);
-  if (spec.uniform()) EXPECT_EQ(spec.size(), 6 * spec.symbols.size());
-  EXPECT_EQ(spec.names.front(), "x." + spec.axis_symbols.front().front());
-  EXPECT_EQ(spec.names.back().rfind("psi.", 0), 0u);
+  if (spec.axis_symbols.empty()) {
+    // Free names (cascade's PX4 names): each name is its own symbol, none "axis.symbol".
+    EXPECT_EQ(spec.symbols, spec.names);
+    EXPECT_FALSE(GetParam().unstable.empty());
+  } else {
+    ASSERT_EQ(spec.axis_symbols.size(), 6u);
+    std::size_t count = 0;
+    for (const auto& axis : spec.axis_symbols) count += axis.size();
+    EXPECT_EQ(spec.size(), count);
+    if (spec.uniform()) EXPECT_EQ(spec.size(), 6 * spec.symbols.size());
+    EXPECT_EQ(spec.names.front(), "x." + spec.axis_symbols.front().front());
+    EXPECT_EQ(spec.names.back().rfind("psi.", 0), 0u);
+  }
   for (std::size_t i = 0; i < spec.size(); ++i) {
     EXPECT_LT(spec.lower[i], spec.upper[i]) << spec.names[i];
     if (spec.names[i].size() > 2 && spec.names[i].substr(spec.names[i].size() - 2) == ".N") {
@@ -65,7 +83,7 @@ TEST_P(EveryController, RejectsWrongCountAndOutOfRangeGains) {
   g.pop_back();
   EXPECT_THROW(make_controller(GetParam().name, g), std::invalid_argument);
   g = test::example_gains(GetParam().name);
-  g.back() = -5.0;  // below every lower bound (psi.N's 10, geo's psi.kOmega's 0)
+  g.back() = -5.0;  // below every lower bound (psi.N's 10, geo's psi.kOmega's 0, cascade's 1)
   EXPECT_THROW(make_controller(GetParam().name, g), std::invalid_argument);
   g.back() = std::nan("");
   EXPECT_THROW(make_controller(GetParam().name, g), std::invalid_argument);
@@ -147,9 +165,20 @@ TEST_P(EveryController, SameSeedRepeatsRobustRunAndAnotherChangesIt) {
   EXPECT_NE(a.state, c.state);
 }
 
+// cascade's names are PX4's, not "axis.symbol", so it names its diverging gains: the rate
+// loop's D at its bound times K = 5 (K D alpha = 12.5: the derivative feedback through the
+// zero-order hold overcorrects and grows).
+const Case kCascade{"cascade",
+                    25,
+                    {{"MC_ROLLRATE_D", 0.01},
+                     {"MC_ROLLRATE_K", 5.0},
+                     {"MC_PITCHRATE_D", 0.01},
+                     {"MC_PITCHRATE_K", 5.0}}};
+
 INSTANTIATE_TEST_SUITE_P(Builtin, EveryController,
                          ::testing::Values(Case{"pid", 24}, Case{"bsc", 18}, Case{"ibsc", 24},
-                                           Case{"smc", 30}, Case{"ismc", 36}, Case{"geo", 14}),
+                                           Case{"smc", 30}, Case{"ismc", 36}, Case{"geo", 14},
+                                           kCascade),
                          [](const auto& info) { return info.param.name; });
 
 TEST(Controllers, UnknownNameListsTheAllowedOnes) {
