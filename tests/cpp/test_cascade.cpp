@@ -336,5 +336,19 @@ TEST(Cascade, YawWeightPutsRollAndPitchAheadOfYaw) {
   }
 }
 
+// On the rigid body the law converts the state's Euler rates to body rates (as a gyro
+// reads them): the example gains fly the spiral there too, close to Eq. 1's plant.
+TEST(Cascade, FliesTheSpiralOnTheRigidBody) {
+  const auto ctrl = make_controller("cascade", test::example_gains("cascade"));
+  Scenario rigid = make_scenario("nominal");
+  rigid.extras.rigid_body = true;
+  const SimSummary r = simulate(*ctrl, rigid, SimConfig(), SpiralReference());
+  const SimSummary p = simulate(*ctrl, make_scenario("nominal"), SimConfig(), SpiralReference());
+  ASSERT_EQ(r.status, Status::kOk) << r.reason;
+  EXPECT_LT(r.itse, 1.0);
+  EXPECT_NEAR(r.itse, p.itse, 0.2 * p.itse);
+  std::printf("spiral ITSE: rigid body %.4f, Eq. 1's plant %.4f\n", r.itse, p.itse);
+}
+
 }  // namespace
 }  // namespace quadbench
