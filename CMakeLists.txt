@@ -66,6 +66,7 @@ add_library(quadbench STATIC
   cpp/control/smc.cpp
   cpp/control/ismc.cpp
   cpp/control/geo.cpp
+  cpp/control/indi.cpp
   cpp/control/registry.cpp
   cpp/sim/trajectory.cpp
   cpp/sim/scenario.cpp
@@ -96,6 +97,7 @@ if(QUADBENCH_BUILD_TESTS)
     tests/cpp/test_controllers.cpp
     tests/cpp/test_registry.cpp
     tests/cpp/test_geo.cpp
+    tests/cpp/test_indi.cpp
     tests/cpp/test_scenario_parts.cpp
     tests/cpp/test_plant_ext.cpp
     tests/cpp/test_batch.cpp

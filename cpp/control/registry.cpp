@@ -8,6 +8,7 @@
 #include "control/bsc.hpp"
 #include "control/geo.hpp"
 #include "control/ibsc.hpp"
+#include "control/indi.hpp"
 #include "control/ismc.hpp"
 #include "control/pid.hpp"
 #include "control/smc.hpp"
@@ -30,6 +31,8 @@ std::deque<ControllerEntry> builtin() {
        make_law<IsmcController>},
       {"geo", "geometric tracking on SE(3) (Lee, Leok, McClamroch 2010)", true,
        GeoController::Spec(), make_law<GeoController>},
+      {"indi", "INDI on angular acceleration (Smeur, de Croon, Chu 2016), flatness outer loop",
+       true, IndiController::Spec(), make_law<IndiController>},
   };
 }
 

@@ -1,4 +1,4 @@
-// One suite over every built-in controller (the five of Sec. 3 and geo), plus the
+// One suite over every built-in controller (the five of Sec. 3, geo and indi), plus the
 // simulator's contract: divergence, early abandon and seeded reproducibility.
 #include <gtest/gtest.h>
 
@@ -26,8 +26,8 @@ class EveryController : public ::testing::TestWithParam<Case> {
   }
   // Roll and pitch gains at their upper bounds with the slowest filter (N = 10):
   // the filter's lag then destabilises the attitude loop of every per-axis law.
-  // geo differentiates no error, so it gets no damping (kOmega = 0) instead: the
-  // zero-order hold's lag then makes its stiffest attitude loop grow.
+  // geo and indi differentiate no error, so they get no damping (kOmega = 0) instead: the
+  // zero-order hold's lag (and indi's low-pass) then makes the stiffest attitude loop grow.
   std::unique_ptr<Controller> unstable() const {
     const ParamSpec& spec = param_spec(GetParam().name);
     std::vector<double> g = test::example_gains(GetParam().name);
@@ -149,7 +149,8 @@ TEST_P(EveryController, SameSeedRepeatsRobustRunAndAnotherChangesIt) {
 
 INSTANTIATE_TEST_SUITE_P(Builtin, EveryController,
                          ::testing::Values(Case{"pid", 24}, Case{"bsc", 18}, Case{"ibsc", 24},
-                                           Case{"smc", 30}, Case{"ismc", 36}, Case{"geo", 14}),
+                                           Case{"smc", 30}, Case{"ismc", 36}, Case{"geo", 14},
+                                           Case{"indi", 15}),
                          [](const auto& info) { return info.param.name; });
 
 TEST(Controllers, UnknownNameListsTheAllowedOnes) {

@@ -1,0 +1,175 @@
+#include "control/indi.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "control/filter.hpp"
+#include "model/kmath.hpp"
+
+namespace quadbench {
+
+namespace {
+
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+
+// geo.cpp's helpers, the same arithmetic (the per-step code is plain so that a batched
+// kernel can repeat it lane by lane, bit for bit: fixed loops, explicit sums, each
+// product rounded on its own, kmath:: for the transcendental functions).
+Vector3d vee(const Matrix3d& M) { return {M(2, 1), M(0, 2), M(1, 0)}; }
+
+Matrix3d tmul(const Matrix3d& A, const Matrix3d& B) {  // A^T B
+  Matrix3d C;
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) C(i, k) = A(0, i) * B(0, k) + A(1, i) * B(1, k) + A(2, i) * B(2, k);
+  return C;
+}
+Vector3d mul(const Matrix3d& A, const Vector3d& v) {
+  Vector3d o;
+  for (int i = 0; i < 3; ++i) o[i] = A(i, 0) * v[0] + A(i, 1) * v[1] + A(i, 2) * v[2];
+  return o;
+}
+// Body rates of ZYX Euler angles moving at their rates (as geo.cpp).
+Vector3d body_rates(const AngleTrig& t, double dphi, double dth, double dpsi) {
+  return {dphi - t.sth * dpsi, t.cphi * dth + t.cth * t.sphi * dpsi,
+          -t.sphi * dth + t.cth * t.cphi * dpsi};
+}
+double dot(const Vector3d& a, const Vector3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+// R = Rz(psi) Ry(theta) Rx(phi), the plant's convention.
+Matrix3d rotation(const AngleTrig& t) {
+  Matrix3d R;
+  R << t.cpsi * t.cth, t.cpsi * t.sth * t.sphi - t.spsi * t.cphi,
+      t.cpsi * t.sth * t.cphi + t.spsi * t.sphi,  //
+      t.spsi * t.cth, t.spsi * t.sth * t.sphi + t.cpsi * t.cphi,
+      t.spsi * t.sth * t.cphi - t.cpsi * t.sphi,  //
+      -t.sth, t.cth * t.sphi, t.cth * t.cphi;
+  return R;
+}
+
+class IndiRun final : public ControlRun {
+ public:
+  IndiRun(const IndiController& c, const ControlContext& ctx)
+      : c_(c), ctx_(ctx), inv_dt_(1.0 / ctx.dt) {
+    for (int i = 0; i < 3; ++i) {
+      const double corner = ctx.corner_scale * c.N[i];
+      d_[i] = dd_[i] = db_[i] = FilteredDerivative(corner, ctx.dt);
+      rate_lp_[i] = torque_lp_[i] = LowPass2(corner, ctx.dt);
+    }
+  }
+
+  ControlOutput step(const ControlInput& in) override {
+    const State& s = in.state;
+    const ReferenceSample& r = in.ref;
+    const QuadParams& p = ctx_.params;
+    const OuterLoopConfig& outer = ctx_.outer;
+
+    // Position (geo's): the desired acceleration, floored and tilt-limited.
+    const Vector3d e_x = s.head<3>() - r.pos;
+    const Vector3d e_v = s.segment<3>(6) - r.vel;
+    Vector3d a = -c_.kx.cwiseProduct(e_x) - c_.kv.cwiseProduct(e_v) + r.acc;
+    a[2] += p.g;
+    a[2] = std::max(a[2], outer.thrust_floor);
+    const double a_xy = std::sqrt(a[0] * a[0] + a[1] * a[1]);
+    if (kmath::atan2(a_xy, a[2]) > outer.tilt_limit) {
+      const double f = a[2] * std::tan(outer.tilt_limit) / a_xy;
+      a[0] *= f;
+      a[1] *= f;
+    }
+    const Vector3d b3d = a / std::sqrt(dot(a, a));
+    const Matrix3d R = rotation(in.trig);
+
+    ControlOutput out;
+    out.U[0] = p.m * dot(a, R.col(2));  // the thrust: the outer loop's, not incremental
+
+    // Desired attitude (geo's): the reference's heading, thrust axis b3d.
+    const double cps = std::cos(r.psi), sps = std::sin(r.psi);
+    const Vector3d h(cps * b3d[0] + sps * b3d[1], cps * b3d[1] - sps * b3d[0], b3d[2]);
+    const double phi_c = kmath::atan2(-h[1], std::sqrt(h[0] * h[0] + h[2] * h[2]));
+    const double theta_c = kmath::atan2(h[0], h[2]);
+    AngleTrig td{0.0, 0.0, 0.0, 0.0, sps, cps};
+    kmath::sincos2(phi_c, theta_c, td.sphi, td.cphi, td.sth, td.cth);
+    const Matrix3d Rd = rotation(td);
+    Vector3d Omega_d(d_[0].update(phi_c), d_[1].update(theta_c), r.dpsi);
+    Vector3d dOmega_d(dd_[0].update(Omega_d[0]), dd_[1].update(Omega_d[1]), r.ddpsi);
+    Vector3d Omega = s.tail<3>();  // Eq. 1's plant: the Euler rates act as body rates
+    if (ctx_.rigid_body) {         // the body's rates, as a gyro reads them
+      Omega = body_rates(in.trig, s[9], s[10], s[11]);
+      Omega_d = body_rates(td, Omega_d[0], Omega_d[1], Omega_d[2]);
+      for (int i = 0; i < 3; ++i) dOmega_d[i] = db_[i].update(Omega_d[i]);
+    }
+
+    // The attitude loop: the desired angular acceleration nu (geo's, without the model).
+    const Matrix3d RtRd = tmul(R, Rd);
+    const Vector3d e_R = 0.5 * vee(tmul(Rd, R) - RtRd);
+    const Vector3d Omega_ref = mul(RtRd, Omega_d);
+    const Vector3d e_Omega = Omega - Omega_ref;
+    const Vector3d nu = -c_.kR.cwiseProduct(e_R) - c_.kOmega.cwiseProduct(e_Omega) -
+                        Omega.cross(Omega_ref) + mul(RtRd, dOmega_d);
+
+    // The increment. The measured angular acceleration: the rates' backward difference
+    // (the mean acceleration over the last step, which the rotors reported now drove),
+    // low-passed; the rotors' torque through the nominal effectiveness, low-passed alike.
+    std::array<double, 4> w2;
+    for (int i = 0; i < 4; ++i) w2[i] = in.w_prev[i] * in.w_prev[i];
+    const double lkt = p.l * p.kt;
+    const double tau[3] = {lkt * (w2[3] - w2[1]), lkt * (w2[2] - w2[0]),
+                           p.km * (w2[1] + w2[3] - w2[0] - w2[2])};
+    if (!started_) {
+      started_ = true;
+      Omega_prev_ = Omega;
+    }
+    const double J[3] = {p.Jxx, p.Jyy, p.Jzz};
+    for (int i = 0; i < 3; ++i) {
+      const double domega_f = rate_lp_[i].update((Omega[i] - Omega_prev_[i]) * inv_dt_);
+      const double tau_f = torque_lp_[i].update(tau[i]);
+      out.U[1 + i] = tau_f + J[i] * (nu[i] - domega_f);
+    }
+    Omega_prev_ = Omega;
+    out.phi_d = phi_c;
+    out.theta_d = theta_c;
+    return out;
+  }
+
+ private:
+  const IndiController& c_;
+  const ControlContext ctx_;
+  const double inv_dt_;
+  std::array<FilteredDerivative, 3> d_, dd_;  // phi_c, theta_c (psi's unused)
+  std::array<FilteredDerivative, 3> db_;      // the desired body rates (rigid body)
+  std::array<LowPass2, 3> rate_lp_;           // the angular acceleration, per axis
+  std::array<LowPass2, 3> torque_lp_;         // the rotors' torque, per axis
+  Vector3d Omega_prev_ = Vector3d::Zero();
+  bool started_ = false;
+};
+
+}  // namespace
+
+IndiController::IndiController(const std::vector<double>& g) {
+  for (int i = 0; i < 3; ++i) {
+    kx[i] = g[2 * i];
+    kv[i] = g[2 * i + 1];
+    kR[i] = g[6 + 3 * i];
+    kOmega[i] = g[7 + 3 * i];
+    N[i] = g[8 + 3 * i];
+  }
+}
+
+const ParamSpec& IndiController::Spec() {
+  // Position and attitude gains as geo's (the stiffness and damping BSC can reach under
+  // Table 2's bounds); N as Table 2's corners (docs/model.md, "indi").
+  static const ParamSpec spec = [] {
+    const std::vector<SymbolBounds> pos = {{"kx", 0.0, 1e4}, {"kv", 0.0, 200.0}};
+    const std::vector<SymbolBounds> att = {
+        {"kR", 0.0, 1e4}, {"kOmega", 0.0, 200.0}, {"N", 10.0, 100.0}};
+    return build_spec("indi", {pos, pos, pos, att, att, att});
+  }();
+  return spec;
+}
+
+std::unique_ptr<ControlRun> IndiController::start(const ControlContext& ctx) const {
+  return std::make_unique<IndiRun>(*this, ctx);
+}
+
+}  // namespace quadbench
