@@ -1,4 +1,5 @@
-// The filtered differentiator N s / (s + N) against its analytic responses.
+// The filtered differentiator N s / (s + N) and indi's Butterworth low-pass against their
+// analytic responses.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -71,6 +72,43 @@ TEST(Filter, SineGainMatchesFrequencyResponse) {
     if (k > 10000) peak = std::max(peak, std::abs(y));
   }
   EXPECT_NEAR(peak, N * w / std::sqrt(N * N + w * w), 2e-3 * w);
+}
+
+// The Butterworth low-pass N^2 / (s^2 + sqrt(2) N s + N^2): unit step response
+// 1 - e^(-N t / sqrt 2) (cos(N t / sqrt 2) + sin(N t / sqrt 2)).
+TEST(LowPass2, StepResponseMatchesTheAnalyticOne) {
+  for (double N : {10.0, 50.0, 100.0}) {
+    const double dt = 1e-3, a = N / std::sqrt(2.0);
+    LowPass2 f(N, dt);
+    EXPECT_EQ(f.update(0.0), 0.0);  // starts at rest at its first sample
+    double worst = 0.0, y = 0.0;
+    // The step at sample 1; Tustin reads the held step as its mean over the first
+    // step, so the discrete response trails the analytic one by dt / 2.
+    for (int k = 1; k <= static_cast<int>(20.0 / (N * dt)); ++k) {
+      y = f.update(1.0);
+      const double t = (k - 0.5) * dt;
+      const double truth = 1.0 - std::exp(-a * t) * (std::cos(a * t) + std::sin(a * t));
+      worst = std::max(worst, std::abs(y - truth));
+    }
+    EXPECT_LT(worst, 0.05 * N * dt) << "N = " << N;  // 0.5 % at N = 100
+    EXPECT_NEAR(y, 1.0, 1e-3) << "N = " << N;
+  }
+}
+
+TEST(LowPass2, ConstantFirstSamplePassesUnchangedAndSineGainIsButterworths) {
+  LowPass2 c(50.0, 1e-3);
+  for (int k = 0; k < 100; ++k) EXPECT_NEAR(c.update(2.5), 2.5, 1e-12);
+  // |H(jw)| = 1 / sqrt(1 + (w/N)^4); at the corner, 1/sqrt(2) (-3 dB).
+  const double N = 50.0, dt = 1e-3;
+  for (double w : {10.0, 50.0, 200.0}) {
+    LowPass2 f(N, dt);
+    double peak = 0.0;
+    for (int k = 0; k < 20000; ++k) {
+      const double y = f.update(std::sin(w * k * dt));
+      if (k > 10000) peak = std::max(peak, std::abs(y));
+    }
+    EXPECT_NEAR(peak, 1.0 / std::sqrt(1.0 + std::pow(w / N, 4)), 3e-3) << "w = " << w;
+  }
 }
 
 }  // namespace

@@ -322,5 +322,22 @@ TEST(Indi, ApproachesTheContinuousInversionAsItsCornerGrows) {
   }
 }
 
+// On the rigid body with rotor lag the law takes the body rates (as a gyro reads them) and
+// flies the spiral as geo does with the same gains (geo differs only in its model of the
+// coupling and gyroscopic terms, which indi measures instead). Read as body rates, the
+// Euler rates would make the increment's angular acceleration the wrong one.
+TEST(Indi, FliesTheSpiralOnTheRigidBodyWithRotorLagAsGeoDoes) {
+  const std::vector<double> gi = test::example_gains("indi");
+  const std::vector<double> gg(gi.begin(), gi.begin() + 14);
+  Scenario sc = lagged(0.03);
+  sc.extras.rigid_body = true;
+  const SimSummary si = simulate(*make_controller("indi", gi), sc, SimConfig(), SpiralReference());
+  const SimSummary sg = simulate(*make_controller("geo", gg), sc, SimConfig(), SpiralReference());
+  ASSERT_EQ(si.status, Status::kOk) << si.reason;
+  ASSERT_EQ(sg.status, Status::kOk) << sg.reason;
+  std::printf("rigid body, rotor lag 30 ms: ITSE indi %.5g, geo %.5g\n", si.itse, sg.itse);
+  EXPECT_NEAR(si.itse, sg.itse, 0.02 * sg.itse);
+}
+
 }  // namespace
 }  // namespace quadbench
