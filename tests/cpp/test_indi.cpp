@@ -26,8 +26,8 @@ TEST(Indi, SpecHasFifteenPerAxisParametersInOrder) {
   const ParamSpec& spec = param_spec("indi");
   EXPECT_EQ(spec.names,
             (std::vector<std::string>{"x.kx", "x.kv", "y.kx", "y.kv", "z.kx", "z.kv", "phi.kR",
-                                      "phi.kOmega", "phi.N", "theta.kR", "theta.kOmega",
-                                      "theta.N", "psi.kR", "psi.kOmega", "psi.N"}));
+                                      "phi.kOmega", "phi.N", "theta.kR", "theta.kOmega", "theta.N",
+                                      "psi.kR", "psi.kOmega", "psi.N"}));
   for (std::size_t i = 0; i < spec.size(); ++i) {
     const std::string sym = spec.names[i].substr(spec.names[i].find('.') + 1);
     const double lo = sym == "N" ? 10.0 : 0.0;
@@ -63,8 +63,7 @@ TEST(Indi, HoverIsAnEquilibrium) {
     cfg.initial_state = State::Zero();
     cfg.initial_state[2] = 1.0;
     Recording rec;
-    const SimSummary s =
-        simulate(*ctrl, sc, cfg, HoverReference(Vector3d(0.0, 0.0, 1.0)), &rec);
+    const SimSummary s = simulate(*ctrl, sc, cfg, HoverReference(Vector3d(0.0, 0.0, 1.0)), &rec);
     ASSERT_EQ(s.status, Status::kOk) << s.reason;
     const QuadParams p;
     for (std::size_t k = 0; k < rec.t.size(); ++k) {
@@ -87,8 +86,9 @@ struct Flight {
 
 Flight fly_with_torque(const Controller& ctrl, const Scenario& sc, const SimConfig& cfg,
                        const Reference& ref, const Vector3d& tau_d) {
-  const ControlContext ctx{cfg.params, cfg.outer, cfg.dt, cfg.corner_scale,
-                           cfg.exact_position_rates, false, sc.max_rotor_speed};
+  const ControlContext ctx{
+      cfg.params, cfg.outer,         cfg.dt, cfg.corner_scale, cfg.exact_position_rates,
+      false,      sc.max_rotor_speed};
   auto run = ctrl.start(ctx);
   const QuadParams& p = sc.plant;
   ExtState xs;
@@ -224,19 +224,19 @@ TEST(Indi, RejectsAnUnknownTorqueUnderRotorLagWhereGeoKeepsAnOffset) {
   };
   const Steady geo = steady(fg), indi = steady(fi);
   const Vector3d predicted = tau_d.cwiseQuotient(J) / kR;
-  std::printf("steady e_R: geo %.4g %.4g %.4g (tau_d / (J kR): %.4g %.4g %.4g), indi %.3g %.3g "
-              "%.3g\nsteady attitude error (rad): geo %.4g %.4g %.4g, indi %.3g %.3g %.3g\n"
-              "steady position error (m): geo %.3g %.3g %.3g, indi %.3g %.3g %.3g\n",
-              geo.e_R[0], geo.e_R[1], geo.e_R[2], predicted[0], predicted[1], predicted[2],
-              indi.e_R[0], indi.e_R[1], indi.e_R[2], geo.e[0], geo.e[1], geo.e[2], indi.e[0],
-              indi.e[1], indi.e[2], geo.pos[0], geo.pos[1], geo.pos[2], indi.pos[0], indi.pos[1],
-              indi.pos[2]);
+  std::printf(
+      "steady e_R: geo %.4g %.4g %.4g (tau_d / (J kR): %.4g %.4g %.4g), indi %.3g %.3g "
+      "%.3g\nsteady attitude error (rad): geo %.4g %.4g %.4g, indi %.3g %.3g %.3g\n"
+      "steady position error (m): geo %.3g %.3g %.3g, indi %.3g %.3g %.3g\n",
+      geo.e_R[0], geo.e_R[1], geo.e_R[2], predicted[0], predicted[1], predicted[2], indi.e_R[0],
+      indi.e_R[1], indi.e_R[2], geo.e[0], geo.e[1], geo.e[2], indi.e[0], indi.e[1], indi.e[2],
+      geo.pos[0], geo.pos[1], geo.pos[2], indi.pos[0], indi.pos[1], indi.pos[2]);
   for (int i = 0; i < 3; ++i) {
     EXPECT_NEAR(geo.e_R[i], predicted[i], 0.01 * std::abs(predicted[i])) << "axis " << i;
     // The angles' errors agree with e_R to second order in the small angles (yaw's picks
     // up about phi_d theta_d / 2 from the tilted command).
-    EXPECT_NEAR(geo.e[i], -predicted[i], 0.02 * std::abs(predicted[i]) +
-                                             std::abs(predicted[0] * predicted[1]))
+    EXPECT_NEAR(geo.e[i], -predicted[i],
+                0.02 * std::abs(predicted[i]) + std::abs(predicted[0] * predicted[1]))
         << "axis " << i;
     EXPECT_LT(std::abs(indi.e[i]), 1e-6 * std::abs(geo.e[i])) << "axis " << i;
   }
@@ -270,8 +270,8 @@ InversionError inversion_error(double N) {
   cfg.initial_state.segment<3>(3) << 0.3, -0.2, 0.1;
   cfg.initial_state.tail<3>() << 2.0, -3.0, 4.0;
   Recording rec;
-  const SimSummary s = simulate(ctrl, make_scenario("nominal"), cfg,
-                                HoverReference(Vector3d(0.0, 0.0, 1.0)), &rec);
+  const SimSummary s =
+      simulate(ctrl, make_scenario("nominal"), cfg, HoverReference(Vector3d(0.0, 0.0, 1.0)), &rec);
   EXPECT_EQ(s.status, Status::kOk) << s.reason;
   const QuadParams p;
   const Vector3d J(p.Jxx, p.Jyy, p.Jzz);
@@ -281,10 +281,10 @@ InversionError inversion_error(double N) {
   for (std::size_t k = 1; k < rec.t.size(); ++k) {
     const double* x = rec.state.data() + 12 * k;
     for (int i = 0; i < 4; ++i) EXPECT_GT(rec.rotor[4 * k + i], 0.0);  // no rotor clipped
-    const Eigen::Matrix3d R = (Eigen::AngleAxisd(x[5], Vector3d::UnitZ()) *
-                               Eigen::AngleAxisd(x[4], Vector3d::UnitY()) *
-                               Eigen::AngleAxisd(x[3], Vector3d::UnitX()))
-                                  .toRotationMatrix();
+    const Eigen::Matrix3d R =
+        (Eigen::AngleAxisd(x[5], Vector3d::UnitZ()) * Eigen::AngleAxisd(x[4], Vector3d::UnitY()) *
+         Eigen::AngleAxisd(x[3], Vector3d::UnitX()))
+            .toRotationMatrix();
     const Eigen::Matrix3d A = R - R.transpose();
     const Vector3d e_R = 0.5 * Vector3d(A(2, 1), A(0, 2), A(1, 0));
     const Vector3d Omega(x[9], x[10], x[11]);
@@ -310,9 +310,10 @@ TEST(Indi, ApproachesTheContinuousInversionAsItsCornerGrows) {
   double last = 0.0;
   for (double N : {100.0, 300.0, 1000.0}) {
     const InversionError e = inversion_error(N);
-    std::printf("N = %g rad/s: max |torque - continuous inversion| %.3g N m (lag estimate %.3g), "
-                "peak of the terms indi does not model %.3g N m\n",
-                N, e.worst, e.predicted, e.peak);
+    std::printf(
+        "N = %g rad/s: max |torque - continuous inversion| %.3g N m (lag estimate %.3g), "
+        "peak of the terms indi does not model %.3g N m\n",
+        N, e.worst, e.predicted, e.peak);
     EXPECT_GT(e.peak, 0.02);
     EXPECT_GT(e.worst, 0.8 * e.predicted) << "N = " << N;
     EXPECT_LT(e.worst, 1.4 * e.predicted) << "N = " << N;
