@@ -9,6 +9,7 @@
 #include "control/cascade.hpp"
 #include "control/geo.hpp"
 #include "control/ibsc.hpp"
+#include "control/indi.hpp"
 #include "control/ismc.hpp"
 #include "control/pid.hpp"
 #include "control/smc.hpp"
@@ -33,6 +34,8 @@ std::deque<ControllerEntry> builtin() {
        GeoController::Spec(), make_law<GeoController>},
       {"cascade", "PX4's cascaded P/PID (position, velocity, attitude, rate)", true,
        CascadeController::Spec(), make_law<CascadeController>},
+      {"indi", "INDI on angular acceleration (Smeur, de Croon, Chu 2016), flatness outer loop",
+       true, IndiController::Spec(), make_law<IndiController>},
   };
 }
 

@@ -1,4 +1,4 @@
-// One suite over every built-in controller (the five of Sec. 3, geo and cascade), plus the
+// One suite over every built-in controller (the five of Sec. 3 and those beyond it), plus the
 // simulator's contract: divergence, early abandon and seeded reproducibility.
 #include <gtest/gtest.h>
 
@@ -32,8 +32,8 @@ class EveryController : public ::testing::TestWithParam<Case> {
   }
   // Roll and pitch gains at their upper bounds with the slowest filter (N = 10):
   // the filter's lag then destabilises the attitude loop of every per-axis law.
-  // geo differentiates no error, so it gets no damping (kOmega = 0) instead: the
-  // zero-order hold's lag then makes its stiffest attitude loop grow.
+  // geo and indi differentiate no error, so they get no damping (kOmega = 0) instead: the
+  // zero-order hold's lag (and indi's low-pass) then makes the stiffest attitude loop grow.
   // A law with free names gives its own (Case::unstable).
   std::unique_ptr<Controller> unstable() const {
     const ParamSpec& spec = param_spec(GetParam().name);
@@ -178,7 +178,7 @@ const Case kCascade{"cascade",
 INSTANTIATE_TEST_SUITE_P(Builtin, EveryController,
                          ::testing::Values(Case{"pid", 24}, Case{"bsc", 18}, Case{"ibsc", 24},
                                            Case{"smc", 30}, Case{"ismc", 36}, Case{"geo", 14},
-                                           kCascade),
+                                           Case{"indi", 15}, kCascade),
                          [](const auto& info) { return info.param.name; });
 
 TEST(Controllers, UnknownNameListsTheAllowedOnes) {
