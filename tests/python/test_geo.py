@@ -13,8 +13,11 @@ P = pyquad.PARAMS
 
 
 def test_registry_lists_geo_beyond_the_paper():
-    assert pyquad.CONTROLLERS == ("pid", "bsc", "ibsc", "smc", "ismc", "geo")
+    assert pyquad.CONTROLLERS[:6] == ("pid", "bsc", "ibsc", "smc", "ismc", "geo")
     assert pyquad.PAPER_CONTROLLERS == ("pid", "bsc", "ibsc", "smc", "ismc")
+    # the baselines follow geo, every one beyond the paper
+    assert {"cascade", "indi"} <= set(pyquad.CONTROLLERS[6:])
+    assert all(pyquad.beyond_paper(c) for c in pyquad.CONTROLLERS[5:])
 
 
 def test_spec_names_bounds_and_symbols():
