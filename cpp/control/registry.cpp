@@ -9,6 +9,7 @@
 #include "control/geo.hpp"
 #include "control/ibsc.hpp"
 #include "control/ismc.hpp"
+#include "control/lqr.hpp"
 #include "control/pid.hpp"
 #include "control/smc.hpp"
 
@@ -30,6 +31,8 @@ std::deque<ControllerEntry> builtin() {
        make_law<IsmcController>},
       {"geo", "geometric tracking on SE(3) (Lee, Leok, McClamroch 2010)", true,
        GeoController::Spec(), make_law<GeoController>},
+      {"lqr", "LQR about the reference (hover linearisation, discrete DARE)", true,
+       LqrController::Spec(), make_law<LqrController>},
   };
 }
 

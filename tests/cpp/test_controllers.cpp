@@ -1,9 +1,11 @@
-// One suite over every built-in controller (the five of Sec. 3 and geo), plus the
+// One suite over every built-in controller (the five of Sec. 3, geo and lqr), plus the
 // simulator's contract: divergence, early abandon and seeded reproducibility.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "control/axis_controller.hpp"
 #include "control/registry.hpp"
@@ -17,6 +19,9 @@ namespace {
 struct Case {
   std::string name;
   std::size_t params;  // Table 2
+  // Gains that make the example diverge, for a law the axis rule of unstable() cannot
+  // destabilise (names that are not "axis.symbol"): parameter name, value.
+  std::vector<std::pair<std::string, double>> unstable = {};
 };
 
 class EveryController : public ::testing::TestWithParam<Case> {
@@ -27,10 +32,17 @@ class EveryController : public ::testing::TestWithParam<Case> {
   // Roll and pitch gains at their upper bounds with the slowest filter (N = 10):
   // the filter's lag then destabilises the attitude loop of every per-axis law.
   // geo differentiates no error, so it gets no damping (kOmega = 0) instead: the
-  // zero-order hold's lag then makes its stiffest attitude loop grow.
+  // zero-order hold's lag then makes its stiffest attitude loop grow. A law with its own
+  // names says which gains (Case::unstable).
   std::unique_ptr<Controller> unstable() const {
     const ParamSpec& spec = param_spec(GetParam().name);
     std::vector<double> g = test::example_gains(GetParam().name);
+    if (!GetParam().unstable.empty()) {
+      for (const auto& [name, value] : GetParam().unstable)
+        for (std::size_t i = 0; i < g.size(); ++i)
+          if (spec.names[i] == name) g[i] = value;
+      return make_controller(GetParam().name, g);
+    }
     for (std::size_t i = 0; i < g.size(); ++i) {
       const std::string& n = spec.names[i];
       if (n.rfind("phi.", 0) != 0 && n.rfind("theta.", 0) != 0) continue;
@@ -44,13 +56,20 @@ class EveryController : public ::testing::TestWithParam<Case> {
 TEST_P(EveryController, ParameterCountAndNamesFollowTable2) {
   const ParamSpec& spec = param_spec(GetParam().name);
   EXPECT_EQ(spec.size(), GetParam().params);
-  ASSERT_EQ(spec.axis_symbols.size(), 6u);
-  std::size_t count = 0;
-  for (const auto& axis : spec.axis_symbols) count += axis.size();
-  EXPECT_EQ(spec.size(), count);
-  if (spec.uniform()) EXPECT_EQ(spec.size(), 6 * spec.symbols.size());
-  EXPECT_EQ(spec.names.front(), "x." + spec.axis_symbols.front().front());
-  EXPECT_EQ(spec.names.back().rfind("psi.", 0), 0u);
+  EXPECT_EQ(spec.lower.size(), spec.size());
+  EXPECT_EQ(spec.upper.size(), spec.size());
+  // Per-axis names ("axis.symbol"), or a law's own (lqr): then no axis structure at all.
+  if (!spec.axis_symbols.empty()) {
+    ASSERT_EQ(spec.axis_symbols.size(), 6u);
+    std::size_t count = 0;
+    for (const auto& axis : spec.axis_symbols) count += axis.size();
+    EXPECT_EQ(spec.size(), count);
+    if (spec.uniform()) EXPECT_EQ(spec.size(), 6 * spec.symbols.size());
+    EXPECT_EQ(spec.names.front(), "x." + spec.axis_symbols.front().front());
+    EXPECT_EQ(spec.names.back().rfind("psi.", 0), 0u);
+  } else {
+    EXPECT_EQ(spec.symbols, spec.names);
+  }
   for (std::size_t i = 0; i < spec.size(); ++i) {
     EXPECT_LT(spec.lower[i], spec.upper[i]) << spec.names[i];
     if (spec.names[i].size() > 2 && spec.names[i].substr(spec.names[i].size() - 2) == ".N") {
@@ -65,7 +84,7 @@ TEST_P(EveryController, RejectsWrongCountAndOutOfRangeGains) {
   g.pop_back();
   EXPECT_THROW(make_controller(GetParam().name, g), std::invalid_argument);
   g = test::example_gains(GetParam().name);
-  g.back() = -5.0;  // below every lower bound (psi.N's 10, geo's psi.kOmega's 0)
+  g.back() = -5.0;  // below every lower bound (psi.N's 10, geo's psi.kOmega's 0, lqr's -4)
   EXPECT_THROW(make_controller(GetParam().name, g), std::invalid_argument);
   g.back() = std::nan("");
   EXPECT_THROW(make_controller(GetParam().name, g), std::invalid_argument);
@@ -149,12 +168,17 @@ TEST_P(EveryController, SameSeedRepeatsRobustRunAndAnotherChangesIt) {
 
 INSTANTIATE_TEST_SUITE_P(Builtin, EveryController,
                          ::testing::Values(Case{"pid", 24}, Case{"bsc", 18}, Case{"ibsc", 24},
-                                           Case{"smc", 30}, Case{"ismc", 36}, Case{"geo", 14}),
+                                           Case{"smc", 30}, Case{"ismc", 36}, Case{"geo", 14},
+                                           // A pure LQR is stable on its linear model for
+                                           // any weights; a position weight at its upper
+                                           // bound asks the vehicle, at rest, for the
+                                           // spiral's 3.9 m/s at once, and it flips.
+                                           Case{"lqr", 11, {{"log10_Q.pos_xy", 6.0}}}),
                          [](const auto& info) { return info.param.name; });
 
 TEST(Controllers, UnknownNameListsTheAllowedOnes) {
   try {
-    param_spec("lqr");
+    param_spec("no-such-law");
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("pid, bsc, ibsc, smc, ismc"), std::string::npos);
