@@ -34,14 +34,25 @@ void check_stabilisable(const MatrixXd& A, const MatrixXd& B) {
   const Eigen::Index n = A.rows(), m = B.cols();
   const Eigen::EigenSolver<MatrixXd> es(A, false);
   if (es.info() != Eigen::Success) fail("the eigenvalues of A did not converge");
+  const Eigen::VectorXcd& ev = es.eigenvalues();
   for (Eigen::Index i = 0; i < n; ++i) {
-    const std::complex<double> lambda = es.eigenvalues()[i];
+    const std::complex<double> lambda = ev[i];
     if (std::abs(lambda) < 1.0 - 1e-10) continue;
-    Eigen::MatrixXcd M(n, n + m);
-    M.leftCols(n) = A.cast<std::complex<double>>();
-    M.leftCols(n).diagonal().array() -= lambda;
-    M.rightCols(m) = B.cast<std::complex<double>>();
-    const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXcd>(M).singularValues();
+    bool seen = false;  // a repeated eigenvalue (the hover model's are all 1) is tested once
+    for (Eigen::Index j = 0; j < i && !seen; ++j) seen = ev[j] == lambda;
+    if (seen) continue;
+    Eigen::VectorXd sv;
+    if (lambda.imag() == 0.0) {
+      MatrixXd M(n, n + m);
+      M << A - lambda.real() * MatrixXd::Identity(n, n), B;
+      sv = Eigen::JacobiSVD<MatrixXd>(M).singularValues();
+    } else {
+      Eigen::MatrixXcd M(n, n + m);
+      M.leftCols(n) = A.cast<std::complex<double>>();
+      M.leftCols(n).diagonal().array() -= lambda;
+      M.rightCols(m) = B.cast<std::complex<double>>();
+      sv = Eigen::JacobiSVD<Eigen::MatrixXcd>(M).singularValues();
+    }
     if (sv[n - 1] <= 1e-10 * sv[0]) {
       std::ostringstream msg;
       msg << "the pair (A, B) is not stabilisable: the mode at eigenvalue " << lambda.real()
