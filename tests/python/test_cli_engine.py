@@ -106,7 +106,7 @@ def test_simulate_reports_divergence(run, tmp_path):
 @pytest.mark.parametrize(
     "args, words",
     [
-        (["--ctrl", "lqr"], ["Invalid value for '--ctrl'", "pid"]),
+        (["--ctrl", "nolaw"], ["Invalid value for '--ctrl'", "pid"]),
         (["--ctrl", "bsc", "--scenario", "windy"], ["--scenario", "nominal"]),
         (["--ctrl", "bsc", "--gains", "missing.json"], ["--gains", "missing.json", "cannot read"]),
         (["--ctrl", "bsc", "--gains", "{broken}"], ["--gains", "not valid JSON"]),

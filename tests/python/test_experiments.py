@@ -341,8 +341,8 @@ def _bad(tmp_path: Path, args: list[str]):
 
 def test_cli_bad_options_give_clear_errors(tmp_path):
     base = ["--duration", str(SHORT), "--out", str(tmp_path / "o"), "--no-figures"]
-    out = _bad(tmp_path, ["nominal", "--ctrl", "lqr", *base])
-    assert "lqr" in out and "bsc" in out
+    out = _bad(tmp_path, ["nominal", "--ctrl", "nolaw", *base])
+    assert "nolaw" in out and "bsc" in out
     missing = tmp_path / "nowhere"
     out = _bad(tmp_path, ["robustness", "--gains-dir", str(missing), *base])
     assert "nowhere" in out and "does not exist" in out

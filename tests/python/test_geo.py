@@ -13,7 +13,7 @@ P = pyquad.PARAMS
 
 
 def test_registry_lists_geo_beyond_the_paper():
-    assert pyquad.CONTROLLERS == ("pid", "bsc", "ibsc", "smc", "ismc", "geo")
+    assert pyquad.CONTROLLERS == ("pid", "bsc", "ibsc", "smc", "ismc", "geo", "lqr")
     assert pyquad.PAPER_CONTROLLERS == ("pid", "bsc", "ibsc", "smc", "ismc")
 
 

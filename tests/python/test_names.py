@@ -14,7 +14,7 @@ def test_built_in_controllers_pass_and_label_as_themselves(ctrl):
     assert controller_label(ctrl) == ctrl
 
 
-@pytest.mark.parametrize("bad", ["lqr", "BSC", "", None, 3])
+@pytest.mark.parametrize("bad", ["no-such-law", "BSC", "", None, 3])
 def test_unknown_controllers_are_named_with_the_allowed_ones(bad):
     with pytest.raises(ValueError, match=f"controller: unknown name {bad!r}; allowed: pid, bsc"):
         check_controller(bad)

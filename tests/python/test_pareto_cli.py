@@ -53,7 +53,7 @@ def test_one_front_and_the_overlay_from_the_command_line(tmp_path):
         (["--effort", "thrust"], "'thrust' is not one of 'peak_tw'"),
         (["--budgets", "1.5,abc"], "budgets: 'abc' is not allowed; allowed: comma-separated"),
         (["--budgets", "0"], "budgets: '0' is not allowed"),
-        (["--ctrl", "lqr"], "lqr"),
+        (["--ctrl", "nolaw"], "nolaw"),
         (["--population", "3"], "3 is not in the range"),
         (["--start", "best"], "'best' is not one of 'tuned', 'uniform'"),
     ],

@@ -177,7 +177,7 @@ def test_bad_class_specs_are_refused(cls, words):
 @pytest.mark.parametrize(
     "ref, words",
     [
-        ("lqr", ["unknown name 'lqr'", "pid, bsc, ibsc, smc, ismc, geo", "file.py:Class"]),
+        ("nolaw", ["unknown name 'nolaw'", "pid, bsc, ibsc, smc, ismc, geo", "file.py:Class"]),
         ("/no/such/law.py:PD", ["no such file", "/no/such/law.py"]),
         (f"{PD_FILE}:Missing", ["has no class 'Missing'"]),
         ("no_such_module_xyz:PD", ["cannot import module 'no_such_module_xyz'"]),

@@ -80,6 +80,17 @@ def _assert_same(got, want) -> None:
         assert _bits(got.effort[k]) == _bits([w.effort[k][0] for w in want]), k
 
 
+def _has_kernel(law: str) -> bool:
+    """Whether the batched engine flies the law (lqr: not yet, the scalar engine only)."""
+    try:
+        pyquad.evaluate(law, example_gains(law)[None, :], duration=0.01, engine="batched")
+    except ValueError as e:
+        if "'batched' is not available" not in str(e):
+            raise
+        return False
+    return True
+
+
 @pytest.mark.parametrize("law", pyquad.CONTROLLERS)
 def test_rows_of_their_own_scenario_and_seed_equal_one_scalar_call_each(law):
     assert _core.simd_target() != "scalar"
@@ -88,7 +99,7 @@ def test_rows_of_their_own_scenario_and_seed_equal_one_scalar_call_each(law):
     want = _one_by_one(law, gains, scenarios, seeds, th)
     statuses = {w.status[0] for w in want}
     assert "ok" in statuses and len(statuses) >= 2  # rows that end in more than one way
-    for engine in ("batched", "scalar", "auto"):
+    for engine in ("batched", "scalar", "auto") if _has_kernel(law) else ("scalar", "auto"):
         got = evaluate_rows(law, gains, scenarios, seeds, th, duration=SHORT, dt=0.001,
                             engine=engine)  # fmt: skip
         _assert_same(got, want)

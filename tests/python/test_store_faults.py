@@ -179,12 +179,12 @@ def study_cases(study: dict, tmp: Path) -> list[tuple[str, Any]]:
         if isinstance(value, int):
             cases.append((f"runs.{col} negative", _set("runs", col, -1)))
     cases.append(("runs.optimizer unknown", _set("runs", "optimizer", "pso")))
-    cases.append(("runs.controller unknown", _set("runs", "controller", "lqr")))
+    cases.append(("runs.controller unknown", _set("runs", "controller", "nolaw")))
 
     def unknown_law(c: sqlite3.Connection) -> None:  # with a bounds row of its own
-        c.execute("INSERT INTO controllers SELECT 'lqr', lower, upper FROM controllers")
-        c.execute("UPDATE runs SET controller = 'lqr' WHERE rowid = 1")
-        c.execute("UPDATE history SET controller = 'lqr' WHERE optimizer = 'fpa-ga' AND seed = 0")
+        c.execute("INSERT INTO controllers SELECT 'nolaw', lower, upper FROM controllers")
+        c.execute("UPDATE runs SET controller = 'nolaw' WHERE rowid = 1")
+        c.execute("UPDATE history SET controller = 'nolaw' WHERE optimizer = 'fpa-ga' AND seed = 0")
 
     cases.append(("runs.controller unknown with its bounds", unknown_law))
     gains = json.loads(run[4])

@@ -327,8 +327,8 @@ def test_checkpoint_without_a_rotor_limit_key_reads_as_no_limit(tmp_path):
 
 
 def test_unknown_controller_is_a_clear_error(tmp_path):
-    with pytest.raises(ValueError, match="controller: unknown name 'lqr'"):
-        tune("lqr", out_dir=tmp_path)
+    with pytest.raises(ValueError, match="controller: unknown name 'nolaw'"):
+        tune("nolaw", out_dir=tmp_path)
 
 
 def test_dask_cluster_gives_the_process_pool_result(tmp_path):
@@ -587,4 +587,4 @@ def test_shipped_tuned_gains_reproduce_their_recorded_itse(ctrl):
 
 def test_tuned_gains_unknown_controller():
     with pytest.raises(ValueError, match="controller"):
-        tuned_gains("lqr")
+        tuned_gains("nolaw")

@@ -77,7 +77,7 @@ def test_settings_hold_the_optimizers_defaults(tmp_path):
 @pytest.mark.parametrize(
     ("kw", "words"),
     [
-        ({"controller": "lqr"}, "controller: unknown name 'lqr'"),
+        ({"controller": "nolaw"}, "controller: unknown name 'nolaw'"),
         ({"scenario": ("nominal", "nominal")}, "scenario: 'nominal' is given twice"),
         ({"optimizer": "pso"}, "optimizer: unknown name 'pso'"),
         ({"population": 4}, "population: 4 is not allowed; allowed: an integer >= 5"),

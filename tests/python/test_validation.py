@@ -21,7 +21,7 @@ def _with(i, value):
 @pytest.mark.parametrize(
     "kwargs, words",
     [
-        ({"controller": "lqr"}, ["controller", "lqr", "pid, bsc, ibsc, smc, ismc"]),
+        ({"controller": "nolaw"}, ["controller", "nolaw", "pid, bsc, ibsc, smc, ismc"]),
         ({"scenario": "windy"}, ["scenario", "windy", "nominal, robust"]),
         ({"gains": G[:-1]}, ["gains", "18", "got shape (17,)"]),
         ({"gains": np.append(G, 1.0)}, ["gains", "18"]),
@@ -118,7 +118,7 @@ def test_gains_files(tmp_path):
         "missing.json": None,
         "broken.json": "{not json",
         "shape.json": "[1, 2]",
-        "ctrl.json": '{"controller": "lqr", "gains": {}}',
+        "ctrl.json": '{"controller": "nolaw", "gains": {}}',
         "names.json": '{"controller": "bsc", "gains": {"x.a1": 1}}',
     }
     for name, text in cases.items():
