@@ -83,7 +83,7 @@ TEST_P(EveryController, RejectsWrongCountAndOutOfRangeGains) {
   g.pop_back();
   EXPECT_THROW(make_controller(GetParam().name, g), std::invalid_argument);
   g = test::example_gains(GetParam().name);
-  g.back() = -5.0;  // below every lower bound (psi.N's 10, geo's psi.kOmega's 0, cascade's 1)
+  g.back() = -5.0;  // below every lower bound (psi.N's 10, psi.kOmega's 0, cascade's 1, lqr's -4)
   EXPECT_THROW(make_controller(GetParam().name, g), std::invalid_argument);
   g.back() = std::nan("");
   EXPECT_THROW(make_controller(GetParam().name, g), std::invalid_argument);
@@ -178,12 +178,17 @@ const Case kCascade{"cascade",
 INSTANTIATE_TEST_SUITE_P(Builtin, EveryController,
                          ::testing::Values(Case{"pid", 24}, Case{"bsc", 18}, Case{"ibsc", 24},
                                            Case{"smc", 30}, Case{"ismc", 36}, Case{"geo", 14},
-                                           Case{"indi", 15}, kCascade),
+                                           Case{"indi", 15}, kCascade,
+                                           // A pure LQR is stable on its linear model for
+                                           // any weights; a position weight at its upper
+                                           // bound asks the vehicle, at rest, for the
+                                           // spiral's 3.9 m/s at once, and it flips.
+                                           Case{"lqr", 11, {{"log10_Q.pos_xy", 6.0}}}),
                          [](const auto& info) { return info.param.name; });
 
 TEST(Controllers, UnknownNameListsTheAllowedOnes) {
   try {
-    param_spec("lqr");
+    param_spec("no-such-law");
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("pid, bsc, ibsc, smc, ismc"), std::string::npos);
