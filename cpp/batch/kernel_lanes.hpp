@@ -3,5 +3,6 @@
 #pragma once
 
 #include "batch/lanes/axis.hpp"  // pid, bsc, ibsc, smc, ismc
+#include "batch/lanes/cascade.hpp"
 #include "batch/lanes/geo.hpp"
 #include "batch/lanes/list.hpp"

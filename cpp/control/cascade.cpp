@@ -11,7 +11,16 @@ namespace quadbench {
 
 namespace {
 
-constexpr double kTwoPi = 6.283185307179586;
+using cascade::kTwoPi;
+
+// The lane (batch/lanes/cascade.hpp) reads the gains by cascade_consts.hpp's order.
+constexpr bool same_gain(int param, int gain) { return param == gain; }
+static_assert(same_gain(CascadeController::kMpcXyP, cascade::kMpcXyP) &&
+              same_gain(CascadeController::kMpcZVelD, cascade::kMpcZVelD) &&
+              same_gain(CascadeController::kMcYawWeight, cascade::kMcYawWeight) &&
+              same_gain(CascadeController::kMcRollRateP, cascade::kMcRollRateP) &&
+              same_gain(CascadeController::kImuDgyroCutoff, cascade::kImuDgyroCutoff) &&
+              same_gain(CascadeController::kParams, cascade::kGains));
 
 // Unit quaternions (Hamilton, scalar first), every product summed in one written order so
 // that a batched kernel can repeat it lane by lane.
@@ -62,7 +71,7 @@ class CascadeRun final : public ControlRun {
                      p.Jyy * CascadeController::kAlphaRollPitch,
                      p.Jzz * CascadeController::kAlphaYaw};
     // PX4 divides the yaw gain by the weight, so that a small yaw error sees MC_YAW_P.
-    yaw_gain_ = c.yaw_weight > 1e-4 ? c.att_p[2] / c.yaw_weight : c.att_p[2];
+    yaw_gain_ = c.yaw_weight > cascade::kYawWeightMin ? c.att_p[2] / c.yaw_weight : c.att_p[2];
   }
 
   ControlOutput step(const ControlInput& in) override {
@@ -123,7 +132,8 @@ class CascadeRun final : public ControlRun {
     const double e_z[3] = {t.cpsi * t.sth * t.cphi + t.spsi * t.sphi,
                            t.spsi * t.sth * t.cphi - t.cpsi * t.sphi, t.cth * t.cphi};
     const Quat tilt = shortest_arc(e_z, b3d);
-    const bool opposite = std::abs(tilt.x) > 1.0 - 1e-5 || std::abs(tilt.y) > 1.0 - 1e-5;
+    const bool opposite =
+        std::abs(tilt.x) > cascade::kOpposite || std::abs(tilt.y) > cascade::kOpposite;
     const Quat qd_red = opposite ? qd : mul(tilt, q);
     const Quat dyaw = canonical(mul(conj(qd_red), qd));
     // dyaw = (cos(h), 0, 0, sin(h)), |h| <= pi/2: PX4's cos(w acos(.)), sin(w asin(.)).

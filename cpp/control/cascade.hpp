@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "control/cascade_consts.hpp"
 #include "control/controller.hpp"
 
 namespace quadbench {
@@ -36,17 +37,12 @@ class CascadeController final : public Controller {
     kParams
   };
 
-  // The angular acceleration (rad/s^2) that a unit normalised torque command gives on
-  // the reference airframe (PX4's x500, linearised at hover; docs/model.md): roll, pitch,
-  // yaw. The rate loop's output u (PX4's normalised torque) becomes J alpha u.
-  static constexpr double kAlphaRollPitch = 250.0;
-  static constexpr double kAlphaYaw = 17.6;
-  // Fixed at PX4's defaults (not parameters): the velocity derivative's low-pass
-  // (MPC_VELD_LP, Hz), the rate integrators' limit (MC_RR/PR/YR_INT_LIM, normalised
-  // torque) and the rate error at which the I term's factor reaches 0 (400 deg/s).
-  static constexpr double kVelDerivCutoffHz = 5.0;
-  static constexpr double kRateIntLimit = 0.3;
-  static constexpr double kRateIFactorRate = 400.0 * 3.14159265358979323846 / 180.0;
+  // The fixed constants (control/cascade_consts.hpp, shared with the batched kernel's lane).
+  static constexpr double kAlphaRollPitch = cascade::kAlphaRollPitch;
+  static constexpr double kAlphaYaw = cascade::kAlphaYaw;
+  static constexpr double kVelDerivCutoffHz = cascade::kVelDerivCutoffHz;
+  static constexpr double kRateIntLimit = cascade::kRateIntLimit;
+  static constexpr double kRateIFactorRate = cascade::kRateIFactorRate;
 
   explicit CascadeController(const std::vector<double>& gains);
   static const ParamSpec& Spec();

@@ -5,10 +5,11 @@
 // on the scalar engine (batch_supported() is false for it; engine "auto" takes that path).
 #pragma once
 
-#define QUADBENCH_LANE_LAWS(X) \
-  X(kPid, "pid", PidLane)      \
-  X(kBsc, "bsc", BscLane)      \
-  X(kIbsc, "ibsc", IbscLane)   \
-  X(kSmc, "smc", SmcLane)      \
-  X(kIsmc, "ismc", IsmcLane)   \
-  X(kGeo, "geo", GeoLane)
+#define QUADBENCH_LANE_LAWS(X)        \
+  X(kPid, "pid", PidLane)             \
+  X(kBsc, "bsc", BscLane)             \
+  X(kIbsc, "ibsc", IbscLane)          \
+  X(kSmc, "smc", SmcLane)             \
+  X(kIsmc, "ismc", IsmcLane)          \
+  X(kGeo, "geo", GeoLane)             \
+  X(kCascade, "cascade", CascadeLane)
