@@ -29,9 +29,9 @@ enum Field : int {
   // The lane's setup's constants (Setup, job.hpp), as each lane's row flies its own:
   kPlant = 47,       // kPlantCount: the plant's (PlantConsts' order)
   kModel = 70,       // kModelCount: the laws' (ModelConsts' order)
-  kGain = 82,        // up to kMaxGains: the row's gains
-  kLaw = 130,        // kLawFields: the law's own (its lane file's layout)
-  kFields = 194
+  kGain = 85,        // up to kMaxGains: the row's gains
+  kLaw = 133,        // kLawFields: the law's own (its lane file's layout)
+  kFields = 197
 };
 constexpr int kLawFields = 64;
 static_assert(kGain + static_cast<int>(kMaxGains) == kLaw && kLaw + kLawFields == kFields);
@@ -47,9 +47,9 @@ constexpr int kPlantCount = 23;
 // The laws' model constants and outer-loop settings.
 template <class V>
 struct ModelConsts {
-  V g, m, Jxx, Jyy, Jzz, Jr, dyz, dzx, dxy, tilt, tan_tilt, floor;
+  V g, m, Jxx, Jyy, Jzz, Jr, dyz, dzx, dxy, tilt, tan_tilt, floor, kt, km, l;
 };
-constexpr int kModelCount = 12;
+constexpr int kModelCount = 15;
 static_assert(kPlant + kPlantCount == kModel && kModel + kModelCount == kGain);
 
 // inputs_from_speeds_squared (mixing.cpp); w2.sum() as Eigen sums four doubles.
@@ -75,7 +75,7 @@ inline void model_values(const Setup& s, double* v) {
   const Consts& p = s.model;
   const double vals[kModelCount] = {p.g, p.m, p.Jxx, p.Jyy, p.Jzz, p.Jr, p.Jyy - p.Jzz,
                                     p.Jzz - p.Jxx, p.Jxx - p.Jyy, s.tilt_limit, s.tan_tilt,
-                                    s.thrust_floor};
+                                    s.thrust_floor, p.kt, p.km, p.l};
   for (int i = 0; i < kModelCount; ++i) v[i] = vals[i];
 }
 
@@ -127,7 +127,7 @@ class LaneFields {
   void load(ModelConsts<V>& c) const {
     int f = kModel;
     for (V* v : {&c.g, &c.m, &c.Jxx, &c.Jyy, &c.Jzz, &c.Jr, &c.dyz, &c.dzx, &c.dxy, &c.tilt,
-                 &c.tan_tilt, &c.floor})
+                 &c.tan_tilt, &c.floor, &c.kt, &c.km, &c.l})
       *v = ld(f++);
   }
   void st(int f, const V& v) { v.store_aligned(f_[f]); }

@@ -4,4 +4,5 @@
 
 #include "batch/lanes/axis.hpp"  // pid, bsc, ibsc, smc, ismc
 #include "batch/lanes/geo.hpp"
+#include "batch/lanes/indi.hpp"
 #include "batch/lanes/list.hpp"

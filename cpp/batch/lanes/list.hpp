@@ -11,4 +11,5 @@
   X(kIbsc, "ibsc", IbscLane)   \
   X(kSmc, "smc", SmcLane)      \
   X(kIsmc, "ismc", IsmcLane)   \
-  X(kGeo, "geo", GeoLane)
+  X(kGeo, "geo", GeoLane)      \
+  X(kIndi, "indi", IndiLane)
