@@ -113,6 +113,10 @@ class Lanes : LaneFields<Arch> {
 
   // A lane with no candidate left mirrors a live one, so that it never feeds the
   // vector functions a value no live lane has.
+  // (GCC 14 at -O2 sees cand_[l] past the end after unrolling the search with W = 2, which
+  // the guard rules out: a known false positive of -Warray-bounds.)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Warray-bounds"
   void park(int l) {
     if (l < 0 || l >= W) return;
     int src = -1;
@@ -126,6 +130,7 @@ class Lanes : LaneFields<Arch> {
     sid_[l] = sid_[src];
     for (long r = 0; r < ring_size_ * 12; ++r) ring_[r * W + l] = ring_[r * W + src];
   }
+#pragma GCC diagnostic pop
 
   // Lane l's run is over: record it (if it is a candidate's) and refill the lane. Once a
   // setup's tables are let go, the parked lanes that mirrored its lanes mirror live ones.
