@@ -113,7 +113,7 @@ class Lanes : LaneFields<Arch> {
 
   // A lane with no candidate left mirrors a live one, so that it never feeds the
   // vector functions a value no live lane has.
-  // (GCC 14 at -O2 sees cand_[l] past the end after unrolling the search with W = 2, which
+  // (GCC 12 at -O2 sees cand_[l] past the end after unrolling the search with W = 2, which
   // the guard rules out: a known false positive of -Warray-bounds.)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Warray-bounds"
