@@ -8,6 +8,7 @@ from geo_reference import fly
 from numpy.testing import assert_allclose
 
 import pyquad
+from pyquad.names import beyond_paper
 
 P = pyquad.PARAMS
 
@@ -17,7 +18,7 @@ def test_registry_lists_geo_beyond_the_paper():
     assert pyquad.PAPER_CONTROLLERS == ("pid", "bsc", "ibsc", "smc", "ismc")
     # the baselines follow geo, every one beyond the paper
     assert {"cascade", "indi", "lqr"} <= set(pyquad.CONTROLLERS[6:])
-    assert all(pyquad.beyond_paper(c) for c in pyquad.CONTROLLERS[5:])
+    assert all(beyond_paper(c) for c in pyquad.CONTROLLERS[5:])
 
 
 def test_spec_names_bounds_and_symbols():
