@@ -66,6 +66,7 @@ add_library(quadbench STATIC
   cpp/control/smc.cpp
   cpp/control/ismc.cpp
   cpp/control/geo.cpp
+  cpp/control/qp.cpp
   cpp/control/registry.cpp
   cpp/sim/trajectory.cpp
   cpp/sim/scenario.cpp
@@ -96,6 +97,7 @@ if(QUADBENCH_BUILD_TESTS)
     tests/cpp/test_controllers.cpp
     tests/cpp/test_registry.cpp
     tests/cpp/test_geo.cpp
+    tests/cpp/test_qp.cpp
     tests/cpp/test_scenario_parts.cpp
     tests/cpp/test_plant_ext.cpp
     tests/cpp/test_batch.cpp
@@ -125,6 +127,7 @@ if(QUADBENCH_BUILD_PYTHON)
     bindings/bind_controllers.cpp
     bindings/bind_simulation.cpp
     bindings/bind_rows.cpp
+    bindings/bind_mpc.cpp
     bindings/python_law.cpp
     bindings/plugin_law.cpp
     bindings/scenario_setup.cpp)

@@ -6,6 +6,7 @@ namespace py = pybind11;
 void bind_controllers(py::module_& m);
 void bind_simulation(py::module_& m);
 void bind_rows(py::module_& m);
+void bind_mpc(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() =
@@ -15,4 +16,5 @@ PYBIND11_MODULE(_core, m) {
   bind_controllers(m);
   bind_simulation(m);
   bind_rows(m);
+  bind_mpc(m);
 }

@@ -96,3 +96,18 @@ def integrate_plant(
 ) -> np.ndarray: ...
 def rotor_speeds_squared(U: npt.ArrayLike) -> np.ndarray: ...  # (4,) or (n, 4)
 def stable_itse_bound(duration: float = 20.0) -> float: ...
+
+# The mpc's QP solver (cpp/control/qp.hpp), cold-started: (solution, duals).
+def qp_solve(
+    H: npt.ArrayLike,
+    f: npt.ArrayLike,
+    A: npt.ArrayLike,
+    l: npt.ArrayLike,  # noqa: E741
+    h: npt.ArrayLike,
+    iterations: int = 50,
+    rho: float = 0.1,
+    sigma: float = 1e-6,
+    alpha: float = 1.6,
+    scaling: int = 10,
+    unconstrained_check: bool = True,
+) -> tuple[np.ndarray, np.ndarray]: ...
