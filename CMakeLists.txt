@@ -54,6 +54,7 @@ set_source_files_properties(${QUADBENCH_KERNELS} PROPERTIES COMPILE_FLAGS "${QUA
 add_library(quadbench STATIC
   ${QUADBENCH_KERNELS}
   cpp/batch/batch.cpp
+  cpp/batch/lane_consts.cpp
   cpp/model/mixing.cpp
   cpp/model/rigid_body.cpp
   cpp/model/kmath.cpp
@@ -66,6 +67,8 @@ add_library(quadbench STATIC
   cpp/control/smc.cpp
   cpp/control/ismc.cpp
   cpp/control/geo.cpp
+  cpp/control/cascade.cpp
+  cpp/control/indi.cpp
   cpp/control/qp.cpp
   cpp/control/registry.cpp
   cpp/sim/trajectory.cpp
@@ -97,6 +100,8 @@ if(QUADBENCH_BUILD_TESTS)
     tests/cpp/test_controllers.cpp
     tests/cpp/test_registry.cpp
     tests/cpp/test_geo.cpp
+    tests/cpp/test_cascade.cpp
+    tests/cpp/test_indi.cpp
     tests/cpp/test_qp.cpp
     tests/cpp/test_scenario_parts.cpp
     tests/cpp/test_plant_ext.cpp

@@ -6,8 +6,10 @@
 #include <stdexcept>
 
 #include "control/bsc.hpp"
+#include "control/cascade.hpp"
 #include "control/geo.hpp"
 #include "control/ibsc.hpp"
+#include "control/indi.hpp"
 #include "control/ismc.hpp"
 #include "control/pid.hpp"
 #include "control/smc.hpp"
@@ -30,6 +32,10 @@ std::deque<ControllerEntry> builtin() {
        make_law<IsmcController>},
       {"geo", "geometric tracking on SE(3), Lee, Leok and McClamroch (2010)", true,
        GeoController::Spec(), make_law<GeoController>},
+      {"cascade", "PX4's cascaded P/PID (position, velocity, attitude, rate)", true,
+       CascadeController::Spec(), make_law<CascadeController>},
+      {"indi", "INDI on angular acceleration (Smeur, de Croon, Chu 2016), flatness outer loop",
+       true, IndiController::Spec(), make_law<IndiController>},
   };
 }
 
