@@ -70,6 +70,7 @@ add_library(quadbench STATIC
   cpp/control/cascade.cpp
   cpp/control/indi.cpp
   cpp/control/qp.cpp
+  cpp/control/mpc.cpp
   cpp/control/registry.cpp
   cpp/sim/trajectory.cpp
   cpp/sim/scenario.cpp
@@ -103,6 +104,7 @@ if(QUADBENCH_BUILD_TESTS)
     tests/cpp/test_cascade.cpp
     tests/cpp/test_indi.cpp
     tests/cpp/test_qp.cpp
+    tests/cpp/test_mpc.cpp
     tests/cpp/test_scenario_parts.cpp
     tests/cpp/test_plant_ext.cpp
     tests/cpp/test_batch.cpp

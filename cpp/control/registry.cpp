@@ -11,6 +11,7 @@
 #include "control/ibsc.hpp"
 #include "control/indi.hpp"
 #include "control/ismc.hpp"
+#include "control/mpc.hpp"
 #include "control/pid.hpp"
 #include "control/smc.hpp"
 
@@ -36,6 +37,8 @@ std::deque<ControllerEntry> builtin() {
        CascadeController::Spec(), make_law<CascadeController>},
       {"indi", "INDI on angular acceleration (Smeur, de Croon, Chu 2016), flatness outer loop",
        true, IndiController::Spec(), make_law<IndiController>},
+      {"mpc", "linear MPC on the hover error model, 100 Hz, own ADMM QP", true,
+       MpcController::Spec(), make_law<MpcController>},
   };
 }
 
