@@ -69,6 +69,9 @@ add_library(quadbench STATIC
   cpp/control/geo.cpp
   cpp/control/cascade.cpp
   cpp/control/indi.cpp
+  cpp/control/error_model.cpp
+  cpp/control/riccati.cpp
+  cpp/control/lqr.cpp
   cpp/control/qp.cpp
   cpp/control/mpc.cpp
   cpp/control/registry.cpp
@@ -103,6 +106,7 @@ if(QUADBENCH_BUILD_TESTS)
     tests/cpp/test_geo.cpp
     tests/cpp/test_cascade.cpp
     tests/cpp/test_indi.cpp
+    tests/cpp/test_lqr.cpp
     tests/cpp/test_qp.cpp
     tests/cpp/test_mpc.cpp
     tests/cpp/test_scenario_parts.cpp
@@ -134,6 +138,7 @@ if(QUADBENCH_BUILD_PYTHON)
     bindings/bind_controllers.cpp
     bindings/bind_simulation.cpp
     bindings/bind_rows.cpp
+    bindings/bind_lqr.cpp
     bindings/bind_mpc.cpp
     bindings/python_law.cpp
     bindings/plugin_law.cpp

@@ -11,6 +11,7 @@
 #include "control/ibsc.hpp"
 #include "control/indi.hpp"
 #include "control/ismc.hpp"
+#include "control/lqr.hpp"
 #include "control/mpc.hpp"
 #include "control/pid.hpp"
 #include "control/smc.hpp"
@@ -37,6 +38,8 @@ std::deque<ControllerEntry> builtin() {
        CascadeController::Spec(), make_law<CascadeController>},
       {"indi", "INDI on angular acceleration (Smeur, de Croon, Chu 2016), flatness outer loop",
        true, IndiController::Spec(), make_law<IndiController>},
+      {"lqr", "LQR about the reference (hover linearisation, discrete DARE)", true,
+       LqrController::Spec(), make_law<LqrController>},
       {"mpc", "linear MPC on the hover error model, 100 Hz, own ADMM QP", true,
        MpcController::Spec(), make_law<MpcController>},
   };

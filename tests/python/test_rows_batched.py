@@ -80,7 +80,7 @@ def _assert_same(got, want) -> None:
         assert _bits(got.effort[k]) == _bits([w.effort[k][0] for w in want]), k
 
 
-@pytest.mark.parametrize("law", _core.batched_controllers())
+@pytest.mark.parametrize("law", pyquad.CONTROLLERS)
 def test_rows_of_their_own_scenario_and_seed_equal_one_scalar_call_each(law):
     assert _core.simd_target() != "scalar"
     rng = np.random.default_rng(pyquad.CONTROLLERS.index(law))
@@ -88,7 +88,8 @@ def test_rows_of_their_own_scenario_and_seed_equal_one_scalar_call_each(law):
     want = _one_by_one(law, gains, scenarios, seeds, th)
     statuses = {w.status[0] for w in want}
     assert "ok" in statuses and len(statuses) >= 2  # rows that end in more than one way
-    for engine in ("batched", "scalar", "auto"):
+    batched = law in _core.batched_controllers()  # a law without a lane: the scalar engine
+    for engine in ("batched", "scalar", "auto") if batched else ("scalar", "auto"):
         got = evaluate_rows(law, gains, scenarios, seeds, th, duration=SHORT, dt=0.001,
                             engine=engine)  # fmt: skip
         _assert_same(got, want)
