@@ -183,7 +183,18 @@ INSTANTIATE_TEST_SUITE_P(Builtin, EveryController,
                                            // any weights; a position weight at its upper
                                            // bound asks the vehicle, at rest, for the
                                            // spiral's 3.9 m/s at once, and it flips.
-                                           Case{"lqr", 11, {{"log10_Q.pos_xy", 6.0}}}),
+                                           Case{"lqr", 11, {{"log10_Q.pos_xy", 6.0}}},
+                                           // mpc keeps that flight within the tilt
+                                           // limit; there the hover model's vertical
+                                           // channel loses m g (1 - cos tilt) of lift,
+                                           // which a negligible altitude weight with a
+                                           // costly thrust never makes up: it falls.
+                                           Case{"mpc",
+                                                11,
+                                                {{"log10_Q.pos_xy", 6.0},
+                                                 {"log10_Q.pos_z", -4.0},
+                                                 {"log10_Q.vel_z", -4.0},
+                                                 {"log10_R.thrust", 6.0}}}),
                          [](const auto& info) { return info.param.name; });
 
 TEST(Controllers, UnknownNameListsTheAllowedOnes) {

@@ -158,9 +158,9 @@ TEST(Mpc, CommandedInputsNeverViolateTheRotorBounds) {
     EXPECT_EQ(s.status, Status::kOk) << s.reason;
     double lo[4], hi[4];
     mpc_input_bounds(p, cap, lo, hi);
-    EXPECT_EQ(hi[0], 4.0 * p.kt * cap * cap);
-    EXPECT_EQ(hi[1], p.l * p.kt * cap * cap);
-    EXPECT_EQ(hi[3], 2.0 * p.km * cap * cap);
+    EXPECT_DOUBLE_EQ(hi[0], 4.0 * p.kt * cap * cap);
+    EXPECT_DOUBLE_EQ(hi[1], p.l * p.kt * cap * cap);
+    EXPECT_DOUBLE_EQ(hi[3], 2.0 * p.km * cap * cap);
     int at_bound = 0;
     for (const ControlOutput& o : rec.out)
       for (int k = 0; k < 4; ++k) {
