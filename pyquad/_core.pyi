@@ -100,6 +100,7 @@ def stable_itse_bound(duration: float = 20.0) -> float: ...
 # The lqr law's design on the nominal model: A, B (discrete, step dt), Q, R, K, P as arrays,
 # iterations, residual, spectral_radius.
 def lqr_design(gains: npt.ArrayLike, dt: float = 0.001) -> dict[str, Any]: ...
+
 # The mpc's QP solver (cpp/control/qp.hpp), cold-started: (solution, duals).
 def qp_solve(
     H: npt.ArrayLike,

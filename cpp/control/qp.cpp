@@ -64,7 +64,8 @@ QpMatrices::QpMatrices(const Eigen::MatrixXd& H, const Eigen::MatrixXd& A, const
       if (m > 0) norm = std::max(norm, As.col(j).cwiseAbs().maxCoeff());
       dn[j] = 1.0 / std::sqrt(limited(norm));
     }
-    for (Eigen::Index i = 0; i < m; ++i) en[i] = 1.0 / std::sqrt(limited(As.row(i).cwiseAbs().maxCoeff()));
+    for (Eigen::Index i = 0; i < m; ++i)
+      en[i] = 1.0 / std::sqrt(limited(As.row(i).cwiseAbs().maxCoeff()));
     Hs = dn.asDiagonal() * Hs * dn.asDiagonal();
     As = en.asDiagonal() * As * dn.asDiagonal();
     D = D.cwiseProduct(dn);

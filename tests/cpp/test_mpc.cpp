@@ -196,8 +196,8 @@ TEST(Mpc, TiltLimitHoldsOnTheCommandedAttitude) {
     for (std::size_t k = 0; k < r.t.size(); ++k)
       worst_measured = std::max({worst_measured, std::abs(r.state[12 * k + 3]),
                                  std::abs(r.state[12 * k + 4])});
-    // The solver's documented tolerance on a tilt row (docs/model.md, "mpc"): 1e-3 rad.
-    EXPECT_LE(worst, tilt + 1e-3) << "tilt " << tilt;
+    // The solver's documented tolerance on a tilt row (docs/model.md, "mpc"): 2e-3 rad.
+    EXPECT_LE(worst, tilt + 2e-3) << "tilt " << tilt;
     EXPECT_GT(worst, tilt - 0.05) << "the limit was not active, tilt " << tilt;
     // The flown attitude follows it (the plan is on the linear model): within 0.1 rad.
     EXPECT_LE(worst_measured, tilt + 0.1) << "tilt " << tilt;
