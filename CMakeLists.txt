@@ -72,6 +72,8 @@ add_library(quadbench STATIC
   cpp/control/error_model.cpp
   cpp/control/riccati.cpp
   cpp/control/lqr.cpp
+  cpp/control/qp.cpp
+  cpp/control/mpc.cpp
   cpp/control/registry.cpp
   cpp/sim/trajectory.cpp
   cpp/sim/scenario.cpp
@@ -105,6 +107,8 @@ if(QUADBENCH_BUILD_TESTS)
     tests/cpp/test_cascade.cpp
     tests/cpp/test_indi.cpp
     tests/cpp/test_lqr.cpp
+    tests/cpp/test_qp.cpp
+    tests/cpp/test_mpc.cpp
     tests/cpp/test_scenario_parts.cpp
     tests/cpp/test_plant_ext.cpp
     tests/cpp/test_batch.cpp
@@ -135,6 +139,7 @@ if(QUADBENCH_BUILD_PYTHON)
     bindings/bind_simulation.cpp
     bindings/bind_rows.cpp
     bindings/bind_lqr.cpp
+    bindings/bind_mpc.cpp
     bindings/python_law.cpp
     bindings/plugin_law.cpp
     bindings/scenario_setup.cpp)

@@ -7,6 +7,7 @@ void bind_controllers(py::module_& m);
 void bind_simulation(py::module_& m);
 void bind_rows(py::module_& m);
 void bind_lqr(py::module_& m);
+void bind_mpc(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() =
@@ -17,4 +18,5 @@ PYBIND11_MODULE(_core, m) {
   bind_simulation(m);
   bind_rows(m);
   bind_lqr(m);
+  bind_mpc(m);
 }

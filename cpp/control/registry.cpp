@@ -12,6 +12,7 @@
 #include "control/indi.hpp"
 #include "control/ismc.hpp"
 #include "control/lqr.hpp"
+#include "control/mpc.hpp"
 #include "control/pid.hpp"
 #include "control/smc.hpp"
 
@@ -39,6 +40,8 @@ std::deque<ControllerEntry> builtin() {
        true, IndiController::Spec(), make_law<IndiController>},
       {"lqr", "LQR about the reference (hover linearisation, discrete DARE)", true,
        LqrController::Spec(), make_law<LqrController>},
+      {"mpc", "linear MPC on the hover error model, 100 Hz, own ADMM QP", true,
+       MpcController::Spec(), make_law<MpcController>},
   };
 }
 
