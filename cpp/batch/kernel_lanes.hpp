@@ -7,3 +7,4 @@
 #include "batch/lanes/geo.hpp"
 #include "batch/lanes/indi.hpp"
 #include "batch/lanes/list.hpp"
+#include "batch/lanes/lqr.hpp"

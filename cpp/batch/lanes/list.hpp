@@ -13,4 +13,5 @@
   X(kIsmc, "ismc", IsmcLane)           \
   X(kGeo, "geo", GeoLane)              \
   X(kCascade, "cascade", CascadeLane)  \
-  X(kIndi, "indi", IndiLane)
+  X(kIndi, "indi", IndiLane)           \
+  X(kLqr, "lqr", LqrLane)
