@@ -132,9 +132,19 @@ def test_bench_prints_every_controller(run):
     rows = json.loads(r.output)
     assert [row["controller"] for row in rows] == list(pyquad.CONTROLLERS)
     assert all(row["ns_per_step"] > 0 and row["status"] == "ok" for row in rows)
-    # The batched engine beside the scalar one, for every built-in law.
-    assert all(row["batched_sims_per_s"] > 0 and row["speedup"] > 0 for row in rows)
-    assert {row["simd"] for row in rows} == {pyquad._core.simd_target()}
+    # The batched engine beside the scalar one, for every law it flies; mpc has no lane
+    # (docs/model.md): its batched columns are empty.
+    batched = set(pyquad._core.batched_controllers())
+    for row in rows:
+        if row["controller"] in batched:
+            assert row["batched_sims_per_s"] > 0 and row["speedup"] > 0, row
+        else:
+            assert row["batched_sims_per_s"] is None and row["speedup"] is None, row
+    assert {"cascade", "indi", "lqr"} <= batched and "mpc" not in batched
+    assert {row["simd"] for row in rows if row["controller"] in batched} == {
+        pyquad._core.simd_target()
+    }
+    assert {row["simd"] for row in rows if row["controller"] not in batched} == {"scalar"}
 
 
 def test_bench_python_law_has_no_batched_column(run):

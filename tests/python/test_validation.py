@@ -106,7 +106,7 @@ def test_integrate_plant_rejects(kwargs, words):
 
 def test_param_spec_rejects_unknown_controller():
     with pytest.raises(ValueError, match="allowed: pid, bsc, ibsc, smc, ismc"):
-        pyquad.param_spec("mpc")
+        pyquad.param_spec("nolaw")
 
 
 def test_gains_files(tmp_path):
