@@ -177,7 +177,8 @@ def gains_options(fn: Callable[..., Any]) -> Callable[..., Any]:
         "controllers",
         type=CTRL,
         multiple=True,
-        help="Controller (repeatable). Default: all of them (the paper's five, then those beyond it).",
+        help="Controller (repeatable). Default: all of them (the paper's five, then those "
+        "beyond it).",
     )
     @gains_set_option
     @functools.wraps(fn)
