@@ -13,15 +13,6 @@ namespace {
 
 using cascade::kTwoPi;
 
-// The lane (batch/lanes/cascade.hpp) reads the gains by cascade_consts.hpp's order.
-constexpr bool same_gain(int param, int gain) { return param == gain; }
-static_assert(same_gain(CascadeController::kMpcXyP, cascade::kMpcXyP) &&
-              same_gain(CascadeController::kMpcZVelD, cascade::kMpcZVelD) &&
-              same_gain(CascadeController::kMcYawWeight, cascade::kMcYawWeight) &&
-              same_gain(CascadeController::kMcRollRateP, cascade::kMcRollRateP) &&
-              same_gain(CascadeController::kImuDgyroCutoff, cascade::kImuDgyroCutoff) &&
-              same_gain(CascadeController::kParams, cascade::kGains));
-
 // Unit quaternions (Hamilton, scalar first), every product summed in one written order so
 // that a batched kernel can repeat it lane by lane.
 struct Quat {
@@ -186,6 +177,7 @@ class CascadeRun final : public ControlRun {
 }  // namespace
 
 CascadeController::CascadeController(const std::vector<double>& g) {
+  using namespace cascade;  // the gains' order
   pos_p = Eigen::Vector3d(g[kMpcXyP], g[kMpcXyP], g[kMpcZP]);
   vel_p = Eigen::Vector3d(g[kMpcXyVelP], g[kMpcXyVelP], g[kMpcZVelP]);
   vel_i = Eigen::Vector3d(g[kMpcXyVelI], g[kMpcXyVelI], g[kMpcZVelI]);

@@ -16,26 +16,8 @@ namespace quadbench {
 
 class CascadeController final : public Controller {
  public:
-  // The parameters in the gains vector's order (PX4's names).
-  enum Param : int {
-    kMpcXyP = 0,
-    kMpcZP,
-    kMpcXyVelP,
-    kMpcXyVelI,
-    kMpcXyVelD,
-    kMpcZVelP,
-    kMpcZVelI,
-    kMpcZVelD,
-    kMcRollP,
-    kMcPitchP,
-    kMcYawP,
-    kMcYawWeight,
-    kMcRollRateP,  // then I, D, K; pitch and yaw the same, 4 apart
-    kMcPitchRateP = kMcRollRateP + 4,
-    kMcYawRateP = kMcRollRateP + 8,
-    kImuDgyroCutoff = kMcRollRateP + 12,
-    kParams
-  };
+  // The gains vector's order is cascade::Gain (control/cascade_consts.hpp, shared with the
+  // batched kernel's lane).
 
   // The fixed constants (control/cascade_consts.hpp, shared with the batched kernel's lane).
   static constexpr double kAlphaRollPitch = cascade::kAlphaRollPitch;

@@ -5,7 +5,7 @@
 
 namespace quadbench::cascade {
 
-// The gains vector's order (PX4's names; CascadeController::Param, checked there).
+// The gains vector's order (PX4's names), read by CascadeController and the lane.
 enum Gain : int {
   kMpcXyP = 0,
   kMpcZP,

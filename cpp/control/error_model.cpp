@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "control/so3.hpp"
 #include "model/kmath.hpp"
 
 namespace quadbench::error_model {
@@ -85,18 +86,6 @@ Weights weights_from_log10(const std::vector<double>& g) {
   return weights_from_log10(g.data());
 }
 
-namespace {
-
-// Body rates of ZYX Euler angles (sines and cosines in t) moving at their rates, as geo.cpp's:
-// p = phi' - psi' sin theta, q = theta' cos phi + psi' cos theta sin phi,
-// r = -theta' sin phi + psi' cos theta cos phi.
-void body_rates(const AngleTrig& t, double dphi, double dth, double dpsi, double* w) {
-  w[0] = dphi - t.sth * dpsi;
-  w[1] = t.cphi * dth + t.cth * t.sphi * dpsi;
-  w[2] = -t.sphi * dth + t.cth * t.cphi * dpsi;
-}
-
-}  // namespace
 
 Feedforward feedforward(const ControlInput& in, const ControlContext& ctx) {
   const ReferenceSample& r = in.ref;
@@ -141,11 +130,10 @@ ErrorState error_state(const ControlInput& in, const Feedforward& ff, const Cont
   dx[5] = s[5] - ff.psi;
   if (ctx.rigid_body) {
     // The body's rates against those of the feed-forward attitude turning at dpsi_ref.
-    double w[3], wf[3];
-    body_rates(in.trig, s[9], s[10], s[11], w);
+    const Eigen::Vector3d w = so3::body_rates(in.trig, s[9], s[10], s[11]);
     AngleTrig tf{0.0, 0.0, 0.0, 0.0, sn, c};
     kmath::sincos2(ff.phi, ff.theta, tf.sphi, tf.cphi, tf.sth, tf.cth);
-    body_rates(tf, 0.0, 0.0, ff.dpsi, wf);
+    const Eigen::Vector3d wf = so3::body_rates(tf, 0.0, 0.0, ff.dpsi);
     for (int i = 0; i < 3; ++i) dx[9 + i] = w[i] - wf[i];
   } else {
     // Eq. 1 reads the Euler rates as body rates.

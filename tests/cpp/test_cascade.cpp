@@ -28,7 +28,7 @@ TEST(Cascade, SpecHasPx4NamesAndRanges) {
       "MC_YAWRATE_P",     "MC_YAWRATE_I",    "MC_YAWRATE_D",     "MC_YAWRATE_K",
       "IMU_DGYRO_CUTOFF"};
   EXPECT_EQ(spec.names, names);
-  EXPECT_EQ(spec.size(), static_cast<std::size_t>(CascadeController::kParams));
+  EXPECT_EQ(spec.size(), static_cast<std::size_t>(cascade::kGains));
   // PX4's parameter definitions; the bounds PX4 leaves open are docs/model.md's.
   const std::vector<double> lower = {0.0, 0.1,  1.2, 0.0,  0.1, 2.0,  0.2,  0.0,  0.0,
                                      0.0, 0.0,  0.0, 0.01, 0.0, 0.0,  0.01, 0.01, 0.0,
