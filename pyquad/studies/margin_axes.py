@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..engine import PARAMS
+from ..scenario_schema import SENSOR_GROUPS
 from ..scenarios import Scenario, load_scenario, validate_scenario
 
 #: Amplitude (m/s^2) of the paper's disturbance added, times the multiplier, to a base
@@ -81,7 +82,7 @@ def base_value(axis: str, data: dict) -> float:
     if axis == "disturbance":
         return 1.0 if _paper(data) else 0.0
     if axis == "delay":
-        return data["sensors"]["delay"] * 1000.0
+        return max(data["sensors"][g]["delay"] for g in SENSOR_GROUPS) * 1000.0
     if axis == "tau":
         return data["plant"]["motor_time_constant"] * 1000.0
     if axis == "cap":
@@ -153,8 +154,7 @@ def _set(data: dict, axis: str, value: float, base: dict) -> None:
                 {**REFERENCE_DISTURBANCE, "amplitude": 2.0 * value, "draw": "per-axis-step"}
             )
     elif axis == "delay":
-        dt = data["run"]["dt"]
-        data["sensors"]["delay"] = round(value / 1000.0 / dt) * dt
+        _set_delay(data, value, base)
     elif axis == "tau":
         data["plant"]["motor_time_constant"] = value / 1000.0
     elif axis == "cap":
@@ -163,6 +163,19 @@ def _set(data: dict, axis: str, value: float, base: dict) -> None:
         ref = base["sensors"] if _noisy(base) else reference_noise()
         for k in NOISE_KEYS:
             data["sensors"][k] = [value * v for v in ref[k]]
+
+
+def _set_delay(data: dict, value: float, base: dict) -> None:
+    """The delay axis: every sensor group's delay (the checked scenario's, which is what the
+    engine flies; [sensors].delay is only their default) moved by one whole number of steps,
+    so that the slowest group's is ``value`` ms; a group would go below 0 stays at 0. A base
+    whose groups share one delay (every paper scenario) has them all at ``value``."""
+    dt = data["run"]["dt"]
+    steps = {g: round(base["sensors"][g]["delay"] / dt) for g in SENSOR_GROUPS}
+    shift = round(value / 1000.0 / dt) - max(steps.values())
+    for g, n in steps.items():
+        data["sensors"][g]["delay"] = max(0, n + shift) * dt
+    data["sensors"]["delay"] = max(0, round(base["sensors"]["delay"] / dt) + shift) * dt
 
 
 def _raw(data: Any) -> Any:

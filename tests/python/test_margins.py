@@ -116,6 +116,35 @@ def test_axes_change_one_value_and_keep_the_scenario_valid():
     assert dict(ax.with_value(robust, "mass", 1.0).data) == dict(robust.data)
 
 
+def test_the_delay_axis_moves_every_sensor_groups_delay():
+    # The engine flies the groups' delays; [sensors].delay is only their default, so the axis
+    # must move the groups (it once set [sensors].delay alone and changed nothing).
+    robust, realistic = load_scenario("robust"), load_scenario("realistic-circle-2")
+    s = ax.with_value(robust, "delay", 7.4).data["sensors"]
+    assert s["position"]["delay"] == s["imu"]["delay"] == pytest.approx(0.007)
+    r = realistic.data["sensors"]
+    assert (r["position"]["delay"], r["imu"]["delay"]) == (0.005, 0.001)
+    assert ax.base_value("delay", dict(realistic.data)) == pytest.approx(5.0)
+    s = ax.with_value(realistic, "delay", 12.0).data["sensors"]
+    assert (s["position"]["delay"], s["imu"]["delay"]) == pytest.approx((0.012, 0.008))
+    s = ax.with_value(realistic, "delay", 2.0).data["sensors"]
+    assert (s["position"]["delay"], s["imu"]["delay"]) == pytest.approx((0.002, 0.0))
+    assert dict(ax.with_value(realistic, "delay", 5.0).data) == dict(realistic.data)
+
+
+def test_a_delay_reaches_the_engine():
+    # PX4's default cascade (the example gains) holds 10 ms of measurement delay and not
+    # 100 ms (its rate loop's crossover is near 20 rad/s): the flights must say so.
+    robust = ax.with_run(load_scenario("robust"), 5.0, None)
+    g = pyquad.example_gains("cascade")[None, :]
+    base = pyquad.evaluate("cascade", g, robust, engine="scalar")
+    late = pyquad.evaluate("cascade", g, ax.with_value(robust, "delay", 10.0), engine="scalar")
+    lost = pyquad.evaluate("cascade", g, ax.with_value(robust, "delay", 100.0), engine="scalar")
+    assert base.status[0] == late.status[0] == "ok"
+    assert late.itse[0] != base.itse[0]
+    assert lost.status[0] == "diverged"
+
+
 # --------------------------------------------------------------------------- the engine
 
 

@@ -152,3 +152,18 @@ def test_every_schema_key_is_documented():
             assert f'`kind = "{kind}"`' in doc
             for key in keys:
                 assert f"| `{key}` |" in doc, f"{kind}.{key} is not in docs/scenarios.md"
+
+
+def test_a_circle_given_by_speed_reads_back_and_both_keys_disagreeing_are_refused():
+    doc = "[trajectory]\nkind = 'circle'\nradius = 5.0\nspeed = 2.0\n"
+    data = validate_scenario(tomllib.loads(doc), "inline")
+    assert data["trajectory"]["omega"] == 2.0 / 5.0
+    # A study's variant re-checks the checked data, which holds both keys.
+    again = validate_scenario(
+        {k: {kk: vv for kk, vv in v.items() if vv is not None} if isinstance(v, dict) else v
+         for k, v in data.items() if k == "trajectory"},
+        "again",
+    )  # fmt: skip
+    assert again["trajectory"] == data["trajectory"]
+    with pytest.raises(ScenarioError, match="trajectory.omega and trajectory.speed"):
+        validate_scenario(tomllib.loads(doc + "omega = 0.5\n"), "inline")
