@@ -99,11 +99,8 @@ py::dict evaluate_rows(const py::object& controller, const Array& batch, const p
       bad("gains_batch[" + std::to_string(i) + "]: " + e.what());
     }
   }
-  const bool batched = engine != "scalar" && !c.python && !c.plugin && batch_supported(c.name) &&
-                       simd_target() != "scalar";
-  if (engine == "batched" && !batched)
-    bad("engine: 'batched' is not available for " + c.name + " (target " + simd_target() +
-        "); allowed: auto, scalar");
+  const auto path = c.path(engine);
+  const bool batched = path != bindings::ControllerArg::Path::kScalar;
 
   py::array_t<double> itse(k), cost(k), t_end(k);
   py::array_t<double> peak_thrust(k), peak_speed(k), thrust_rms(k), energy(k);
@@ -122,8 +119,15 @@ py::dict evaluate_rows(const py::object& controller, const Array& batch, const p
       std::vector<RowRun> row_runs;
       for (const ScenarioSetup& s : setups)
         row_runs.push_back({&s.scenario, &s.config, s.reference.get()});
-      out = simulate_rows(c.name, rows, static_cast<std::size_t>(k), row_runs, which.data(),
-                          limit.data());
+      if (path == bindings::ControllerArg::Path::kBatched) {
+        out = simulate_rows(c.name, rows, static_cast<std::size_t>(k), row_runs, which.data(),
+                            limit.data());
+      } else {
+        std::vector<const Controller*> laws;
+        for (const auto& ctrl : ctrls) laws.push_back(ctrl.get());
+        out = simulate_rows_by_lane(laws.data(), laws.size(), row_runs, which.data(),
+                                    limit.data());
+      }
     }
     for (py::ssize_t i = 0; i < k; ++i) {
       SimSummary s;

@@ -209,14 +209,9 @@ void bind_simulation(py::module_& m) {
           }
         }
         const SimConfig& base = setup.config;
-        // The batched engine flies every built-in law; Python and plugin laws keep the
-        // scalar path.
-        const bool batched = engine != "scalar" && !c.python && !c.plugin &&
-                             batch_supported(c.name) &&
-                             simd_target() != "scalar";
-        if (engine == "batched" && !batched)
-          bad("engine: 'batched' is not available for " + c.name + " (target " + simd_target() +
-              "); allowed: auto, scalar");
+        // Lane code, the batched engine stepping each row's scalar law, or the scalar engine.
+        const auto path = c.path(engine);
+        const bool batched = path != bindings::ControllerArg::Path::kScalar;
         const double* rows = batch.data();
 
         py::array_t<double> itse(k), cost(k), t_end(k);
@@ -233,9 +228,16 @@ void bind_simulation(py::module_& m) {
           py::gil_scoped_release release;
           const Reference& ref = *setup.reference;
           std::vector<SimSummary> runs;
-          if (batched)
+          if (path == bindings::ControllerArg::Path::kBatched) {
             runs = simulate_batch(c.name, rows, static_cast<std::size_t>(k), sc, base,
                                   ref, limit.data());
+          } else if (batched) {
+            std::vector<const Controller*> laws;
+            for (const auto& ctrl : ctrls) laws.push_back(ctrl.get());
+            const std::vector<std::size_t> run_of(laws.size(), 0);
+            runs = simulate_rows_by_lane(laws.data(), laws.size(), {{&sc, &base, &ref}},
+                                         run_of.data(), limit.data());
+          }
           for (py::ssize_t i = 0; i < k; ++i) {
             SimConfig cfg = base;
             cfg.itse_threshold = limit[i];

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "batch/batch.hpp"
 #include "control/registry.hpp"
 #include "plugin_law.hpp"
 #include "python_law.hpp"
@@ -39,6 +40,28 @@ struct ControllerArg {
           "controller: expected a controller name, a PythonController or a PluginController, "
           "got " + py::repr(c).cast<std::string>());
     }
+  }
+
+  // How `engine` ("auto", "scalar" or "batched", checked by the caller) flies this law: the
+  // batched engine's lane code (a law of batch/lanes/list.hpp); the batched engine stepping
+  // each row's scalar law lane by lane (simulate_rows_by_lane: mpc, compiled Python laws,
+  // plugins); or the scalar engine (an interpreted Python law, "scalar", or no SIMD target).
+  // "batched" with neither batched path is an error naming the law.
+  enum class Path { kScalar, kBatched, kByLane };
+  Path path(const std::string& engine) const {
+    Path p = Path::kScalar;
+    if (engine != "scalar" && simd_target() != "scalar") {
+      if (!python && !plugin && batch_supported(name))
+        p = Path::kBatched;
+      else if (!python || python->step)
+        p = Path::kByLane;
+    }
+    if (engine == "batched" && p == Path::kScalar)
+      throw std::invalid_argument(
+          "engine: 'batched' is not available for " + name + " (target " + simd_target() +
+          (python ? "; an interpreted Python law flies on the scalar engine" : "") +
+          "); allowed: auto, scalar");
+    return p;
   }
 
   std::unique_ptr<Controller> make(const std::vector<double>& gains) const {

@@ -319,15 +319,12 @@ ONE_OF: dict[str, tuple[str, str]] = {"circle": ("omega", "speed"), "waypoints":
 
 def circle_rate(traj: dict[str, Any]) -> str | None:
     """A checked circle's omega from its speed (omega = speed / radius), in place; the
-    error's text (naming both keys) if both are given (unless omega is exactly that, as in
-    checked data read back) or the rate is not finite."""
+    error's text (naming both keys) if both or neither are given or the rate is not finite."""
     omega, speed = traj["omega"], traj["speed"]
     if omega is None and speed is None:  # neither: the circle's rate as it always was
         traj["omega"] = CIRCLE_OMEGA
         return None
     if omega is not None and speed is not None:
-        if omega == speed / traj["radius"]:  # a checked circle read back (a study's variant)
-            return None
         return (
             "trajectory (circle) has both of trajectory.omega and trajectory.speed; allowed: "
             "at most one of them (omega in rad/s, or speed in m/s: omega = speed / radius; "
@@ -342,3 +339,18 @@ def circle_rate(traj: dict[str, Any]) -> str | None:
             )
         traj["omega"] = rate
     return None
+
+
+def scenario_document(data: Any) -> Any:
+    """Checked scenario data back into a document that validates to the same data (for a
+    study's variant of a scenario): a key whose value is None (absent, or "none") is left
+    out, which reads back as the same value, and so is a circle's omega where its speed is
+    given (the check derives it; giving both is refused)."""
+    if isinstance(data, dict):
+        out = {k: scenario_document(v) for k, v in data.items() if v is not None}
+        if out.get("kind") == "circle" and "speed" in out:
+            out.pop("omega", None)
+        return out
+    if isinstance(data, list):
+        return [scenario_document(v) for v in data]
+    return data

@@ -236,11 +236,17 @@ def bench(
     )
     for r in rows:
         b = r["batched_sims_per_s"]
+        mark = "*" if r.get("batched_path") == "by lane" else " "
         click.echo(
             f"{r['controller']:<{w}}{r['sims_per_s']:>10.1f}"
-            + (f"{b:>11.1f}{r['speedup']:>9.2f}x" if b else f"{'-':>11}{'-':>10}")
+            + (f"{b:>11.1f}{r['speedup']:>8.2f}x{mark}" if b else f"{'-':>11}{'-':>10}")
             + f"{r['ns_per_step']:>16.1f}"
             + (f"{r['batched_ns_per_step']:>17.1f}" if b else f"{'-':>17}")
+        )
+    if any(r.get("batched_path") == "by lane" for r in rows):
+        click.echo(
+            "* no lane code: the batched engine steps the law's scalar code lane by lane "
+            "(plant and cost vectorised)"
         )
     sys.stdout.flush()
 

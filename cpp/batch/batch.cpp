@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <algorithm>
 #include <map>
+#include <exception>
 #include <memory>
 #include <optional>
 #include <tuple>
@@ -123,10 +124,12 @@ batch::Setup make_setup(const Scenario& sc, const SimConfig& cfg) {
   su.corner_scale = cfg.corner_scale;
   su.max_rotor_speed = sc.max_rotor_speed;
   for (int i = 0; i < 12; ++i) su.s0[i] = cfg.initial_state[i];
+  // The rotors' speeds a law sees at step 0 (ControlInput::w_prev), as the scalar loop
+  // starts them: the hover of the plant flown (the paper's plant too).
+  su.w0 = std::sqrt(sc.plant_mass * plant.g / (4.0 * plant.kt));
   if (featured) {
     su.motor_tau = sc.extras.motor_tau;
     for (int i = 0; i < 3; ++i) su.drag[i] = sc.extras.drag[i];
-    su.w0 = std::sqrt(sc.plant_mass * plant.g / (4.0 * plant.kt));
     if (sc.extras.rigid_body) {
       const RigidState r0 = rigid_from_state(cfg.initial_state, su.w0);
       for (int i = 0; i < 4; ++i) su.q0[i] = r0[6 + i];
@@ -200,6 +203,52 @@ struct Rows {
     r.tables[s].reset();
     return true;
   }
+
+  // Law::kByLane (job.hpp's ByLane): row j's law is ctrls[row_ids[j]]; the first error a
+  // law raised is kept, to be rethrown once the kernel has returned.
+  const Controller* const* ctrls = nullptr;
+  std::vector<std::size_t> row_ids;
+  std::exception_ptr error;
+
+  static void* start(void* self, long row) {
+    Rows& r = *static_cast<Rows*>(self);
+    const RowRun& run = *r.runs[r.setup_of[row]];
+    try {
+      return r.ctrls[r.row_ids[row]]->start(control_context(*run.scenario, *run.config)).release();
+    } catch (...) {
+      if (!r.error) r.error = std::current_exception();
+      return nullptr;
+    }
+  }
+  // ControlInput from job.hpp's layout; ControlOutput into it.
+  static bool step(void* self, void* run, const double* in, double* out) {
+    State s;
+    for (int i = 0; i < 12; ++i) s[i] = in[1 + i];
+    ReferenceSample ref;
+    for (int i = 0; i < 3; ++i) {
+      ref.pos[i] = in[13 + i];
+      ref.vel[i] = in[16 + i];
+      ref.acc[i] = in[19 + i];
+    }
+    ref.psi = in[22];
+    ref.dpsi = in[23];
+    ref.ddpsi = in[24];
+    const std::array<double, 4> w_prev = {in[26], in[27], in[28], in[29]};
+    const AngleTrig trig{in[30], in[31], in[32], in[33], in[34], in[35]};  // AngleTrig::of(s)
+    try {
+      const ControlOutput u = static_cast<ControlRun*>(run)->step(
+          ControlInput{in[0], s, trig, ref, in[25], w_prev});
+      for (int i = 0; i < 4; ++i) out[i] = u.U[i];
+      out[4] = u.phi_d;
+      out[5] = u.theta_d;
+      return true;
+    } catch (...) {
+      Rows& r = *static_cast<Rows*>(self);
+      if (!r.error) r.error = std::current_exception();
+      return false;
+    }
+  }
+  static void stop(void*, void* run) { delete static_cast<ControlRun*>(run); }
 };
 
 SimSummary summary_of(const LaneResult& r, const SimConfig& cfg) {
@@ -238,10 +287,11 @@ bool batch_supported(const std::string& name) { return laws().count(name) > 0; }
 
 namespace {
 
+// ctrls (Law::kByLane): each row's law, and gains null; else the rows' gains of `name`.
 std::vector<SimSummary> rows_on(KernelFn run, Law law, const std::string& name,
-                                const double* gains, std::size_t count,
-                                const std::vector<RowRun>& runs, const std::size_t* run_of,
-                                const double* thresholds) {
+                                const double* gains, const Controller* const* ctrls,
+                                std::size_t count, const std::vector<RowRun>& runs,
+                                const std::size_t* run_of, const double* thresholds) {
   for (std::size_t i = 0; i < count; ++i)
     if (run_of[i] >= runs.size()) throw std::invalid_argument("simulate_rows: no such run");
   std::vector<Shape> shapes;
@@ -254,7 +304,7 @@ std::vector<SimSummary> rows_on(KernelFn run, Law law, const std::string& name,
   std::map<Shape, std::vector<std::size_t>> groups;
   for (std::size_t i = 0; i < count; ++i) groups[shapes[run_of[i]]].push_back(i);
 
-  const std::size_t np = param_spec(name).size();
+  const std::size_t np = ctrls ? 0 : param_spec(name).size();
   if (np > batch::kMaxGains)
     throw std::invalid_argument("simulate_rows: '" + name + "' takes " + std::to_string(np) +
                                 " gains; a batched law takes at most " +
@@ -264,10 +314,15 @@ std::vector<SimSummary> rows_on(KernelFn run, Law law, const std::string& name,
     Job job;
     job.law = law;
     job.n_params = np;
-    job.per_axis = param_spec(name).uniform() ? np / 6 : 0;
+    job.per_axis = !ctrls && param_spec(name).uniform() ? np / 6 : 0;
     set_shape(job, shape);
     Rows ctx;
     ctx.job = &job;
+    if (ctrls) {
+      ctx.ctrls = ctrls;
+      ctx.row_ids = rows;
+      job.by_lane = {&Rows::start, &Rows::step, &Rows::stop, &ctx};
+    }
     std::map<std::size_t, long> local;  // run -> setup id
     std::vector<double> g, limits, consts;
     g.reserve(rows.size() * np);
@@ -283,10 +338,12 @@ std::vector<SimSummary> rows_on(KernelFn run, Law law, const std::string& name,
       }
       ctx.setup_of.push_back(it->second);
       ++ctx.left[it->second];
-      g.insert(g.end(), gains + i * np, gains + (i + 1) * np);
       const RowRun& run = runs[run_of[i]];
       const std::vector<double> c =
-          batch::lane_constants(name, gains + i * np, np, run.config->params, run.config->dt);
+          ctrls ? std::vector<double>{}
+                : batch::lane_constants(name, gains + i * np, np, run.config->params,
+                                        run.config->dt);
+      if (!ctrls) g.insert(g.end(), gains + i * np, gains + (i + 1) * np);
       if (consts.empty() && !c.empty()) job.n_consts = c.size();
       if (c.size() != job.n_consts)
         throw std::logic_error("simulate_rows: '" + name + "' has lane constants of two sizes");
@@ -305,6 +362,7 @@ std::vector<SimSummary> rows_on(KernelFn run, Law law, const std::string& name,
     job.done = &Rows::done;
     job.context = &ctx;
     run(job);
+    if (ctx.error) std::rethrow_exception(ctx.error);
     for (std::size_t j = 0; j < rows.size(); ++j)
       out[rows[j]] = summary_of(results[j], *runs[run_of[rows[j]]].config);
   }
@@ -321,7 +379,21 @@ std::vector<SimSummary> simulate_rows(const std::string& name, const double* gai
     throw std::invalid_argument("simulate_rows: '" + name + "' has no batched kernel");
   const Target* target = current();
   if (!target) throw std::invalid_argument("simulate_rows: the batched engine is off (scalar)");
-  return rows_on(target->run, law->second, name, gains, count, runs, run_of, thresholds);
+  return rows_on(target->run, law->second, name, gains, nullptr, count, runs, run_of,
+                 thresholds);
+}
+
+std::vector<SimSummary> simulate_rows_by_lane(const Controller* const* ctrls, std::size_t count,
+                                              const std::vector<RowRun>& runs,
+                                              const std::size_t* run_of,
+                                              const double* thresholds) {
+  const Target* target = current();
+  if (!target)
+    throw std::invalid_argument("simulate_rows_by_lane: the batched engine is off (scalar)");
+  for (std::size_t i = 0; i < count; ++i)
+    if (!ctrls[i]) throw std::invalid_argument("simulate_rows_by_lane: no law for a row");
+  return rows_on(target->run, Law::kByLane, "", nullptr, ctrls, count, runs, run_of,
+                 thresholds);
 }
 
 std::vector<SimSummary> simulate_rows_with(KernelFn run, const std::string& name,
@@ -329,7 +401,7 @@ std::vector<SimSummary> simulate_rows_with(KernelFn run, const std::string& name
                                            const std::vector<RowRun>& runs,
                                            const std::size_t* run_of, const double* thresholds) {
   if (!run) throw std::invalid_argument("simulate_rows_with: no kernel");
-  return rows_on(run, Law{}, name, gains, count, runs, run_of, thresholds);
+  return rows_on(run, Law{}, name, gains, nullptr, count, runs, run_of, thresholds);
 }
 
 std::vector<SimSummary> simulate_batch(const std::string& name, const double* gains,

@@ -66,4 +66,15 @@ std::vector<SimSummary> simulate_rows_with(KernelFn run, const std::string& name
                                            const std::vector<RowRun>& runs,
                                            const std::size_t* run_of, const double* thresholds);
 
+// simulate_rows of laws with no lane code (mpc, a compiled Python law, a C++ plugin):
+// row i flies ctrls[i] (each its own gains; shared read-only, start() called from this
+// thread) on runs[run_of[i]]. Each lane steps its row's scalar ControlRun on that lane's
+// inputs, exactly as the scalar engine does, while the plant, sensors, reference and cost
+// stay vectorised: the same results as simulate(), bit for bit. A law's exception
+// (e.g. a compiled law's bad output) stops the call and is rethrown, as simulate() would.
+std::vector<SimSummary> simulate_rows_by_lane(const Controller* const* ctrls, std::size_t count,
+                                              const std::vector<RowRun>& runs,
+                                              const std::size_t* run_of,
+                                              const double* thresholds);
+
 }  // namespace quadbench

@@ -10,11 +10,31 @@
 namespace quadbench::batch {
 
 // The laws with a batched kernel (lanes/list.hpp).
+// kByLane: a law without lane code (mpc, a compiled Python law, a plugin), each lane
+// stepping its row's scalar ControlRun through Job::by_lane while the plant and the rest
+// of the loop stay vectorised.
 enum class Law : int {
 #define QUADBENCH_LANE_ENUM(e, name, lane) e,
   QUADBENCH_LANE_LAWS(QUADBENCH_LANE_ENUM)
 #undef QUADBENCH_LANE_ENUM
+  kByLane,
 };
+
+// The scalar law objects of Law::kByLane, reached only through these (batch.cpp holds
+// them), so that no law code is compiled into the per-instruction-set kernels.
+//   start(context, row): row's ControlRun, at rest (null: it failed; the error is kept)
+//   step(context, run, in, out): one control step; in = t, the state seen (12), the
+//     reference (12: pos, vel, acc, psi, dpsi, ddpsi), wr_prev, w_prev (4), the seen
+//     state's sines and cosines (6, AngleTrig's order: the kernel's equal its); out = U1..U4,
+//     phi_d, theta_d; false: the law failed (the error is kept, the job stops)
+//   stop(context, run): the run is over
+struct ByLane {
+  void* (*start)(void* context, long row) = nullptr;
+  bool (*step)(void* context, void* run, const double* in, double* out) = nullptr;
+  void (*stop)(void* context, void* run) = nullptr;
+  void* context = nullptr;
+};
+constexpr int kByLaneIn = 36, kByLaneOut = 6;
 
 // The most gains a batched law takes (its lanes hold them in fields, kernel_fields.hpp).
 constexpr std::size_t kMaxGains = 48;
@@ -113,6 +133,7 @@ struct Job {
   bool rigid = false;
   bool sensing = false;
   long max_delay = 0;  // over the rows' setups
+  ByLane by_lane;      // Law::kByLane's laws
 };
 
 // One kernel per instruction set compiled into this build (batch.cpp picks one).

@@ -25,6 +25,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 
 #include "batch/job.hpp"
 #include "batch/kernel_fields.hpp"
@@ -38,6 +39,20 @@ namespace quadbench::batch {
 namespace {
 
 constexpr double kHalfPi = 1.5707963267948966;
+
+// Law::kByLane's lane "law": no fields and no vector code of its own; Lanes steps each
+// lane's scalar run (Job::by_lane) and vectorises the rest of the loop.
+template <class Arch>
+struct ByLaneLaw {
+  enum : int { kCount = 0 };
+  static constexpr bool kByLane = true;
+  static void init(const LawInit&) {}
+};
+
+template <class L, class = void>
+struct IsByLane : std::false_type {};
+template <class L>
+struct IsByLane<L, std::void_t<decltype(L::kByLane)>> : std::true_type {};
 
 // The lanes of one law (a lane law of lanes/list.hpp).
 template <class Arch, class LaneLaw>
@@ -55,6 +70,7 @@ class Lanes : LaneFields<Arch> {
   using Base::ld;
   using Base::st;
   static constexpr int W = Base::W;
+  static constexpr bool kByLane = IsByLane<LaneLaw>::value;
   static_assert(LaneLaw::kCount <= kLawFields, "a lane law has at most kLawFields fields");
 
  public:
@@ -72,7 +88,8 @@ class Lanes : LaneFields<Arch> {
       else
         park(l);
     }
-    while (live() > 0) step();
+    while (live() > 0 && !failed_) step();
+    for (int l = 0; l < W; ++l) release(l);  // a failed job's runs still in flight
     delete[] ring_;
     delete[] ready_;
   }
@@ -109,6 +126,18 @@ class Lanes : LaneFields<Arch> {
     for (std::size_t i = 0; i < j_.n_params; ++i) f_[kGain + i][l] = g[i];
     const double* consts = j_.n_consts ? j_.consts + c * j_.n_consts : nullptr;
     LaneLaw::init(LawInit{g, consts, j_.per_axis, j_.dt, su.corner_scale, &su, &f_[kLaw][l], W});
+    if constexpr (kByLane) {
+      runs_[l] = j_.by_lane.start(j_.by_lane.context, c);
+      if (!runs_[l]) failed_ = true;
+    }
+  }
+
+  // Lane l's scalar run (Law::kByLane), if it has one, is over.
+  void release(int l) {
+    if constexpr (kByLane) {
+      if (runs_[l]) j_.by_lane.stop(j_.by_lane.context, runs_[l]);
+      runs_[l] = nullptr;
+    }
   }
 
   // A lane with no candidate left mirrors a live one, so that it never feeds the
@@ -119,6 +148,7 @@ class Lanes : LaneFields<Arch> {
 #pragma GCC diagnostic ignored "-Warray-bounds"
   void park(int l) {
     if (l < 0 || l >= W) return;
+    release(l);  // (it has none: its run ended first)
     int src = -1;
     for (int m = 0; m < W; ++m)
       if (m != l && cand_[m] >= 0) src = m;
@@ -150,6 +180,7 @@ class Lanes : LaneFields<Arch> {
       r.rotor_energy = f_[kEnergy][l];
       released = j_.done && j_.done(j_.context, cand_[l]);
     }
+    release(l);
     if (next_ < j_.count)
       fill(l, next_++);
     else
@@ -325,8 +356,13 @@ class Lanes : LaneFields<Arch> {
     const Trig& seen_trig = sensing ? seen_own : trig;
     V w_prev[4];
     for (int i = 0; i < 4; ++i) w_prev[i] = ld((j_.featured && j_.lag ? kRotor : kWPrev) + i);
-    LawIO<Arch> io(f_, j_.per_axis);
-    const Out u = LaneLaw::step(io, LawIn<V, M>{seen, seen_trig, r, wr_prev, w_prev, first, mc_, j_});
+    Out u;
+    if constexpr (kByLane) {
+      if (!by_lane(t, seen, seen_trig, r, wr_prev, w_prev, u)) return;
+    } else {
+      LawIO<Arch> io(f_, j_.per_axis);
+      u = LaneLaw::step(io, LawIn<V, M>{seen, seen_trig, r, wr_prev, w_prev, first, mc_, j_});
+    }
     e[3] = u.phi_d - s[3];
     e[4] = u.theta_d - s[4];
 
@@ -412,6 +448,52 @@ class Lanes : LaneFields<Arch> {
     }
   }
 
+  // Law::kByLane: each live lane's scalar run, stepped on that lane's inputs as the scalar
+  // engine steps it (ControlInput's fields, in Job::by_lane's order); a parked lane takes a
+  // live lane's output, as it mirrors one. False: a run failed (the job stops).
+  bool by_lane(const V& t, const V* seen, const Trig& trig, const Ref& r, const V& wr_prev,
+               const V* w_prev, Out& u) {
+    if (failed_) return false;  // a refilled lane's start failed
+    alignas(64) double in[kByLaneIn][W], out[kByLaneOut][W];
+    t.store_aligned(in[0]);
+    for (int i = 0; i < 12; ++i) seen[i].store_aligned(in[1 + i]);
+    for (int i = 0; i < 3; ++i) {
+      r.pos[i].store_aligned(in[13 + i]);
+      r.vel[i].store_aligned(in[16 + i]);
+      r.acc[i].store_aligned(in[19 + i]);
+    }
+    r.psi.store_aligned(in[22]);
+    r.dpsi.store_aligned(in[23]);
+    r.ddpsi.store_aligned(in[24]);
+    wr_prev.store_aligned(in[25]);
+    for (int i = 0; i < 4; ++i) w_prev[i].store_aligned(in[26 + i]);
+    const V* tr[6] = {&trig.sphi, &trig.cphi, &trig.sth, &trig.cth, &trig.spsi, &trig.cpsi};
+    for (int i = 0; i < 6; ++i) tr[i]->store_aligned(in[30 + i]);
+    int live = -1;
+    for (int l = 0; l < W; ++l) {
+      if (!runs_[l]) continue;
+      double a[kByLaneIn], b[kByLaneOut];
+      for (int i = 0; i < kByLaneIn; ++i) a[i] = in[i][l];
+      if (!j_.by_lane.step(j_.by_lane.context, runs_[l], a, b)) {
+        failed_ = true;
+        return false;
+      }
+      for (int i = 0; i < kByLaneOut; ++i) out[i][l] = b[i];
+      live = l;
+    }
+    if (live < 0) {  // no live lane has a run: cannot happen while one is live
+      failed_ = true;
+      return false;
+    }
+    for (int l = 0; l < W; ++l)
+      if (!runs_[l])
+        for (int i = 0; i < kByLaneOut; ++i) out[i][l] = out[i][live];
+    for (int i = 0; i < 4; ++i) u.U[i] = V::load_aligned(out[i]);
+    u.phi_d = V::load_aligned(out[4]);
+    u.theta_d = V::load_aligned(out[5]);
+    return true;
+  }
+
   PlantConsts<V> pc_;          // the lanes' plant constants, loaded for the step
   ModelConsts<V> mc_;          // and the laws' model constants
   const Setup* lane_[W] = {};  // each lane's row's setup
@@ -426,6 +508,8 @@ class Lanes : LaneFields<Arch> {
   alignas(64) std::int64_t ref_row_[W] = {}, dist_row_[W] = {};  // else gathered from these
   long ring_size_ = 0;
   double* ring_ = nullptr;  // ring_size x 12 x W: the sensors' last true states
+  void* runs_[W] = {};      // Law::kByLane: each live lane's scalar run
+  bool failed_ = false;     // and whether one failed (Job::by_lane keeps the error)
 };
 
 // The batched engine for the job's law (lanes/list.hpp).
@@ -438,6 +522,9 @@ void run_kernel(const Job& job) {
     break;
     QUADBENCH_LANE_LAWS(QUADBENCH_LANE_CASE)
 #undef QUADBENCH_LANE_CASE
+    case Law::kByLane:
+      Lanes<Arch, ByLaneLaw<Arch>>(job).run();
+      break;
   }
 }
 

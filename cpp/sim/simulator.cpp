@@ -290,12 +290,16 @@ SimSummary dispatch(Start&& start, const Scenario& sc, const SimConfig& cfg, con
 
 }  // namespace
 
+ControlContext control_context(const Scenario& sc, const SimConfig& cfg) {
+  return ControlContext{cfg.params,           cfg.outer,
+                        cfg.dt,               cfg.corner_scale,
+                        cfg.exact_position_rates, sc.extras.rigid_body,
+                        sc.max_rotor_speed};
+}
+
 SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig& cfg,
                     const Reference& ref, Recording* rec) {
-  const ControlContext ctx{cfg.params,           cfg.outer,
-                           cfg.dt,               cfg.corner_scale,
-                           cfg.exact_position_rates, sc.extras.rigid_body,
-                           sc.max_rotor_speed};
+  const ControlContext ctx = control_context(sc, cfg);
   if (const auto* axis = dynamic_cast<const AxisController*>(&ctrl)) {
     if (cfg.exact_position_rates)
       return dispatch([&] { return ExactRatesAxisLoop(*axis, ctx); }, sc, cfg, ref, rec);

@@ -95,6 +95,9 @@ long step_count(const SimConfig& cfg);
 
 // One closed-loop run of ctrl (either kind: an AxisController or a full-state law).
 // An exception thrown by the law's step (ControllerError) propagates.
+// What a law is told of the run it flies (both engines build it so).
+ControlContext control_context(const Scenario& sc, const SimConfig& cfg);
+
 SimSummary simulate(const Controller& ctrl, const Scenario& sc, const SimConfig& cfg,
                     const Reference& ref, Recording* rec = nullptr);
 

@@ -35,6 +35,11 @@ def _timed(fn, repeat: int = 3) -> float:
 SLICE = 64
 
 
+def _path(ctrl) -> str:
+    """How the batched engine flies a law it flies (see run_bench)."""
+    return "lanes" if isinstance(ctrl, str) and ctrl in _core.batched_controllers() else "by lane"
+
+
 def _engine_row(ctrl, scenario, duration, dt, repeat: int, engine: str) -> dict | None:
     """Runs per second of ``repeat`` identical runs (no early abandon) in one engine."""
     many = np.repeat(example_gains(ctrl)[None, :], repeat, axis=0)
@@ -90,8 +95,11 @@ def run_bench(
     """Per controller, on one core: 20 s runs per second of the example gains (``repeat``
     runs, no early abandon, best of 3 timings) in the scalar engine and in the batched
     SIMD one (``simd``: "auto", the CPU's best, or a narrower target such as "avx2"), and
-    the speed-up. A Python law has no batched kernel (its batched columns are None); a
-    compiled one (pyquad.jit) is timed compiled and interpreted, side by side.
+    the speed-up. ``batched_path`` says how the batched engine flies the law: "lanes" (its
+    lane code, cpp/batch/lanes/), "by lane" (the batched engine stepping each lane's scalar
+    law: mpc, compiled Python laws, C++ plugins) or None (an interpreted Python law, whose
+    batched columns are None). A compiled law (pyquad.jit) is timed compiled and
+    interpreted, side by side.
     ``batch`` is kept for the command line's sake: the batched engine's own batch is
     ``repeat``. ``scenario`` (a name or file) times its features: compare ns per step,
     since a run that diverges stops early."""
@@ -117,6 +125,7 @@ def run_bench(
                     "scenario": scenario,
                     "simd": target if fast else "scalar",
                     "lanes": lanes if fast else 1,
+                    "batched_path": None if not fast else _path(ctrl),
                     **scalar,
                     "batched_sims_per_s": fast["sims_per_s"] if fast else None,
                     "batched_ns_per_step": fast["ns_per_step"] if fast else None,

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..engine import PARAMS
-from ..scenario_schema import SENSOR_GROUPS
+from ..scenario_schema import SENSOR_GROUPS, scenario_document
 from ..scenarios import Scenario, load_scenario, validate_scenario
 
 #: Amplitude (m/s^2) of the paper's disturbance added, times the multiplier, to a base
@@ -178,22 +178,12 @@ def _set_delay(data: dict, value: float, base: dict) -> None:
     data["sensors"]["delay"] = max(0, round(base["sensors"]["delay"] / dt) + shift) * dt
 
 
-def _raw(data: Any) -> Any:
-    """Checked data back into a scenario document: a key whose value is None (absent, or
-    "none") is left out, which reads back as the same value."""
-    if isinstance(data, dict):
-        return {k: _raw(v) for k, v in data.items() if v is not None}
-    if isinstance(data, list):
-        return [_raw(v) for v in data]
-    return data
-
-
 def with_value(base: Scenario, axis: str, value: float) -> Scenario:
     """The base scenario with ``axis`` at ``value``, checked as a scenario file would be."""
     data = copy.deepcopy(dict(base.data))
     _set(data, axis, value, dict(base.data))
     where = f"{base.name} with {axis} = {value:g}"
-    return Scenario(base.name, base.source, validate_scenario(_raw(data), where))
+    return Scenario(base.name, base.source, validate_scenario(scenario_document(data), where))
 
 
 def with_run(base: Scenario, duration: float | None, dt: float | None) -> Scenario:
@@ -203,4 +193,4 @@ def with_run(base: Scenario, duration: float | None, dt: float | None) -> Scenar
         data["run"]["duration"] = float(duration)
     if dt is not None:
         data["run"]["dt"] = float(dt)
-    return Scenario(base.name, base.source, validate_scenario(_raw(data), base.name))
+    return Scenario(base.name, base.source, validate_scenario(scenario_document(data), base.name))

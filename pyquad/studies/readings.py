@@ -19,6 +19,7 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from ..metrics import HOVER_ROTOR_SPEED
+from ..scenario_schema import scenario_document
 from ..scenarios import PAPER, load_scenario, validate_scenario
 
 
@@ -111,16 +112,6 @@ def check_readings(names: Iterable[str] | None) -> tuple[Reading, ...]:
     return tuple(r for r in READINGS if r.name in wanted)
 
 
-def _raw(data: Any) -> Any:
-    """Checked scenario data back into a document (a None value is left out, which reads
-    back as the same value)."""
-    if isinstance(data, dict):
-        return {k: _raw(v) for k, v in data.items() if v is not None}
-    if isinstance(data, list):
-        return [_raw(v) for v in data]
-    return data
-
-
 def scenario_data(reading: Reading, which: str) -> dict[str, Any]:
     """The checked data of the paper's ``which`` scenario ("nominal" or "robust") read as
     ``reading`` says; ValueError for another scenario."""
@@ -141,14 +132,14 @@ def scenario_data(reading: Reading, which: str) -> dict[str, Any]:
         d["draw"] = reading.draw
         if reading.disturbance == "force":
             d["amplitude"] = d["amplitude"] / mass
-    return validate_scenario(_raw(data), f"{which} under reading {reading.name}")
+    return validate_scenario(scenario_document(data), f"{which} under reading {reading.name}")
 
 
 def scenario_toml(reading: Reading, which: str) -> str:
     """The scenario file (TOML) of the paper's ``which`` scenario read as ``reading`` says."""
     import tomli_w
 
-    return tomli_w.dumps(_raw(scenario_data(reading, which)))
+    return tomli_w.dumps(scenario_document(scenario_data(reading, which)))
 
 
 def same_flight(a: dict[str, Any], b: dict[str, Any]) -> bool:

@@ -205,5 +205,115 @@ TEST_F(RowsEveryTarget, NoRowsAndOneRowPerSetup) {
                std::invalid_argument);
 }
 
+// The batched engine stepping each row's scalar law lane by lane (simulate_rows_by_lane):
+// every registered law, those with lane code too (the pid's AxisController run as a
+// ControlRun), and mpc, which has none, against the scalar engine on the same rows.
+TEST_F(RowsEveryTarget, EveryLawSteppedLaneByLaneAgreesWithTheScalarEngineBitForBit) {
+  ASSERT_FALSE(simd_targets().empty()) << "no SIMD kernel for this CPU";
+  const std::vector<Flight> scenarios = pool();
+  std::vector<Flight> runs;
+  for (const Flight& r : scenarios)
+    for (std::uint64_t seed : {0, 1}) {
+      Flight x = r;
+      x.sc.seed = seed;
+      runs.push_back(x);
+    }
+  std::vector<RowRun> row_runs;
+  for (const Flight& r : runs) row_runs.push_back({&r.sc, &r.cfg, r.ref.get()});
+  std::mt19937_64 rng(11);
+  int ok = 0, diverged = 0, abandoned = 0;
+  for (const std::string& law : controller_names()) {
+    const int n = law == "mpc" ? 40 : 20;
+    std::vector<double> rows, limits;
+    test::draw_rows(law, n, rng, 2, rows, limits);
+    std::vector<std::size_t> run_of(n);
+    for (int i = 0; i < n; ++i) run_of[i] = rng() % runs.size();
+    const std::size_t np = param_spec(law).size();
+    std::vector<std::unique_ptr<Controller>> laws;
+    std::vector<const Controller*> ptrs;
+    std::vector<SimSummary> want(n);
+    for (int i = 0; i < n; ++i) {
+      const Flight& r = runs[run_of[i]];
+      SimConfig one = r.cfg;
+      one.itse_threshold = limits[i];
+      const std::vector<double> g(rows.begin() + i * np, rows.begin() + (i + 1) * np);
+      laws.push_back(make_controller(law, g));
+      ptrs.push_back(laws.back().get());
+      want[i] = simulate(*laws.back(), r.sc, one, *r.ref);
+      ok += want[i].status == Status::kOk;
+      diverged += want[i].status == Status::kDiverged;
+      abandoned += want[i].status == Status::kAbandoned;
+    }
+    for (const std::string& target : simd_targets()) {
+      set_simd_target(target);
+      const std::vector<SimSummary> got =
+          simulate_rows_by_lane(ptrs.data(), n, row_runs, run_of.data(), limits.data());
+      ASSERT_EQ(got.size(), static_cast<std::size_t>(n));
+      for (int i = 0; i < n; ++i)
+        expect_same_run(got[i], want[i],
+                        law + " by lane, row " + std::to_string(i) + " run " +
+                            std::to_string(run_of[i]) + " " + target);
+    }
+  }
+  EXPECT_GT(ok, 20);
+  EXPECT_GT(diverged, 20);
+  EXPECT_GT(abandoned, 10);
+}
+
+// A law that throws from its step (as a compiled Python law with a bad output does) or
+// from its start stops the call with its own exception; the runs in flight are let go.
+class Failing final : public Controller {
+ public:
+  Failing(double when, bool at_start) : when_(when), at_start_(at_start) {}
+  const ParamSpec& spec() const override { return param_spec("pid"); }
+  std::unique_ptr<ControlRun> start(const ControlContext&) const override {
+    if (at_start_) throw ControllerError("failing: start");
+    return std::make_unique<Run>(when_);
+  }
+
+ private:
+  struct Run final : ControlRun {
+    explicit Run(double when) : when(when) {}
+    ControlOutput step(const ControlInput& in) override {
+      if (in.t >= when) throw ControllerError("failing: step at t = " + std::to_string(in.t));
+      ControlOutput u;
+      u.U[0] = 5.2 * 9.81;
+      return u;
+    }
+    double when;
+  };
+  double when_;
+  bool at_start_;
+};
+
+TEST_F(RowsEveryTarget, ALawsExceptionStopsTheCallAndIsRethrown) {
+  ASSERT_FALSE(simd_targets().empty());
+  const std::vector<Flight> runs = pool();
+  std::vector<RowRun> row_runs;
+  for (const Flight& r : runs) row_runs.push_back({&r.sc, &r.cfg, r.ref.get()});
+  const Failing fine(1e9, false), late(0.05, false), early(0.0, true);
+  for (const std::string& target : simd_targets()) {
+    set_simd_target(target);
+    std::vector<const Controller*> ptrs(9, &fine);
+    std::vector<std::size_t> run_of(9, 0);
+    ptrs[6] = &late;
+    try {
+      simulate_rows_by_lane(ptrs.data(), ptrs.size(), row_runs, run_of.data(), nullptr);
+      ADD_FAILURE() << "no exception on " << target;
+    } catch (const ControllerError& e) {
+      EXPECT_NE(std::string(e.what()).find("failing: step at t = 0.05"), std::string::npos)
+          << e.what();
+    }
+    ptrs[6] = &early;
+    EXPECT_THROW(
+        simulate_rows_by_lane(ptrs.data(), ptrs.size(), row_runs, run_of.data(), nullptr),
+        ControllerError);
+    ptrs[6] = &fine;  // and a healthy call still flies every row
+    const auto got = simulate_rows_by_lane(ptrs.data(), ptrs.size(), row_runs, run_of.data(),
+                                           nullptr);
+    EXPECT_EQ(got.size(), ptrs.size());
+  }
+}
+
 }  // namespace
 }  // namespace quadbench

@@ -132,19 +132,16 @@ def test_bench_prints_every_controller(run):
     rows = json.loads(r.output)
     assert [row["controller"] for row in rows] == list(pyquad.CONTROLLERS)
     assert all(row["ns_per_step"] > 0 and row["status"] == "ok" for row in rows)
-    # The batched engine beside the scalar one, for every law it flies; mpc has no lane
-    # (docs/model.md): its batched columns are empty.
-    batched = set(pyquad._core.batched_controllers())
+    # The batched engine beside the scalar one for every law: by its lane code, or (mpc, which
+    # has none: docs/model.md) stepping the law's scalar code lane by lane.
+    lanes = set(pyquad._core.batched_controllers())
     for row in rows:
-        if row["controller"] in batched:
-            assert row["batched_sims_per_s"] > 0 and row["speedup"] > 0, row
-        else:
-            assert row["batched_sims_per_s"] is None and row["speedup"] is None, row
-    assert {"cascade", "indi", "lqr"} <= batched and "mpc" not in batched
-    assert {row["simd"] for row in rows if row["controller"] in batched} == {
-        pyquad._core.simd_target()
-    }
-    assert {row["simd"] for row in rows if row["controller"] not in batched} == {"scalar"}
+        assert row["batched_sims_per_s"] > 0 and row["speedup"] > 0, row
+        assert row["batched_path"] == ("lanes" if row["controller"] in lanes else "by lane"), row
+    assert {"cascade", "indi", "lqr"} <= lanes and "mpc" not in lanes
+    assert {row["simd"] for row in rows} == {pyquad._core.simd_target()}
+    r = run("bench", "--repeat", "1", "--ctrl", "mpc", "--ctrl", "bsc")
+    assert "x*" in r.output and "lane by lane" in r.output, r.output
 
 
 def test_bench_python_law_has_no_batched_column(run):

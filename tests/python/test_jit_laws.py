@@ -81,9 +81,34 @@ def test_a_non_finite_output_stops_the_run_naming_law_time_and_value(law, when, 
         pyquad.simulate(law, jit_laws.DEFAULTS, duration=1.0)
     msg = str(info.value)
     assert f"controller '{law.name}' at {when}" in msg and what in msg, msg
-    # evaluate (the GIL released over the batch) stops the same way
+    # evaluate (the GIL released over the batch) stops the same way, in both engines (the
+    # batched one steps the compiled law lane by lane)
     with pytest.raises(pyquad.ControllerError, match=law.name):
         pyquad.evaluate(law, np.array([jit_laws.DEFAULTS]), duration=1.0)
+    for engine in ("scalar", "batched"):
+        with pytest.raises(pyquad.ControllerError) as info:
+            pyquad.evaluate(law, np.array([jit_laws.DEFAULTS] * 6), duration=1.0, engine=engine)
+        msg = str(info.value)
+        assert f"controller '{law.name}' at {when}" in msg and what in msg, (engine, msg)
+
+
+@pytest.mark.parametrize("scenario", ["nominal", "robust", "realistic"])
+def test_the_batched_engine_flies_a_compiled_law_as_the_scalar_one(scenario):
+    # Lane by lane (the law's native step per lane, the plant vectorised): the same bits.
+    g = pyquad.example_gains(PD_JIT_KEY)
+    batch = g * np.random.default_rng(7).uniform(0.5, 1.5, size=(9, g.size))
+    fast = pyquad.evaluate(PD_JIT_KEY, batch, scenario, duration=3.0, seed=1, engine="batched")
+    slow = pyquad.evaluate(PD_JIT_KEY, batch, scenario, duration=3.0, seed=1, engine="scalar")
+    for field in ("itse", "cost", "t_end", "steps"):
+        assert_array_equal(getattr(fast, field), getattr(slow, field), err_msg=field)
+    for key in slow.effort:
+        assert_array_equal(fast.effort[key], slow.effort[key], err_msg=key)
+    assert list(fast.status) == list(slow.status)
+    mem = pyquad.evaluate(jit_laws.HoverPID, np.array([jit_laws.DEFAULTS] * 5), scenario,
+                          duration=2.0, engine="batched")  # fmt: skip
+    ref = pyquad.evaluate(jit_laws.HoverPID, np.array([jit_laws.DEFAULTS] * 5), scenario,
+                          duration=2.0, engine="scalar")  # fmt: skip
+    assert_array_equal(mem.itse, ref.itse)  # each lane's memory its own, zeroed per run
 
 
 def test_an_exception_in_compiled_code_stops_the_run():
@@ -179,5 +204,7 @@ def test_cli_bench_times_a_compiled_law_compiled_and_interpreted():
     assert r.exit_code == 0, r.output
     compiled, interp = json.loads(r.output)
     assert (compiled["controller"], interp["controller"]) == ("pd_jit", "pd_jit/interpreted")
-    assert compiled["batched_sims_per_s"] is None
+    # The batched engine flies a compiled law by stepping it lane by lane; never interpreted.
+    assert compiled["batched_sims_per_s"] > 0 and compiled["batched_path"] == "by lane"
+    assert interp["batched_sims_per_s"] is None and interp["batched_path"] is None
     assert compiled["sims_per_s"] > 2 * interp["sims_per_s"]  # at least: about 30 x measured

@@ -118,14 +118,19 @@ def test_the_example_plugin_flies_the_python_pd_bit_for_bit(pd_key):
         assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
 
 
-def test_evaluate_is_the_python_laws_and_takes_the_scalar_engine(pd_key):
+def test_evaluate_is_the_python_laws_in_both_engines(pd_key):
     g = pyquad.example_gains(pd_key)
     batch = g * np.random.default_rng(3).uniform(0.5, 1.5, size=(6, g.size))
     ev = pyquad.evaluate(pd_key, batch, "robust", duration=3.0, seed=2)
     assert_array_equal(ev.itse, pyquad.evaluate(PD_PY, batch, "robust", duration=3.0, seed=2).itse)
     assert ev.itse[0] == pyquad.simulate(pd_key, batch[0], "robust", duration=3.0, seed=2).itse
-    with pytest.raises(ValueError, match="'batched' is not available for pd_cpp"):
-        pyquad.evaluate(pd_key, batch, engine="batched")
+    # The batched engine steps the plugin lane by lane: the scalar engine's bits.
+    for sc in ("robust", "realistic"):
+        fast = pyquad.evaluate(pd_key, batch, sc, duration=3.0, seed=2, engine="batched")
+        slow = pyquad.evaluate(pd_key, batch, sc, duration=3.0, seed=2, engine="scalar")
+        assert_array_equal(fast.itse, slow.itse)
+        assert_array_equal(fast.t_end, slow.t_end)
+        assert list(fast.status) == list(slow.status)
 
 
 def test_tuning_a_plugin_law_on_a_process_pool_is_the_python_laws_run(pd_key, tmp_path):

@@ -88,8 +88,8 @@ def test_rows_of_their_own_scenario_and_seed_equal_one_scalar_call_each(law):
     want = _one_by_one(law, gains, scenarios, seeds, th)
     statuses = {w.status[0] for w in want}
     assert "ok" in statuses and len(statuses) >= 2  # rows that end in more than one way
-    batched = law in _core.batched_controllers()  # a law without a lane: the scalar engine
-    for engine in ("batched", "scalar", "auto") if batched else ("scalar", "auto"):
+    # A law without lane code (mpc) flies batched too: its scalar code stepped lane by lane.
+    for engine in ("batched", "scalar", "auto"):
         got = evaluate_rows(law, gains, scenarios, seeds, th, duration=SHORT, dt=0.001,
                             engine=engine)  # fmt: skip
         _assert_same(got, want)

@@ -7,6 +7,7 @@ import tomllib
 
 import pytest
 
+from pyquad.scenario_schema import scenario_document
 from pyquad.scenarios import (
     ScenarioError,
     builtin_scenarios,
@@ -154,16 +155,13 @@ def test_every_schema_key_is_documented():
                 assert f"| `{key}` |" in doc, f"{kind}.{key} is not in docs/scenarios.md"
 
 
-def test_a_circle_given_by_speed_reads_back_and_both_keys_disagreeing_are_refused():
+def test_a_circle_given_by_speed_reads_back_and_both_keys_are_refused():
     doc = "[trajectory]\nkind = 'circle'\nradius = 5.0\nspeed = 2.0\n"
     data = validate_scenario(tomllib.loads(doc), "inline")
     assert data["trajectory"]["omega"] == 2.0 / 5.0
     # A study's variant re-checks the checked data, which holds both keys.
-    again = validate_scenario(
-        {k: {kk: vv for kk, vv in v.items() if vv is not None} if isinstance(v, dict) else v
-         for k, v in data.items() if k == "trajectory"},
-        "again",
-    )  # fmt: skip
-    assert again["trajectory"] == data["trajectory"]
-    with pytest.raises(ScenarioError, match="trajectory.omega and trajectory.speed"):
-        validate_scenario(tomllib.loads(doc + "omega = 0.5\n"), "inline")
+    again = validate_scenario(scenario_document(data), "again")
+    assert again == data
+    for omega in (0.4, 0.5):  # both given, even when they agree: refused
+        with pytest.raises(ScenarioError, match="trajectory.omega and trajectory.speed"):
+            validate_scenario(tomllib.loads(doc + f"omega = {omega}\n"), "inline")
