@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "control/filter.hpp"
+#include "control/geo_loops.hpp"
 #include "control/so3.hpp"
 #include "model/kmath.hpp"
 
@@ -30,39 +31,15 @@ class GeoRun final : public ControlRun {
     const State& s = in.state;
     const ReferenceSample& r = in.ref;
     const QuadParams& p = ctx_.params;
-    const OuterLoopConfig& outer = ctx_.outer;
 
-    // Position: the desired acceleration, floored and tilt-limited.
-    const Vector3d e_x = s.head<3>() - r.pos;
-    const Vector3d e_v = s.segment<3>(6) - r.vel;
-    Vector3d a = -c_.kx.cwiseProduct(e_x) - c_.kv.cwiseProduct(e_v) + r.acc;
-    a[2] += p.g;
-    a[2] = std::max(a[2], outer.thrust_floor);
-    const double a_xy = std::sqrt(a[0] * a[0] + a[1] * a[1]);
-    if (kmath::atan2(a_xy, a[2]) > outer.tilt_limit) {
-      const double f = a[2] * std::tan(outer.tilt_limit) / a_xy;
-      a[0] *= f;
-      a[1] *= f;
-    }
-    const Vector3d b3d = a / std::sqrt(dot(a, a));
-    const Matrix3d R = rotation(in.trig);
-
+    // Position and the desired attitude (geo_loops.hpp).
+    const geo_loops::Outer o = geo_loops::outer(in, c_.kx, c_.kv, p, ctx_.outer);
     ControlOutput out;
-    out.U[0] = p.m * dot(a, R.col(2));
-
-    // Desired attitude: the one with the reference's heading psi_d (ZYX yaw, as the ITSE
-    // measures it) whose thrust axis is b3d. With h = Rz(-psi_d) b3d = Ry(theta) Rx(phi) e3:
-    // phi_c = atan2(-h_y, |(h_x, h_z)|), theta_c = atan2(h_x, h_z).
-    const double cps = std::cos(r.psi), sps = std::sin(r.psi);
-    const Vector3d h(cps * b3d[0] + sps * b3d[1], cps * b3d[1] - sps * b3d[0], b3d[2]);
-    const double phi_c = kmath::atan2(-h[1], std::sqrt(h[0] * h[0] + h[2] * h[2]));
-    const double theta_c = kmath::atan2(h[0], h[2]);
-    AngleTrig td{0.0, 0.0, 0.0, 0.0, sps, cps};
-    kmath::sincos2(phi_c, theta_c, td.sphi, td.cphi, td.sth, td.cth);
-    const Matrix3d Rd = rotation(td);
-    // Its rates (Euler rates, which Eq. 1's plant treats as body rates): phi_c and theta_c
-    // through the filtered differentiator twice; psi_d's are the reference's own.
-    Vector3d Omega_d(d_[0].update(phi_c), d_[1].update(theta_c), r.dpsi);
+    out.U[0] = o.thrust;
+    // The desired attitude's rates (Euler rates, which Eq. 1's plant treats as body rates):
+    // phi_c and theta_c through the filtered differentiator twice; psi_d's are the
+    // reference's own.
+    Vector3d Omega_d(d_[0].update(o.phi_c), d_[1].update(o.theta_c), r.dpsi);
     Vector3d dOmega_d(dd_[0].update(Omega_d[0]), dd_[1].update(Omega_d[1]), r.ddpsi);
     Vector3d Omega = s.tail<3>();
     Vector3d gyro(p.Jr * in.wr_prev * s[10], -p.Jr * in.wr_prev * s[9], 0.0);
@@ -71,23 +48,19 @@ class GeoRun final : public ControlRun {
       // Omega_d from the command's (its derivative through the filters once more), and the
       // rotors' moment omega x (h e3), h = -Jr Wr, with the rigid body's sign.
       Omega = body_rates(in.trig, s[9], s[10], s[11]);
-      Omega_d = body_rates(td, Omega_d[0], Omega_d[1], Omega_d[2]);
+      Omega_d = body_rates(o.td, Omega_d[0], Omega_d[1], Omega_d[2]);
       for (int i = 0; i < 3; ++i) dOmega_d[i] = db_[i].update(Omega_d[i]);
       gyro = Vector3d(-p.Jr * in.wr_prev * Omega[1], p.Jr * in.wr_prev * Omega[0], 0.0);
     }
 
-    // Attitude errors and the torque.
-    const Matrix3d RtRd = tmul(R, Rd);
-    const Vector3d e_R = 0.5 * vee(tmul(Rd, R) - RtRd);
-    const Vector3d Omega_ref = mul(RtRd, Omega_d);
-    const Vector3d e_Omega = Omega - Omega_ref;
+    // The attitude loop and the torque: M = J v + Omega x J Omega + the rotors' moment.
     const Vector3d J(p.Jxx, p.Jyy, p.Jzz);
-    const Vector3d v = -c_.kR.cwiseProduct(e_R) - c_.kOmega.cwiseProduct(e_Omega) -
-                       Omega.cross(Omega_ref) + mul(RtRd, dOmega_d);
+    const Vector3d v =
+        geo_loops::attitude_accel(o.R, o.Rd, Omega, Omega_d, dOmega_d, c_.kR, c_.kOmega);
     const Vector3d M = J.cwiseProduct(v) + Omega.cross(J.cwiseProduct(Omega)) + gyro;
     out.U.tail<3>() = M;
-    out.phi_d = phi_c;
-    out.theta_d = theta_c;
+    out.phi_d = o.phi_c;
+    out.theta_d = o.theta_c;
     return out;
   }
 

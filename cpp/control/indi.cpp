@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "control/filter.hpp"
+#include "control/geo_loops.hpp"
 #include "control/so3.hpp"
 #include "model/kmath.hpp"
 
@@ -32,50 +33,23 @@ class IndiRun final : public ControlRun {
     const State& s = in.state;
     const ReferenceSample& r = in.ref;
     const QuadParams& p = ctx_.params;
-    const OuterLoopConfig& outer = ctx_.outer;
 
-    // Position (geo's): the desired acceleration, floored and tilt-limited.
-    const Vector3d e_x = s.head<3>() - r.pos;
-    const Vector3d e_v = s.segment<3>(6) - r.vel;
-    Vector3d a = -c_.kx.cwiseProduct(e_x) - c_.kv.cwiseProduct(e_v) + r.acc;
-    a[2] += p.g;
-    a[2] = std::max(a[2], outer.thrust_floor);
-    const double a_xy = std::sqrt(a[0] * a[0] + a[1] * a[1]);
-    if (kmath::atan2(a_xy, a[2]) > outer.tilt_limit) {
-      const double f = a[2] * std::tan(outer.tilt_limit) / a_xy;
-      a[0] *= f;
-      a[1] *= f;
-    }
-    const Vector3d b3d = a / std::sqrt(dot(a, a));
-    const Matrix3d R = rotation(in.trig);
-
+    // Position and the desired attitude (geo's: geo_loops.hpp).
+    const geo_loops::Outer o = geo_loops::outer(in, c_.kx, c_.kv, p, ctx_.outer);
     ControlOutput out;
-    out.U[0] = p.m * dot(a, R.col(2));  // the thrust: the outer loop's, not incremental
-
-    // Desired attitude (geo's): the reference's heading, thrust axis b3d.
-    const double cps = std::cos(r.psi), sps = std::sin(r.psi);
-    const Vector3d h(cps * b3d[0] + sps * b3d[1], cps * b3d[1] - sps * b3d[0], b3d[2]);
-    const double phi_c = kmath::atan2(-h[1], std::sqrt(h[0] * h[0] + h[2] * h[2]));
-    const double theta_c = kmath::atan2(h[0], h[2]);
-    AngleTrig td{0.0, 0.0, 0.0, 0.0, sps, cps};
-    kmath::sincos2(phi_c, theta_c, td.sphi, td.cphi, td.sth, td.cth);
-    const Matrix3d Rd = rotation(td);
-    Vector3d Omega_d(d_[0].update(phi_c), d_[1].update(theta_c), r.dpsi);
+    out.U[0] = o.thrust;  // the thrust: the outer loop's, not incremental
+    Vector3d Omega_d(d_[0].update(o.phi_c), d_[1].update(o.theta_c), r.dpsi);
     Vector3d dOmega_d(dd_[0].update(Omega_d[0]), dd_[1].update(Omega_d[1]), r.ddpsi);
     Vector3d Omega = s.tail<3>();  // Eq. 1's plant: the Euler rates act as body rates
     if (ctx_.rigid_body) {         // the body's rates, as a gyro reads them
       Omega = body_rates(in.trig, s[9], s[10], s[11]);
-      Omega_d = body_rates(td, Omega_d[0], Omega_d[1], Omega_d[2]);
+      Omega_d = body_rates(o.td, Omega_d[0], Omega_d[1], Omega_d[2]);
       for (int i = 0; i < 3; ++i) dOmega_d[i] = db_[i].update(Omega_d[i]);
     }
 
     // The attitude loop: the desired angular acceleration nu (geo's, without the model).
-    const Matrix3d RtRd = tmul(R, Rd);
-    const Vector3d e_R = 0.5 * vee(tmul(Rd, R) - RtRd);
-    const Vector3d Omega_ref = mul(RtRd, Omega_d);
-    const Vector3d e_Omega = Omega - Omega_ref;
-    const Vector3d nu = -c_.kR.cwiseProduct(e_R) - c_.kOmega.cwiseProduct(e_Omega) -
-                        Omega.cross(Omega_ref) + mul(RtRd, dOmega_d);
+    const Vector3d nu =
+        geo_loops::attitude_accel(o.R, o.Rd, Omega, Omega_d, dOmega_d, c_.kR, c_.kOmega);
 
     // The increment. The measured angular acceleration: the rates' backward difference
     // (the mean acceleration over the last step, which the rotors reported now drove),
@@ -96,8 +70,8 @@ class IndiRun final : public ControlRun {
       out.U[1 + i] = tau_f + J[i] * (nu[i] - domega_f);
     }
     Omega_prev_ = Omega;
-    out.phi_d = phi_c;
-    out.theta_d = theta_c;
+    out.phi_d = o.phi_c;
+    out.theta_d = o.theta_c;
     return out;
   }
 

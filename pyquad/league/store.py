@@ -34,10 +34,9 @@ from dataclasses import astuple, dataclass, fields
 from pathlib import Path
 from typing import Any, Union
 
-from .._core import __version__
+from .. import defined_db
+from ..defined_db import DefinedDB, dumps
 from ..digests import value_digest
-from ..locks import StoreBusy, exclusive
-from ..safe_read import check_regular_file
 
 PathLike = Union[str, Path]
 
@@ -111,10 +110,6 @@ _TABLES = ("meta", "league", "laws", "tests", "tunings", "flights")
 STATUSES = ("ok", "diverged", "abandoned", "error")
 
 
-def _dumps(value: Any) -> str:
-    return json.dumps(value, sort_keys=True, allow_nan=False)
-
-
 def _to_db(v: Any) -> Any:
     return None if isinstance(v, float) and math.isnan(v) else v
 
@@ -126,7 +121,7 @@ def _canonical(values: Sequence[Any]) -> list[Any]:
 
 def _tuning_row(t: Tuning) -> tuple:
     v = list(astuple(t))
-    v[_TUNING_COLS.index("gains")] = _dumps([float(g) for g in t.gains])
+    v[_TUNING_COLS.index("gains")] = dumps([float(g) for g in t.gains])
     return tuple(_canonical(v))
 
 
@@ -134,118 +129,22 @@ def _flight_row(f: FlightRow) -> tuple:
     return tuple(_canonical(astuple(f)))
 
 
-class LeagueDB:
+class LeagueDB(DefinedDB):
     """An open league database: ``LeagueDB.open(path, definition)`` creates it or checks that
     it holds the same definition; ``LeagueDB.read(path)`` opens an existing one."""
 
-    def __init__(self, path: Path, conn: sqlite3.Connection) -> None:
-        self.path, self.conn = path, conn
-
-    @classmethod
-    def open(cls, path: PathLike, definition: dict[str, Any]) -> LeagueDB:
-        p = Path(path)
-        existed = _regular(p) and p.stat().st_size > 0
-        db = cls(p, _connect(p, create=not existed))
-        try:
-            if existed:
-                db._check_format()
-                db._check_definition(definition)
-            else:
-                db._create(definition)
-            with db._guard():
-                db.conn.execute("PRAGMA journal_mode=WAL")
-        except BaseException:
-            db.close()
-            raise
-        return db
-
-    @classmethod
-    def read(cls, path: PathLike) -> LeagueDB:
-        p = Path(path)
-        if not _regular(p) or p.stat().st_size == 0:
-            raise LeagueError(f"{p}: no league database there (run `quadbench league --db {p}`)")
-        db = cls(p, _connect(p, create=False))
-        try:
-            db._check_format()
-        except BaseException:
-            db.close()
-            raise
-        return db
-
-    def close(self) -> None:
-        self.conn.close()
-
-    def __enter__(self) -> LeagueDB:
-        return self
-
-    def __exit__(self, *exc: Any) -> None:
-        self.close()
-
-    # ------------------------------------------------------------------ definition
-    def _create(self, definition: dict[str, Any]) -> None:
-        with self._guard(), self.conn:
-            self.conn.executescript("BEGIN;" + _SCHEMA_SQL + "COMMIT;")
-            self.conn.executemany(
-                "INSERT INTO meta VALUES (?, ?)",
-                [("format", FORMAT), ("schema", str(SCHEMA)), ("created_version", __version__),
-                 ("definition_digest", value_digest(definition))],
-            )  # fmt: skip
-            self.conn.executemany(
-                "INSERT INTO league VALUES (?, ?)",
-                [(k, _dumps(v)) for k, v in sorted(definition.items())],
-            )
-
-    def _check_format(self) -> None:
-        with self._guard():
-            names = {
-                r[0] for r in self.conn.execute("SELECT name FROM sqlite_master WHERE type='table'")
-            }
-            missing = [t for t in _TABLES if t not in names]
-            if missing:
-                raise LeagueError(
-                    f"{self.path}: not a quadbench league database (no table "
-                    f"{', '.join(missing)}); give another --db"
-                )
-            meta = dict(self.conn.execute("SELECT key, value FROM meta"))
-            if meta.get("format") != FORMAT or meta.get("schema") != str(SCHEMA):
-                raise LeagueError(
-                    f"{self.path}: not a quadbench league database of schema {SCHEMA} (format "
-                    f"{meta.get('format')!r}, schema {meta.get('schema')!r})"
-                )
-            check = [r[0] for r in self.conn.execute("PRAGMA quick_check").fetchall()]
-            if check != ["ok"]:
-                raise LeagueError(f"{self.path}: corrupt league database (SQLite: {check[0]})")
-
-    def definition(self) -> dict[str, Any]:
-        with self._guard():
-            rows = self.conn.execute("SELECT setting, value FROM league").fetchall()
-            digest = self.conn.execute(
-                "SELECT value FROM meta WHERE key = 'definition_digest'"
-            ).fetchone()
-        try:
-            d = {k: json.loads(v) for k, v in rows}
-        except (TypeError, ValueError, RecursionError) as exc:
-            raise LeagueError(f"{self.path}: corrupt league definition ({exc})") from None
-        if digest is None or digest[0] != value_digest(d):
-            raise LeagueError(
-                f"{self.path}: league definition refused: it does not match meta's "
-                "definition_digest; the database was edited or damaged"
-            )
-        return d
-
-    def _check_definition(self, wanted: dict[str, Any]) -> None:
-        saved = self.definition()
-        differ = [k for k in sorted(set(saved) | set(wanted)) if saved.get(k) != wanted.get(k)]
-        if differ:
-            what = "; ".join(
-                f"{k}: the database has {saved.get(k)!r}, this league {wanted.get(k)!r}"
-                for k in differ
-            )
-            raise LeagueError(
-                f"{self.path} holds another league ({what}). A league is extended with more "
-                "laws, tuner seeds or tests under the same protocol and engine only; give "
-                "another --db"
-            )
+    KIND = "league"
+    FORMAT = FORMAT
+    SCHEMA = SCHEMA
+    TABLES = _TABLES
+    SCHEMA_SQL = _SCHEMA_SQL
+    DEFINITION_TABLE = "league"
+    ANOTHER = "another league"
+    EXTEND = (
+        "A league is extended with more laws, tuner seeds or tests under the same protocol "
+        "and engine only; give another --db"
+    )
+    Error = LeagueError
 
     def set_provenance(self, key: str, value: str) -> None:
         """A provenance entry of ``meta`` (``protocol_sha256``, ``protocol_source``: the
@@ -269,7 +168,7 @@ class LeagueDB:
                 with self.conn:
                     self.conn.execute(
                         "INSERT INTO laws VALUES (?, ?, ?, ?)",
-                        (law, source, _dumps(lower), _dumps(upper)),
+                        (law, source, dumps(lower), dumps(upper)),
                     )
                 return
         if row[0] != source or json.loads(row[1]) != lower or json.loads(row[2]) != upper:
@@ -394,53 +293,9 @@ class LeagueDB:
             }
         return t, f  # type: ignore[return-value]
 
-    def _guard(self) -> _Guard:
-        return _Guard(self.path)
-
-
-class _Guard:
-    """sqlite3's errors as LeagueError naming the file."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = path
-
-    def __enter__(self) -> None:
-        return None
-
-    def __exit__(self, kind: Any, exc: Any, tb: Any) -> bool:
-        if exc is not None and isinstance(exc, sqlite3.DatabaseError):
-            raise LeagueError(f"{self.path}: unreadable league database ({exc})") from None
-        if isinstance(exc, (TypeError, IndexError)) or (
-            isinstance(exc, ValueError) and not isinstance(exc, LeagueError)
-        ):
-            raise LeagueError(f"{self.path}: corrupt league database ({exc})") from None
-        return False
-
 
 @contextlib.contextmanager
 def one_writer(db_path: PathLike) -> Iterator[None]:
     """The database's writer lock for the block; LeagueError at once if another holds it."""
-    try:
-        with exclusive(db_path, f"league database {db_path}"):
-            yield
-    except StoreBusy as exc:
-        raise LeagueError(str(exc)) from None
-
-
-def _regular(path: Path) -> bool:
-    try:
-        return check_regular_file(path, "league database")
-    except ValueError as exc:
-        raise LeagueError(str(exc)) from None
-
-
-def _connect(path: Path, create: bool) -> sqlite3.Connection:
-    _regular(path)
-    try:
-        if create:
-            path.parent.mkdir(parents=True, exist_ok=True)
-        conn = sqlite3.connect(path, timeout=30)
-        conn.execute("PRAGMA foreign_keys=ON")
-        return conn
-    except sqlite3.DatabaseError as exc:
-        raise LeagueError(f"{path}: unreadable league database ({exc})") from None
+    with defined_db.one_writer(db_path, LeagueDB):
+        yield

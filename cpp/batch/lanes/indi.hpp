@@ -8,6 +8,7 @@
 
 #include "batch/kernel_law_io.hpp"
 #include "batch/kernel_math.hpp"
+#include "batch/lanes/geo_loops.hpp"
 #include "batch/lanes/rotation.hpp"
 
 namespace quadbench::batch {
@@ -74,39 +75,13 @@ struct IndiLane {
     const Trig<V>& tr = in.trig;
     const Ref<V>& r = in.r;
     const M& first = in.first;
-    auto g = [&](int i) { return io.gain(i); };
 
-    // Position (geo's).
-    V a[3];
-    for (int i = 0; i < 3; ++i) {
-      const V e_x = s[i] - r.pos[i], e_v = s[6 + i] - r.vel[i];
-      a[i] = -(g(2 * i) * e_x) - g(2 * i + 1) * e_v + r.acc[i];
-    }
-    a[2] = a[2] + p.g;
-    a[2] = max_of(a[2], p.floor);
-    const V a_xy = xsimd::sqrt(a[0] * a[0] + a[1] * a[1]);
-    const M tilted = xsimd::atan2(a_xy, a[2]) > p.tilt;
-    const V f = a[2] * p.tan_tilt / a_xy;
-    a[0] = xsimd::select(tilted, a[0] * f, a[0]);
-    a[1] = xsimd::select(tilted, a[1] * f, a[1]);
-    const V norm = xsimd::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-    const V b3d[3] = {a[0] / norm, a[1] / norm, a[2] / norm};
-    const typename R3::M3 R = R3::rotation(tr.sphi, tr.cphi, tr.sth, tr.cth, tr.spsi, tr.cpsi);
+    // Position and desired attitude (geo's).
+    const typename GeoLoops<Arch>::Outer o = GeoLoops<Arch>::outer(io, in);
     LawOut<V> out;
-    const V Rz[3] = {R.a[0][2], R.a[1][2], R.a[2][2]};
-    out.U[0] = p.m * R3::dot(a, Rz);
-
-    // Desired attitude (geo's); psi's sine and cosine are std::sin/std::cos of r.psi.
-    const V cps = r.cpsi, sps = r.spsi;
-    const V h[3] = {cps * b3d[0] + sps * b3d[1], cps * b3d[1] - sps * b3d[0], b3d[2]};
-    const V phi_c = xsimd::atan2(-h[1], xsimd::sqrt(h[0] * h[0] + h[2] * h[2]));
-    const V theta_c = xsimd::atan2(h[0], h[2]);
-    V sphc, cphc, sthc, cthc;
-    sincos(phi_c, sphc, cphc);
-    sincos(theta_c, sthc, cthc);
-    const typename R3::M3 Rd = R3::rotation(sphc, cphc, sthc, cthc, sps, cps);
-    V Om_d[3] = {io.filter(kFy, kFu, io.ld(kC1), io.ld(kC2), phi_c, first),
-                 io.filter(kFy + 1, kFu + 1, io.ld(kC1 + 1), io.ld(kC2 + 1), theta_c, first),
+    out.U[0] = o.thrust;
+    V Om_d[3] = {io.filter(kFy, kFu, io.ld(kC1), io.ld(kC2), o.phi_c, first),
+                 io.filter(kFy + 1, kFu + 1, io.ld(kC1 + 1), io.ld(kC2 + 1), o.theta_c, first),
                  r.dpsi};
     V dOm_d[3] = {io.filter(kFy + 2, kFu + 2, io.ld(kC1), io.ld(kC2), Om_d[0], first),
                   io.filter(kFy + 3, kFu + 3, io.ld(kC1 + 1), io.ld(kC2 + 1), Om_d[1], first),
@@ -114,21 +89,14 @@ struct IndiLane {
     V Om[3] = {s[9], s[10], s[11]};
     if (in.job.rigid) {  // the body's rates; the command's, each axis through its own corner
       R3::body_rates(tr.sphi, tr.cphi, tr.sth, tr.cth, s[9], s[10], s[11], Om);
-      R3::body_rates(sphc, cphc, sthc, cthc, Om_d[0], Om_d[1], Om_d[2], Om_d);
+      R3::body_rates(o.sphc, o.cphc, o.sthc, o.cthc, Om_d[0], Om_d[1], Om_d[2], Om_d);
       for (int i = 0; i < 3; ++i)
         dOm_d[i] = io.filter(kDbY + i, kDbU + i, io.ld(kC1 + i), io.ld(kC2 + i), Om_d[i], first);
     }
 
-    // The attitude loop: nu.
-    const typename R3::M3 RtRd = R3::tmul(R, Rd);
-    const typename R3::M3 RdtR = R3::tmul(Rd, R);
-    const V e_R[3] = {V(0.5) * (RdtR.a[2][1] - RtRd.a[2][1]),
-                      V(0.5) * (RdtR.a[0][2] - RtRd.a[0][2]),
-                      V(0.5) * (RdtR.a[1][0] - RtRd.a[1][0])};
-    const typename R3::V3 Om_ref = R3::mul(RtRd, Om_d);
-    const V e_Om[3] = {Om[0] - Om_ref.x[0], Om[1] - Om_ref.x[1], Om[2] - Om_ref.x[2]};
-    const typename R3::V3 cr = R3::cross(Om, Om_ref.x);
-    const typename R3::V3 ff = R3::mul(RtRd, dOm_d);
+    // The attitude loop: nu (geo's, without the model).
+    V nu[3];
+    GeoLoops<Arch>::attitude_accel(io, o.R, o.Rd, Om, Om_d, dOm_d, nu);
 
     // The increment.
     const V* w = in.w_prev;
@@ -139,16 +107,14 @@ struct IndiLane {
     const V inv_dt = io.ld(kInvDt);
     const V J[3] = {p.Jxx, p.Jyy, p.Jzz};
     for (int i = 0; i < 3; ++i) {
-      const V kR = g(6 + 3 * i), kO = g(7 + 3 * i);
-      const V nu = -(kR * e_R[i]) - kO * e_Om[i] - cr.x[i] + ff.x[i];
       const V prev = xsimd::select(first, Om[i], io.ld(kOmPrev + i));
       const V domega_f = lowpass2(io, kRate, i, (Om[i] - prev) * inv_dt, first);
       const V tau_f = lowpass2(io, kTorque, i, tau[i], first);
-      out.U[1 + i] = tau_f + J[i] * (nu - domega_f);
+      out.U[1 + i] = tau_f + J[i] * (nu[i] - domega_f);
       io.st(kOmPrev + i, Om[i]);
     }
-    out.phi_d = phi_c;
-    out.theta_d = theta_c;
+    out.phi_d = o.phi_c;
+    out.theta_d = o.theta_c;
     return out;
   }
 };

@@ -33,10 +33,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Union
 
-from ..._core import __version__
-from ...digests import value_digest
-from ...locks import StoreBusy, exclusive
-from ...safe_read import check_regular_file
+from ... import defined_db
+from ...defined_db import DefinedDB, dumps
 from .errors import StudyError
 from .rows import RUN_COLUMNS, check_bounds_row, check_run, definition_problem, row_digest
 
@@ -93,141 +91,38 @@ class RunRecord:
         return (self.controller, self.optimizer, self.seed)
 
 
-def _dumps(value: Any) -> str:
-    return json.dumps(value, sort_keys=True, allow_nan=False)
-
-
-class StudyDB:
+class StudyDB(DefinedDB):
     """An open study database. ``StudyDB.open(path, definition)`` creates it or checks that
     it holds the same definition; ``StudyDB.read(path)`` opens an existing one read-only."""
 
-    def __init__(self, path: Path, conn: sqlite3.Connection) -> None:
-        self.path, self.conn = path, conn
+    KIND = "study"
+    FORMAT = FORMAT
+    SCHEMA = SCHEMA
+    TABLES = _TABLES
+    SCHEMA_SQL = _SCHEMA_SQL
+    DEFINITION_TABLE = "study"
+    ANOTHER = "another study definition"
+    EXTEND = (
+        "A study can be extended with more seeds, optimizers or controllers under the same "
+        "definition only; give another --db for this one"
+    )
+    Error = StudyError
 
-    # ------------------------------------------------------------------ opening
-    @classmethod
-    def open(cls, path: PathLike, definition: dict[str, Any]) -> StudyDB:
-        p = Path(path)
-        existed = p.exists() and p.stat().st_size > 0
-        db = cls(p, _connect(p, create=not existed))
-        try:
-            if existed:
-                db._check_format()
-                db._check_definition(definition)
-            else:
-                db._create(definition)
-            with db._guard():  # only once the file is known to be ours
-                db.conn.execute("PRAGMA journal_mode=WAL")
-        except BaseException:
-            db.close()
-            raise
-        return db
-
-    @classmethod
-    def read(cls, path: PathLike) -> StudyDB:
-        p = Path(path)
-        if not _regular(p):
-            raise StudyError(f"{p}: no study database there (run `quadbench study --db {p}`)")
-        db = cls(p, _connect(p, create=False))
-        try:
-            db._check_format()
-        except BaseException:
-            db.close()
-            raise
-        return db
-
-    def close(self) -> None:
-        self.conn.close()
-
-    def __enter__(self) -> StudyDB:
-        return self
-
-    def __exit__(self, *exc: Any) -> None:
-        self.close()
-
-    def _create(self, definition: dict[str, Any]) -> None:
-        with self._guard(), self.conn:
-            self.conn.executescript("BEGIN;" + _SCHEMA_SQL + "COMMIT;")
-            self.conn.executemany(
-                "INSERT INTO meta VALUES (?, ?)",
-                [("format", FORMAT), ("schema", str(SCHEMA)), ("created_version", __version__),
-                 ("definition_digest", value_digest(definition))],
-            )  # fmt: skip
-            self.conn.executemany(
-                "INSERT INTO study VALUES (?, ?)",
-                [(k, _dumps(v)) for k, v in sorted(definition.items())],
-            )
-
-    def _check_format(self) -> None:
-        with self._guard():
-            names = {
-                r[0] for r in self.conn.execute("SELECT name FROM sqlite_master WHERE type='table'")
-            }
-            missing = [t for t in _TABLES if t not in names]
-            if missing:
-                raise StudyError(
-                    f"{self.path}: not a quadbench study database (no table "
-                    f"{', '.join(missing)}); give another --db"
-                )
-            meta = dict(self.conn.execute("SELECT key, value FROM meta"))
-            if meta.get("format") == FORMAT and meta.get("schema") == "1":
-                raise StudyError(
-                    f"{self.path}: a study database of schema 1, made before its runs carried "
-                    f"a digest; check and sign it with `quadbench study migrate --db {self.path}`"
-                )
-            if meta.get("format") != FORMAT or meta.get("schema") != str(SCHEMA):
-                raise StudyError(
-                    f"{self.path}: not a quadbench study database of schema {SCHEMA} (format "
-                    f"{meta.get('format')!r}, schema {meta.get('schema')!r})"
-                )
-            check = [r[0] for r in self.conn.execute("PRAGMA quick_check").fetchall()]
-            if check != ["ok"]:
-                raise StudyError(
-                    f"{self.path}: corrupt study database (SQLite's check: {check[0]})"
-                )
-
-    def definition(self, *, signed: bool = True) -> dict[str, Any]:
-        """The study definition, every setting checked (and, with ``signed``, its digest);
-        StudyError naming the setting otherwise."""
-        with self._guard():
-            rows = self.conn.execute("SELECT setting, value FROM study").fetchall()
-            digest = self.conn.execute(
-                "SELECT value FROM meta WHERE key = 'definition_digest'"
-            ).fetchone()
-        try:
-            d = {k: json.loads(v) for k, v in rows}
-        except (TypeError, ValueError, RecursionError) as exc:
-            raise StudyError(f"{self.path}: corrupt study definition ({exc})") from None
-        problem = definition_problem(d)
-        if problem is None and signed and (digest is None or digest[0] != value_digest(d)):
-            problem = "the definition does not match meta's definition_digest"
-        if problem is not None:
+    def _check_meta(self, meta: dict[str, str]) -> None:
+        if meta.get("format") == FORMAT and meta.get("schema") == "1":
             raise StudyError(
-                f"{self.path}: study definition refused: {problem}; the database was edited "
-                f"or damaged"
+                f"{self.path}: a study database of schema 1, made before its runs carried "
+                f"a digest; check and sign it with `quadbench study migrate --db {self.path}`"
             )
-        return d
+
+    def _definition_problem(self, d: dict[str, Any]) -> str | None:
+        return definition_problem(d)
 
     def bounds(self) -> dict[str, tuple[list, list]]:
         """Every controller's gain bounds, checked (``rows.check_bounds_row``)."""
         with self._guard():
             rows = self.conn.execute("SELECT controller, lower, upper FROM controllers").fetchall()
         return {c: check_bounds_row(self.path, c, lo, hi) for c, lo, hi in rows}
-
-    def _check_definition(self, wanted: dict[str, Any]) -> None:
-        saved = self.definition()
-        keys = sorted(set(saved) | set(wanted))
-        differ = [k for k in keys if saved.get(k) != wanted.get(k)]
-        if differ:
-            what = "; ".join(
-                f"{k}: the database has {saved.get(k)!r}, this study {wanted.get(k)!r}"
-                for k in differ
-            )
-            raise StudyError(
-                f"{self.path} holds another study definition ({what}). A study can be "
-                f"extended with more seeds, optimizers or controllers under the same "
-                f"definition only; give another --db for this one"
-            )
 
     # ------------------------------------------------------------------ controllers, runs
     def check_bounds(self, controller: str, lower: list[float], upper: list[float]) -> None:
@@ -240,7 +135,7 @@ class StudyDB:
                 with self.conn:
                     self.conn.execute(
                         "INSERT INTO controllers VALUES (?, ?, ?)",
-                        (controller, _dumps(lower), _dumps(upper)),
+                        (controller, dumps(lower), dumps(upper)),
                     )
                 return
             if json.loads(row[0]) != lower or json.loads(row[1]) != upper:
@@ -307,27 +202,6 @@ class StudyDB:
             )
         return out
 
-    def _guard(self) -> _Guard:
-        return _Guard(self.path)
-
-
-class _Guard:
-    """sqlite3's errors as StudyError naming the file."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = path
-
-    def __enter__(self) -> None:
-        return None
-
-    def __exit__(self, kind: Any, exc: Any, tb: Any) -> bool:
-        if exc is not None and isinstance(exc, sqlite3.DatabaseError):
-            raise StudyError(f"{self.path}: unreadable study database ({exc})") from None
-        if exc is not None and isinstance(exc, (ValueError, TypeError, IndexError)):
-            if not isinstance(exc, StudyError):
-                raise StudyError(f"{self.path}: corrupt study database ({exc})") from None
-        return False
-
 
 def _record(row: tuple, gains: list, settings: dict, history: tuple) -> RunRecord:
     """A checked row (``rows.check_run``) as a RunRecord."""
@@ -344,9 +218,9 @@ def _stored(r: RunRecord) -> tuple[tuple, list[tuple]]:
     """The columns (``rows.RUN_COLUMNS``) and history rows of ``r`` as they are stored."""
     row = (
         str(r.controller), str(r.optimizer), int(r.seed), float(r.best_cost),
-        _dumps([float(g) for g in r.best_gains]), int(r.evaluations), int(r.generations),
+        dumps([float(g) for g in r.best_gains]), int(r.evaluations), int(r.generations),
         int(r.restarts), int(r.diverged), int(r.abandoned), float(r.wall_time),
-        _dumps(r.settings), str(r.package_version), str(r.finished),
+        dumps(r.settings), str(r.package_version), str(r.finished),
     )  # fmt: skip
     history = [(int(g), int(e), float(b), float(m)) for g, e, b, m in r.history]
     return row, history
@@ -354,32 +228,12 @@ def _stored(r: RunRecord) -> tuple[tuple, list[tuple]]:
 
 @contextlib.contextmanager
 def one_writer(db_path: PathLike) -> Iterator[None]:
-    """Hold the database's writer lock (``pyquad.locks``, on the file itself, created empty
-    if missing) for the block; StudyError at once if another process holds it (nothing is
-    changed)."""
-    try:
-        with exclusive(db_path, f"study database {db_path}"):
-            yield
-    except StoreBusy as exc:
-        raise StudyError(str(exc)) from None
-
-
-def _regular(path: Path) -> bool:
-    """Whether a regular file is at ``path`` (False: nothing); StudyError for a FIFO, device,
-    socket or directory, which sqlite would block on or fail in."""
-    try:
-        return check_regular_file(path, "study database")
-    except ValueError as exc:
-        raise StudyError(str(exc)) from None
+    """Hold the database's writer lock for the block; StudyError at once if another process
+    holds it (nothing is changed)."""
+    with defined_db.one_writer(db_path, StudyDB):
+        yield
 
 
 def _connect(path: Path, create: bool) -> sqlite3.Connection:
-    _regular(path)  # before sqlite3.connect opens it
-    try:
-        if create:
-            path.parent.mkdir(parents=True, exist_ok=True)
-        conn = sqlite3.connect(path, timeout=30)
-        conn.execute("PRAGMA foreign_keys=ON")
-        return conn
-    except sqlite3.DatabaseError as exc:
-        raise StudyError(f"{path}: unreadable study database ({exc})") from None
+    """A connection to a study database (migrate.py opens one whose schema is older)."""
+    return defined_db.connect(path, StudyDB, create)
