@@ -10,8 +10,9 @@ from typing import Any
 
 import click
 
-from .errors import BadUsage, short
-from .options import CTRL, dask_option, usable_out, workers_option
+from .db_commands import db_option, out_option, run_into, write_into
+from .errors import short
+from .options import CTRL, dask_option, workers_option
 
 
 class ProtocolType(click.ParamType):
@@ -42,15 +43,6 @@ def _laws(values: tuple[str, ...], ctx: click.Context) -> list[str]:
             if law not in out:
                 out.append(law)
     return out
-
-
-def _failed(exc: Exception) -> click.ClickException:
-    from pyquad.controllers import ControllerError
-    from pyquad.league.store import LeagueError
-
-    if isinstance(exc, (LeagueError, ControllerError)):
-        return click.ClickException(short(str(exc)))
-    return BadUsage(short(str(exc)))
 
 
 @click.group(invoke_without_command=True)
@@ -115,79 +107,37 @@ def league(
     from pyquad.league.store import LeagueError
 
     names = _laws(laws, ctx)
-    try:
-        counts = run_league(
-            db_path, names, protocol, budget=budget, workers=workers,
-            dask_address=dask_address, progress=not no_progress,
-        )  # fmt: skip
-    except KeyboardInterrupt:
-        click.echo(
-            f"\ninterrupted; finished tunings are in {db_path}. Rerun the same command to go on.",
-            err=True,
-        )
-        raise click.exceptions.Exit(130) from None
-    except (LeagueError, ValueError) as exc:
-        raise _failed(exc) from exc
-    click.echo(
-        f"{db_path}: {counts['planned']} tunings planned, {counts['done_before']} already done, "
-        f"{counts['ran']} run now"
-    )
+    run_into(db_path, "tunings", LeagueError, lambda: run_league(
+        db_path, names, protocol, budget=budget, workers=workers, dask_address=dask_address,
+        progress=not no_progress,
+    ))  # fmt: skip
 
 
-DB_OPTION = click.option(
-    "--db",
-    "db_path",
-    type=click.Path(path_type=Path, dir_okay=False),
-    required=True,
-    help="The league's SQLite database. Default: none (required).",
-)
+DB_OPTION = db_option("league")
 
 
 @league.command("report")
 @DB_OPTION
-@click.option(
-    "--out",
-    "out_dir",
-    type=click.Path(path_type=Path, file_okay=False),
-    default=Path("league-report"),
-    show_default=True,
-    help="Output directory of the leaderboard, tables, figures and index.html.",
-)
+@out_option("league-report", "Output directory of the leaderboard, tables, figures and index.html.")
 @click.option("--no-figures", is_flag=True, help="Tables and JSON only. Default: off.")
 def report(db_path: Path, out_dir: Path, no_figures: bool) -> None:
     """The leaderboard of a league: scores with intervals, pairwise tests, conditions."""
     from pyquad.league.report import league_report
     from pyquad.league.store import LeagueError
 
-    usable_out(out_dir)
-    try:
-        paths = league_report(db_path, out_dir, figures=not no_figures)
-    except (LeagueError, ValueError) as exc:
-        raise _failed(exc) from exc
-    click.echo(f"wrote {len(paths)} files into {out_dir}")
+    write_into(out_dir, "files", LeagueError,
+               lambda: league_report(db_path, out_dir, figures=not no_figures))  # fmt: skip
 
 
 @league.command("export")
 @DB_OPTION
-@click.option(
-    "--out",
-    "out_dir",
-    type=click.Path(path_type=Path, file_okay=False),
-    default=Path("league-gains"),
-    show_default=True,
-    help="Directory of the gains files (DIR/<ctrl>.json).",
-)
+@out_option("league-gains", "Directory of the gains files (DIR/<ctrl>.json).")
 def export(db_path: Path, out_dir: Path) -> None:
     """Each law's median-seed gains as gains files (`--gains-dir DIR` of the table commands)."""
     from pyquad.league.export import export_gains
     from pyquad.league.store import LeagueError
 
-    usable_out(out_dir)
-    try:
-        paths = export_gains(db_path, out_dir)
-    except (LeagueError, ValueError) as exc:
-        raise _failed(exc) from exc
-    click.echo(f"wrote {len(paths)} gains files into {out_dir}")
+    write_into(out_dir, "gains files", LeagueError, lambda: export_gains(db_path, out_dir))
 
 
 @click.group(invoke_without_command=True)

@@ -12,24 +12,15 @@ from pyquad.optim import OPTIMIZERS
 from pyquad.studies.optstudy import StudyError, run_study, study_report
 from pyquad.studies.optstudy.export import export_gains
 
-from .errors import BadUsage, short
+from .db_commands import db_option, failed, out_option, run_into, write_into
 from .options import (
     CTRL,
     ROTOR_LIMIT,
     SCENARIO,
     dask_option,
     duration_options,
-    usable_out,
     workers_option,
 )
-
-
-def _failed(exc: Exception) -> click.ClickException:
-    from pyquad.controllers import ControllerError
-
-    if isinstance(exc, (StudyError, ControllerError)):  # a law failing while flying: 1
-        return click.ClickException(short(str(exc)))
-    return BadUsage(short(str(exc)))
 
 
 @click.group(invoke_without_command=True)
@@ -126,76 +117,35 @@ def study(
         raise click.UsageError("--ctrl: give at least one controller", ctx)
     if db_path is None:
         raise click.UsageError("--db: give the study's database file", ctx)
-    try:
-        counts = run_study(
-            db_path, controllers, optimizers, seeds, budget, population=population,
-            scenario=scenarios, duration=duration, dt=dt, max_rotor_speed=max_rotor_speed,
-            workers=workers,
-            dask_address=dask_address, progress=not no_progress,
-        )  # fmt: skip
-    except KeyboardInterrupt:
-        click.echo(
-            f"\ninterrupted; finished runs are in {db_path}. Rerun the same command to go on.",
-            err=True,
-        )
-        raise click.exceptions.Exit(130) from None
-    except (StudyError, ValueError) as exc:
-        raise _failed(exc) from exc
-    click.echo(
-        f"{db_path}: {counts['planned']} runs planned, {counts['done_before']} already done, "
-        f"{counts['ran']} run now"
-    )
+    run_into(db_path, "runs", StudyError, lambda: run_study(
+        db_path, controllers, optimizers, seeds, budget, population=population,
+        scenario=scenarios, duration=duration, dt=dt, max_rotor_speed=max_rotor_speed,
+        workers=workers, dask_address=dask_address, progress=not no_progress,
+    ))  # fmt: skip
 
 
-#: --db of the commands that read a finished study (report, export).
-DB_OPTION = click.option(
-    "--db",
-    "db_path",
-    type=click.Path(path_type=Path, dir_okay=False),
-    required=True,
-    help="The study's SQLite database. Default: none (required).",
-)
+#: --db of the commands that read a finished study (report, export, migrate).
+DB_OPTION = db_option("study")
 
 
 @study.command("report")
 @DB_OPTION
-@click.option(
-    "--out",
-    "out_dir",
-    type=click.Path(path_type=Path, file_okay=False),
-    default=Path("study-report"),
-    show_default=True,
-    help="Output directory of the tables, figures and report.md.",
-)
+@out_option("study-report", "Output directory of the tables, figures and report.md.")
 @click.option("--no-figures", is_flag=True, help="Tables and JSON only. Default: off.")
 def report(db_path: Path, out_dir: Path, no_figures: bool) -> None:
     """Convergence, runtime distributions, final costs and pairwise tests of a study."""
-    usable_out(out_dir)
-    try:
-        paths = study_report(db_path, out_dir, figures=not no_figures)
-    except (StudyError, ValueError) as exc:
-        raise _failed(exc) from exc
-    click.echo(f"wrote {len(paths)} files into {out_dir}")
+    write_into(out_dir, "files", StudyError,
+               lambda: study_report(db_path, out_dir, figures=not no_figures))  # fmt: skip
 
 
 @study.command("export")
 @DB_OPTION
-@click.option(
-    "--out",
-    "out_dir",
-    type=click.Path(path_type=Path, file_okay=False),
-    default=Path("study-gains"),
-    show_default=True,
-    help="Directory of the gains files (DIR/<optimizer>-seed<N>/<ctrl>/gains.json).",
+@out_option(
+    "study-gains", "Directory of the gains files (DIR/<optimizer>-seed<N>/<ctrl>/gains.json)."
 )
 def export(db_path: Path, out_dir: Path) -> None:
     """The best gains of every run of a study as gains files (`quadbench simulate --gains`)."""
-    usable_out(out_dir)
-    try:
-        paths = export_gains(db_path, out_dir)
-    except (StudyError, ValueError) as exc:
-        raise _failed(exc) from exc
-    click.echo(f"wrote {len(paths)} gains files into {out_dir}")
+    write_into(out_dir, "gains files", StudyError, lambda: export_gains(db_path, out_dir))
 
 
 @study.command("migrate")
@@ -207,6 +157,6 @@ def migrate_command(db_path: Path) -> None:
 
     try:
         n = migrate(db_path)
-    except (StudyError, ValueError) as exc:
-        raise _failed(exc) from exc
+    except ValueError as exc:
+        raise failed(exc, StudyError) from exc
     click.echo(f"{db_path}: {n} runs checked and signed" if n else f"{db_path}: up to date")
