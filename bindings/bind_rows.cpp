@@ -14,6 +14,7 @@
 
 #include "batch/batch.hpp"
 #include "controller_arg.hpp"
+#include "fly_rows.hpp"
 #include "scenario_setup.hpp"
 #include "sim/simulator.hpp"
 
@@ -40,12 +41,9 @@ double limit_of(const py::handle& v) {
 py::dict evaluate_rows(const py::object& controller, const Array& batch, const py::list& runs,
                        const Index& run_of, const py::object& thresholds, double duration,
                        double dt, const std::string& engine) {
-  if (engine != "auto" && engine != "scalar" && engine != "batched")
-    bad("engine: '" + engine + "' is not allowed; allowed: auto, scalar, batched");
+  bindings::check_engine(engine);
   const bindings::ControllerArg c(controller);
-  const std::size_t np = c.spec->size();
-  if (batch.ndim() != 2 || static_cast<std::size_t>(batch.shape(1)) != np)
-    bad("gains_batch: expected a (k x " + std::to_string(np) + ") array for " + c.name);
+  bindings::check_gains_batch(c, batch);
   const py::ssize_t k = batch.shape(0);
   if (run_of.ndim() != 1 || run_of.shape(0) != k)
     bad("run_of: expected " + std::to_string(k) + " run indices (one per row)");
@@ -75,6 +73,33 @@ py::dict evaluate_rows(const py::object& controller, const Array& batch, const p
       bad("run_of[" + std::to_string(i) + "]: " + std::to_string(r) + " is not a run index");
     which[i] = static_cast<std::size_t>(r);
   }
+  return bindings::fly_rows(c, batch, setups, which, thresholds, engine);
+}
+
+}  // namespace
+
+namespace quadbench::bindings {
+
+void check_engine(const std::string& engine) {
+  if (engine != "auto" && engine != "scalar" && engine != "batched")
+    bad("engine: '" + engine + "' is not allowed; allowed: auto, scalar, batched");
+}
+
+void check_gains_batch(const ControllerArg& c, const Array& batch) {
+  const std::size_t np = c.spec->size();
+  if (batch.ndim() != 2 || static_cast<std::size_t>(batch.shape(1)) != np)
+    bad("gains_batch: expected a (k x " + std::to_string(np) + ") array for " + c.name +
+        ", got shape " +
+        (batch.ndim() == 2
+             ? "(" + std::to_string(batch.shape(0)) + ", " + std::to_string(batch.shape(1)) + ")"
+             : std::to_string(batch.ndim()) + "-D"));
+}
+
+py::dict fly_rows(const ControllerArg& c, const Array& batch,
+                  const std::vector<ScenarioSetup>& setups, const std::vector<std::size_t>& which,
+                  const py::object& thresholds, const std::string& engine) {
+  const std::size_t np = c.spec->size();
+  const py::ssize_t k = batch.shape(0);
   std::vector<double> limit(k, std::numeric_limits<double>::infinity());
   if (!thresholds.is_none()) {
     Array th = thresholds.cast<Array>();
@@ -99,14 +124,16 @@ py::dict evaluate_rows(const py::object& controller, const Array& batch, const p
       bad("gains_batch[" + std::to_string(i) + "]: " + e.what());
     }
   }
+  // Lane code, the batched engine stepping each row's scalar law, or the scalar engine.
   const auto path = c.path(engine);
-  const bool batched = path != bindings::ControllerArg::Path::kScalar;
+  const bool batched = path != ControllerArg::Path::kScalar;
 
   py::array_t<double> itse(k), cost(k), t_end(k);
   py::array_t<double> peak_thrust(k), peak_speed(k), thrust_rms(k), energy(k);
   py::array_t<std::int8_t> status(k);
   py::array_t<long> steps(k);
   {
+    // Raw pointers taken before the release; no Python object is touched inside.
     double *pi = itse.mutable_data(), *pc = cost.mutable_data(), *pt = t_end.mutable_data();
     double *pu = peak_thrust.mutable_data(), *pw = peak_speed.mutable_data();
     double *pr = thrust_rms.mutable_data(), *pe = energy.mutable_data();
@@ -119,7 +146,7 @@ py::dict evaluate_rows(const py::object& controller, const Array& batch, const p
       std::vector<RowRun> row_runs;
       for (const ScenarioSetup& s : setups)
         row_runs.push_back({&s.scenario, &s.config, s.reference.get()});
-      if (path == bindings::ControllerArg::Path::kBatched) {
+      if (path == ControllerArg::Path::kBatched) {
         out = simulate_rows(c.name, rows, static_cast<std::size_t>(k), row_runs, which.data(),
                             limit.data());
       } else {
@@ -146,7 +173,7 @@ py::dict evaluate_rows(const py::object& controller, const Array& batch, const p
       pn[i] = s.steps;
       pu[i] = s.effort.peak_thrust;
       pw[i] = s.effort.peak_rotor_speed;
-      pr[i] = s.steps > 0 ? std::sqrt(s.effort.thrust_dev_sq / s.steps) : 0.0;
+      pr[i] = rms_thrust_deviation(s.effort, s.steps);
       pe[i] = s.effort.rotor_energy;
     }
   }
@@ -163,7 +190,7 @@ py::dict evaluate_rows(const py::object& controller, const Array& batch, const p
   return d;
 }
 
-}  // namespace
+}  // namespace quadbench::bindings
 
 void bind_rows(py::module_& m) {
   m.def("evaluate_rows", &evaluate_rows, py::arg("controller"), py::arg("gains_batch"),

@@ -16,6 +16,7 @@
 #include "model/rigid_body.hpp"
 #include "sim/simulator.hpp"
 #include "controller_arg.hpp"
+#include "fly_rows.hpp"
 #include "plugin_law.hpp"
 #include "python_law.hpp"
 #include "scenario_setup.hpp"
@@ -55,17 +56,12 @@ double inf_if_none(const py::object& v) {
   return v.is_none() ? std::numeric_limits<double>::infinity() : v.cast<double>();
 }
 
-// RMS of U1's deviation from hover over a run's steps (0 for a run of none).
-double rms_thrust_deviation(const Effort& e, long steps) {
-  return steps > 0 ? std::sqrt(e.thrust_dev_sq / steps) : 0.0;
-}
-
 // The effort of one run as the Python layer names it.
 py::dict effort_dict(const Effort& e, long steps) {
   py::dict d;
   d["peak_thrust"] = e.peak_thrust;
   d["peak_rotor_speed"] = e.peak_rotor_speed;
-  d["thrust_rms_deviation"] = rms_thrust_deviation(e, steps);
+  d["thrust_rms_deviation"] = bindings::rms_thrust_deviation(e, steps);
   d["rotor_energy"] = e.rotor_energy;
   return d;
 }
@@ -169,101 +165,15 @@ void bind_simulation(py::module_& m) {
       [](const py::object& controller, const Array& batch, const py::object& scenario,
          double duration, double dt, std::uint64_t seed, const py::object& thresholds,
          const py::object& max_rotor_speed, const std::string& engine) {
-        if (engine != "auto" && engine != "scalar" && engine != "batched")
-          bad("engine: '" + engine + "' is not allowed; allowed: auto, scalar, batched");
+        bindings::check_engine(engine);
         const ControllerArg c(controller);
-        const ParamSpec& spec = *c.spec;
-        const ScenarioSetup setup =
-            scenario_setup(scenario, duration, dt, seed, inf_if_none(max_rotor_speed),
-                           std::numeric_limits<double>::infinity());
-        const Scenario& sc = setup.scenario;
-        if (batch.ndim() != 2 || static_cast<std::size_t>(batch.shape(1)) != spec.size())
-          bad("gains_batch: expected a (k x " + std::to_string(spec.size()) + ") array for " +
-              c.name + ", got shape " +
-              (batch.ndim() == 2 ? "(" + std::to_string(batch.shape(0)) + ", " +
-                                       std::to_string(batch.shape(1)) + ")"
-                                 : std::to_string(batch.ndim()) + "-D"));
-        const py::ssize_t k = batch.shape(0);
-        std::vector<double> limit(k, std::numeric_limits<double>::infinity());
-        if (!thresholds.is_none()) {
-          Array th = thresholds.cast<Array>();
-          if (th.ndim() != 1 || th.shape(0) != k)
-            bad("thresholds: expected " + std::to_string(k) + " values (one per row), got " +
-                std::to_string(th.size()));
-          for (py::ssize_t i = 0; i < k; ++i) {
-            const double v = th.data()[i];
-            if (std::isnan(v) || v <= 0.0)
-              bad("thresholds[" + std::to_string(i) + "]: " + str(v) +
-                  " is not allowed; allowed: a number > 0 (inf for none)");
-            limit[i] = v;
-          }
-        }
-        std::vector<std::unique_ptr<Controller>> ctrls;
-        ctrls.reserve(k);
-        for (py::ssize_t i = 0; i < k; ++i) {
-          const double* row = batch.data() + i * spec.size();
-          try {
-            ctrls.push_back(c.make(std::vector<double>(row, row + spec.size())));
-          } catch (const std::invalid_argument& e) {
-            bad("gains_batch[" + std::to_string(i) + "]: " + e.what());
-          }
-        }
-        const SimConfig& base = setup.config;
-        // Lane code, the batched engine stepping each row's scalar law, or the scalar engine.
-        const auto path = c.path(engine);
-        const bool batched = path != bindings::ControllerArg::Path::kScalar;
-        const double* rows = batch.data();
-
-        py::array_t<double> itse(k), cost(k), t_end(k);
-        py::array_t<double> peak_thrust(k), peak_speed(k), thrust_rms(k), energy(k);
-        py::array_t<std::int8_t> status(k);
-        py::array_t<long> steps(k);
-        {
-          // Raw pointers taken before the release; no Python object is touched inside.
-          double *pi = itse.mutable_data(), *pc = cost.mutable_data(), *pt = t_end.mutable_data();
-          double *pu = peak_thrust.mutable_data(), *pw = peak_speed.mutable_data();
-          double *pr = thrust_rms.mutable_data(), *pe = energy.mutable_data();
-          std::int8_t* ps = status.mutable_data();
-          long* pn = steps.mutable_data();
-          py::gil_scoped_release release;
-          const Reference& ref = *setup.reference;
-          std::vector<SimSummary> runs;
-          if (path == bindings::ControllerArg::Path::kBatched) {
-            runs = simulate_batch(c.name, rows, static_cast<std::size_t>(k), sc, base,
-                                  ref, limit.data());
-          } else if (batched) {
-            std::vector<const Controller*> laws;
-            for (const auto& ctrl : ctrls) laws.push_back(ctrl.get());
-            const std::vector<std::size_t> run_of(laws.size(), 0);
-            runs = simulate_rows_by_lane(laws.data(), laws.size(), {{&sc, &base, &ref}},
-                                         run_of.data(), limit.data());
-          }
-          for (py::ssize_t i = 0; i < k; ++i) {
-            SimConfig cfg = base;
-            cfg.itse_threshold = limit[i];
-            const SimSummary s = batched ? runs[i] : simulate(*ctrls[i], sc, cfg, ref);
-            pi[i] = s.itse;
-            pc[i] = s.cost;
-            pt[i] = s.t_end;
-            ps[i] = static_cast<std::int8_t>(s.status);
-            pn[i] = s.steps;
-            pu[i] = s.effort.peak_thrust;
-            pw[i] = s.effort.peak_rotor_speed;
-            pr[i] = rms_thrust_deviation(s.effort, s.steps);
-            pe[i] = s.effort.rotor_energy;
-          }
-        }
-        py::dict d;
-        d["itse"] = itse;
-        d["cost"] = cost;
-        d["status"] = status;
-        d["t_end"] = t_end;
-        d["steps"] = steps;
-        d["peak_thrust"] = peak_thrust;
-        d["peak_rotor_speed"] = peak_speed;
-        d["thrust_rms_deviation"] = thrust_rms;
-        d["rotor_energy"] = energy;
-        return d;
+        std::vector<ScenarioSetup> setups;
+        setups.push_back(scenario_setup(scenario, duration, dt, seed,
+                                        inf_if_none(max_rotor_speed),
+                                        std::numeric_limits<double>::infinity()));
+        bindings::check_gains_batch(c, batch);
+        const std::vector<std::size_t> which(static_cast<std::size_t>(batch.shape(0)), 0);
+        return bindings::fly_rows(c, batch, setups, which, thresholds, engine);
       },
       py::arg("controller"), py::arg("gains_batch"), py::arg("scenario") = "nominal",
       py::arg("duration") = 20.0, py::arg("dt") = 0.001, py::arg("seed") = 0,
