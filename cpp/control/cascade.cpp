@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "control/filter.hpp"
+#include "control/so3.hpp"
 #include "model/kmath.hpp"
 
 namespace quadbench {
@@ -141,9 +142,8 @@ class CascadeRun final : public ControlRun {
     // they are converted (a flight controller reads them from its gyro).
     double omega[3] = {s[9], s[10], s[11]};
     if (ctx_.rigid_body) {
-      omega[0] = s[9] - t.sth * s[11];
-      omega[1] = t.cphi * s[10] + t.cth * t.sphi * s[11];
-      omega[2] = -t.sphi * s[10] + t.cth * t.cphi * s[11];
+      const Eigen::Vector3d b = so3::body_rates(t, s[9], s[10], s[11]);
+      for (int i = 0; i < 3; ++i) omega[i] = b[i];
     }
 
     // Rate PID (PX4's RateControl, gains K P, K I, K D): the derivative on the measured
