@@ -22,6 +22,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
         (
             "pyquad._core",
             "pyquad.digests",
+            "pyquad.defined_db",
             "pyquad.engine",
             "pyquad.fileio",
             "pyquad.gains",
