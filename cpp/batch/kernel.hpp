@@ -45,14 +45,8 @@ constexpr double kHalfPi = 1.5707963267948966;
 template <class Arch>
 struct ByLaneLaw {
   enum : int { kCount = 0 };
-  static constexpr bool kByLane = true;
   static void init(const LawInit&) {}
 };
-
-template <class L, class = void>
-struct IsByLane : std::false_type {};
-template <class L>
-struct IsByLane<L, std::void_t<decltype(L::kByLane)>> : std::true_type {};
 
 // The lanes of one law (a lane law of lanes/list.hpp).
 template <class Arch, class LaneLaw>
@@ -70,7 +64,7 @@ class Lanes : LaneFields<Arch> {
   using Base::ld;
   using Base::st;
   static constexpr int W = Base::W;
-  static constexpr bool kByLane = IsByLane<LaneLaw>::value;
+  static constexpr bool kByLane = std::is_same_v<LaneLaw, ByLaneLaw<Arch>>;
   static_assert(LaneLaw::kCount <= kLawFields, "a lane law has at most kLawFields fields");
 
  public:

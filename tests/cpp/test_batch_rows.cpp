@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <initializer_list>
 #include <cstring>
 #include <memory>
 #include <random>
@@ -123,21 +124,31 @@ std::vector<Flight> pool() {
   return out;
 }
 
+// Each scenario with each seed: the runs rows are drawn from.
+std::vector<Flight> seeded(const std::vector<Flight>& scenarios,
+                           std::initializer_list<std::uint64_t> seeds) {
+  std::vector<Flight> out;
+  for (const Flight& r : scenarios)
+    for (std::uint64_t seed : seeds) {
+      Flight x = r;
+      x.sc.seed = seed;
+      out.push_back(x);
+    }
+  return out;
+}
+
+std::vector<RowRun> row_runs_of(const std::vector<Flight>& runs) {
+  std::vector<RowRun> out;
+  for (const Flight& r : runs) out.push_back({&r.sc, &r.cfg, r.ref.get()});
+  return out;
+}
+
 using RowsEveryTarget = test::EveryTargetTest;
 
 TEST_F(RowsEveryTarget, RowsOfTheirOwnScenarioAndSeedAgreeWithTheScalarEngineBitForBit) {
   ASSERT_FALSE(simd_targets().empty()) << "no SIMD kernel for this CPU";
-  const std::vector<Flight> scenarios = pool();
-  // Each scenario with seeds 0..2: the runs rows are drawn from.
-  std::vector<Flight> runs;
-  for (const Flight& r : scenarios)
-    for (std::uint64_t seed : {0, 1, 2}) {
-      Flight x = r;
-      x.sc.seed = seed;
-      runs.push_back(x);
-    }
-  std::vector<RowRun> row_runs;
-  for (const Flight& r : runs) row_runs.push_back({&r.sc, &r.cfg, r.ref.get()});
+  const std::vector<Flight> runs = seeded(pool(), {0, 1, 2});
+  const std::vector<RowRun> row_runs = row_runs_of(runs);
   std::mt19937_64 rng(5);
   int ok = 0, diverged = 0, abandoned = 0, compared = 0;
   for (const std::string& law : test::batched_laws()) {
@@ -181,8 +192,7 @@ TEST_F(RowsEveryTarget, RowsOfTheirOwnScenarioAndSeedAgreeWithTheScalarEngineBit
 TEST_F(RowsEveryTarget, NoRowsAndOneRowPerSetup) {
   ASSERT_FALSE(simd_targets().empty());
   const std::vector<Flight> runs = pool();
-  std::vector<RowRun> row_runs;
-  for (const Flight& r : runs) row_runs.push_back({&r.sc, &r.cfg, r.ref.get()});
+  const std::vector<RowRun> row_runs = row_runs_of(runs);
   EXPECT_TRUE(simulate_rows("bsc", nullptr, 0, row_runs, nullptr, nullptr).empty());
   const std::vector<double> g = test::example_gains("ismc");
   std::vector<double> rows;
@@ -210,16 +220,8 @@ TEST_F(RowsEveryTarget, NoRowsAndOneRowPerSetup) {
 // ControlRun), and mpc, which has none, against the scalar engine on the same rows.
 TEST_F(RowsEveryTarget, EveryLawSteppedLaneByLaneAgreesWithTheScalarEngineBitForBit) {
   ASSERT_FALSE(simd_targets().empty()) << "no SIMD kernel for this CPU";
-  const std::vector<Flight> scenarios = pool();
-  std::vector<Flight> runs;
-  for (const Flight& r : scenarios)
-    for (std::uint64_t seed : {0, 1}) {
-      Flight x = r;
-      x.sc.seed = seed;
-      runs.push_back(x);
-    }
-  std::vector<RowRun> row_runs;
-  for (const Flight& r : runs) row_runs.push_back({&r.sc, &r.cfg, r.ref.get()});
+  const std::vector<Flight> runs = seeded(pool(), {0, 1});
+  const std::vector<RowRun> row_runs = row_runs_of(runs);
   std::mt19937_64 rng(11);
   int ok = 0, diverged = 0, abandoned = 0;
   for (const std::string& law : controller_names()) {
@@ -289,8 +291,7 @@ class Failing final : public Controller {
 TEST_F(RowsEveryTarget, ALawsExceptionStopsTheCallAndIsRethrown) {
   ASSERT_FALSE(simd_targets().empty());
   const std::vector<Flight> runs = pool();
-  std::vector<RowRun> row_runs;
-  for (const Flight& r : runs) row_runs.push_back({&r.sc, &r.cfg, r.ref.get()});
+  const std::vector<RowRun> row_runs = row_runs_of(runs);
   const Failing fine(1e9, false), late(0.05, false), early(0.0, true);
   for (const std::string& target : simd_targets()) {
     set_simd_target(target);

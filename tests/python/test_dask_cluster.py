@@ -124,6 +124,20 @@ def dask_cluster(tmp_path: Path, workers: int = 2, allowed_failures: int = 3) ->
             p.wait(timeout=30)
 
 
+def assert_tunes_alike_on_dask(law, tmp_path: Path, **opts) -> None:
+    """``law`` tuned serially and on a real cluster (``dask_cluster``, 2 worker processes,
+    which load the law themselves) gives the same history and best gains."""
+    from pyquad.tuning import tune
+
+    serial = tune(law, workers=1, out_dir=tmp_path / "w1", **opts)
+    with dask_cluster(tmp_path) as cluster:
+        remote = tune(
+            law, workers=2, dask_address=cluster.address, out_dir=tmp_path / "dask", **opts
+        )
+    assert serial.history == remote.history
+    np.testing.assert_array_equal(serial.best_gains, remote.best_gains)
+
+
 def kill_when_busy(cluster: Cluster, pid: int) -> threading.Thread:
     """Kills ``pid`` with SIGKILL once the scheduler sees every worker running a task."""
 

@@ -182,16 +182,10 @@ def test_tuning_with_a_process_pool_gives_the_serial_result(tmp_path):
 
 def test_tuning_on_a_dask_cluster_compiles_in_each_worker(tmp_path):
     pytest.importorskip("distributed")
-    from test_dask_cluster import dask_cluster
+    from test_dask_cluster import assert_tunes_alike_on_dask
 
     opts = {"population": 8, "iterations": 2, "duration": 1.0, "progress": False, "seed": 5}
-    serial = tune(PD_JIT_KEY, workers=1, out_dir=tmp_path / "w1", **opts)
-    with dask_cluster(tmp_path) as cluster:
-        remote = tune(
-            PD_JIT_KEY, workers=2, dask_address=cluster.address, out_dir=tmp_path / "dask", **opts
-        )
-    assert serial.history == remote.history
-    assert_array_equal(serial.best_gains, remote.best_gains)
+    assert_tunes_alike_on_dask(PD_JIT_KEY, tmp_path, **opts)
 
 
 def test_cli_bench_times_a_compiled_law_compiled_and_interpreted():

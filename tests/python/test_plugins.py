@@ -145,16 +145,10 @@ def test_tuning_a_plugin_law_on_a_process_pool_is_the_python_laws_run(pd_key, tm
 def test_tuning_a_plugin_law_on_a_dask_cluster_loads_it_in_each_worker(pd_key, tmp_path):
     # Worker processes of a real scheduler on 127.0.0.1 dlopen the key's absolute path.
     pytest.importorskip("distributed")
-    from test_dask_cluster import dask_cluster
+    from test_dask_cluster import assert_tunes_alike_on_dask
 
     opts = {"population": 8, "iterations": 2, "duration": 1.0, "progress": False, "seed": 6}
-    serial = tune(pd_key, workers=1, out_dir=tmp_path / "w1", **opts)
-    with dask_cluster(tmp_path) as cluster:
-        remote = tune(
-            pd_key, workers=2, dask_address=cluster.address, out_dir=tmp_path / "dask", **opts
-        )
-    assert serial.history == remote.history
-    assert_array_equal(serial.best_gains, remote.best_gains)
+    assert_tunes_alike_on_dask(pd_key, tmp_path, **opts)
 
 
 PID_WRAPPER = r"""
