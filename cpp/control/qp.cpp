@@ -3,6 +3,8 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <cstring>
 #include <sstream>
 #include <stdexcept>
 
@@ -19,12 +21,65 @@ double limited(double norm) {
   return std::min(norm, 1e4);
 }
 
-// Row-major copy of a dense matrix.
-std::vector<double> rows_of(const Eigen::MatrixXd& M) {
-  std::vector<double> v(static_cast<std::size_t>(M.rows() * M.cols()));
-  for (Eigen::Index i = 0; i < M.rows(); ++i)
-    for (Eigen::Index j = 0; j < M.cols(); ++j) v[i * M.cols() + j] = M(i, j);
+// A dense matrix column by column, each column padded with zeros to QpMatrices::padded
+// rows: entry (i, j) at j * padded(rows) + i.
+std::vector<double> columns_of(const Eigen::MatrixXd& M) {
+  const Eigen::Index r = QpMatrices::padded(static_cast<int>(M.rows()));
+  std::vector<double> v(static_cast<std::size_t>(r * M.cols()), 0.0);
+  for (Eigen::Index j = 0; j < M.cols(); ++j)
+    for (Eigen::Index i = 0; i < M.rows(); ++i) v[j * r + i] = M(i, j);
   return v;
+}
+
+// Two or four doubles as one value of the compiler's vector extension: an SSE2 (or NEON)
+// register, an AVX2 one; + and * act lane by lane, each rounded as the scalar operation is.
+typedef double V2 __attribute__((vector_size(16)));
+typedef double V4 __attribute__((vector_size(32)));
+
+// acc[i] += sum over j of M(i, j) v[j] for the K * W outputs i from i0 (W: V's lanes),
+// M stored as columns_of stores it with r rows per column: K vectors of sums in registers,
+// so that the K additions of a column are independent (the loop is not one chain of
+// dependent additions).
+template <class V, int K>
+[[gnu::always_inline]] inline void add_columns(const double* __restrict M, int r, int i0,
+                                               int cols, const double* __restrict v,
+                                               double* __restrict acc) {
+  constexpr int W = sizeof(V) / sizeof(double);
+  V a[K];
+#pragma GCC unroll 5
+  for (int b = 0; b < K; ++b) std::memcpy(&a[b], acc + i0 + b * W, sizeof(V));
+  for (int j = 0; j < cols; ++j) {
+    const double* col = M + static_cast<std::ptrdiff_t>(j) * r + i0;
+#pragma GCC unroll 5
+    for (int b = 0; b < K; ++b) {
+      V c;
+      std::memcpy(&c, col + b * W, sizeof c);
+      a[b] += c * v[j];
+    }
+  }
+#pragma GCC unroll 5
+  for (int b = 0; b < K; ++b) std::memcpy(acc + i0 + b * W, &a[b], sizeof(V));
+}
+
+// acc[i] += sum over j of M(i, j) v[j] for i < padded(rows), M (rows x cols) stored as
+// columns_of stores it, acc padded(rows) long, V's lanes at a time: each output's products
+// added in the order j = 0, 1, ..., each rounded on its own (no fused multiply-add: the
+// build contracts none), as a row-by-row loop adds them; the padding rows add zeros.
+template <class V>
+[[gnu::always_inline]] inline void add_product(const double* __restrict M, int rows, int cols,
+                                               const double* __restrict v,
+                                               double* __restrict acc) {
+  constexpr int W = sizeof(V) / sizeof(double);
+  const int r = QpMatrices::padded(rows);
+  int i = 0;
+  for (; i + 5 * W <= r; i += 5 * W) add_columns<V, 5>(M, r, i, cols, v, acc);
+  switch ((r - i) / W) {
+    case 4: add_columns<V, 4>(M, r, i, cols, v, acc); break;
+    case 3: add_columns<V, 3>(M, r, i, cols, v, acc); break;
+    case 2: add_columns<V, 2>(M, r, i, cols, v, acc); break;
+    case 1: add_columns<V, 1>(M, r, i, cols, v, acc); break;
+    default: break;
+  }
 }
 
 }  // namespace
@@ -79,16 +134,16 @@ QpMatrices::QpMatrices(const Eigen::MatrixXd& H, const Eigen::MatrixXd& A, const
   D_.assign(D.data(), D.data() + n);
   E_.assign(E.data(), E.data() + m);
   c_ = c;
-  As_ = rows_of(As);
+  As_ = columns_of(As);
 
   Eigen::MatrixXd K = Hs + s.sigma * Eigen::MatrixXd::Identity(n, n);
   if (m > 0) K += s.rho * As.transpose() * As;
   const Eigen::MatrixXd Kinv = K.llt().solve(Eigen::MatrixXd::Identity(n, n));
   const Eigen::MatrixXd Hinv = Hs.llt().solve(Eigen::MatrixXd::Identity(n, n));
-  Hinv_ = rows_of(Hinv);
-  Mk_ = rows_of(Kinv);
-  Ms_ = rows_of(s.sigma * Kinv);
-  Ma_ = m > 0 ? rows_of(Kinv * As.transpose()) : std::vector<double>();
+  Hinv_ = columns_of(Hinv);
+  Mk_ = columns_of(Kinv);
+  Ms_ = columns_of(s.sigma * Kinv);
+  Ma_ = m > 0 ? columns_of(Kinv * As.transpose()) : std::vector<double>();
 }
 
 void QpWarm::reset() {
@@ -97,8 +152,11 @@ void QpWarm::reset() {
   std::fill(y.begin(), y.end(), 0.0);
 }
 
-void solve(const QpMatrices& q, QpWarm& w, const double* f, const double* l, const double* h,
-           double* u, double* y_out) {
+// One solve, V's lanes at a time in the products (solve() picks V for the CPU).
+template <class V>
+[[gnu::always_inline]] inline void solve_with(const QpMatrices& q, QpWarm& w, const double* f,
+                                              const double* l, const double* h, double* u,
+                                              double* y_out) {
   const int n = q.n_, m = q.m_;
   const Settings& s = q.settings_;
   const double* As = q.As_.data();
@@ -108,26 +166,23 @@ void solve(const QpMatrices& q, QpWarm& w, const double* f, const double* l, con
   double* g = w.g_.data();
   double* xt = w.xt_.data();
   double* zw = w.w_.data();
-  // The scaled sides are formed on the fly: E_k l_k (an infinite side stays infinite).
-  auto lo = [&](int k) { return q.E_[k] * l[k]; };
-  auto hi = [&](int k) { return q.E_[k] * h[k]; };
+  double* zt = w.zt_.data();
+  const double* E = q.E_.data();
 
   // g = scaled f (c D f), kept in g until it is consumed.
   for (int i = 0; i < n; ++i) g[i] = q.c_ * q.D_[i] * f[i];
 
   if (s.unconstrained_check) {
-    for (int i = 0; i < n; ++i) {
-      double sum = 0.0;
-      for (int j = 0; j < n; ++j) sum += q.Hinv_[i * n + j] * g[j];
-      xt[i] = -sum;
-    }
+    // xt = -H_s^-1 g, zw = A_s xt, each sum from 0.0 in index order; feasible when every
+    // row lies within its scaled sides E_k l_k, E_k h_k (an infinite side stays infinite).
+    std::fill(xt, xt + QpMatrices::padded(n), 0.0);
+    add_product<V>(q.Hinv_.data(), n, n, g, xt);
+    for (int i = 0; i < n; ++i) xt[i] = -xt[i];
+    std::fill(zw, zw + QpMatrices::padded(m), 0.0);
+    add_product<V>(As, m, n, xt, zw);
     bool feasible = true;
-    for (int k = 0; k < m; ++k) {
-      double sum = 0.0;
-      for (int j = 0; j < n; ++j) sum += As[k * n + j] * xt[j];
-      zw[k] = sum;
-      if (!(sum >= lo(k) && sum <= hi(k))) feasible = false;
-    }
+    for (int k = 0; k < m; ++k)
+      if (!(zw[k] >= E[k] * l[k] && zw[k] <= E[k] * h[k])) feasible = false;
     if (feasible) {
       for (int i = 0; i < n; ++i) {
         x[i] = xt[i];
@@ -142,30 +197,24 @@ void solve(const QpMatrices& q, QpWarm& w, const double* f, const double* l, con
     }
   }
 
-  // -K^-1 f_s, once per solve (into xt, then back to g).
-  for (int i = 0; i < n; ++i) {
-    double sum = 0.0;
-    for (int j = 0; j < n; ++j) sum += q.Mk_[i * n + j] * g[j];
-    xt[i] = -sum;
-  }
-  for (int i = 0; i < n; ++i) g[i] = xt[i];
+  // g = -K^-1 f_s, once per solve.
+  std::fill(xt, xt + QpMatrices::padded(n), 0.0);
+  add_product<V>(q.Mk_.data(), n, n, g, xt);
+  for (int i = 0; i < n; ++i) g[i] = -xt[i];
 
   const double rho = s.rho, a = s.alpha, b = 1.0 - s.alpha;
   for (int it = 0; it < s.iterations; ++it) {
-    // x~ = K^-1 (sigma x - f_s + A_s^T (rho z - y))
+    // x~ = K^-1 (sigma x - f_s + A_s^T (rho z - y)): from g[i], the Ms terms, then Ma's.
     for (int k = 0; k < m; ++k) zw[k] = rho * z[k] - y[k];
-    for (int i = 0; i < n; ++i) {
-      double sum = g[i];
-      for (int j = 0; j < n; ++j) sum += q.Ms_[i * n + j] * x[j];
-      for (int k = 0; k < m; ++k) sum += q.Ma_[i * m + k] * zw[k];
-      xt[i] = sum;
-    }
+    for (int i = 0; i < n; ++i) xt[i] = g[i];
+    add_product<V>(q.Ms_.data(), n, n, x, xt);
+    add_product<V>(q.Ma_.data(), n, m, zw, xt);
     // z~ = A_s x~, relaxed; z = the projection onto [l_s, h_s]; y the dual ascent.
+    std::fill(zt, zt + QpMatrices::padded(m), 0.0);
+    add_product<V>(As, m, n, xt, zt);
     for (int k = 0; k < m; ++k) {
-      double zt = 0.0;
-      for (int j = 0; j < n; ++j) zt += As[k * n + j] * xt[j];
-      const double zr = a * zt + b * z[k];
-      const double zn = std::min(std::max(zr + y[k] / rho, lo(k)), hi(k));
+      const double zr = a * zt[k] + b * z[k];
+      const double zn = std::min(std::max(zr + y[k] / rho, E[k] * l[k]), E[k] * h[k]);
       y[k] += rho * (zr - zn);
       z[k] = zn;
     }
@@ -174,6 +223,29 @@ void solve(const QpMatrices& q, QpWarm& w, const double* f, const double* l, con
   for (int i = 0; i < n; ++i) u[i] = q.D_[i] * x[i];
   if (y_out)
     for (int k = 0; k < m; ++k) y_out[k] = q.E_[k] * y[k] / q.c_;
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2"))) void solve_avx2(const QpMatrices& q, QpWarm& w, const double* f,
+                                                const double* l, const double* h, double* u,
+                                                double* y) {
+  solve_with<V4>(q, w, f, l, h, u, y);
+}
+#endif
+
+// The same operations in the same order with either vector width, so the same doubles.
+void solve(const QpMatrices& q, QpWarm& w, const double* f, const double* l, const double* h,
+           double* u, double* y) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) return solve_avx2(q, w, f, l, h, u, y);
+#endif
+  solve_with<V2>(q, w, f, l, h, u, y);
+}
+
+void solve_narrow(const QpMatrices& q, QpWarm& w, const double* f, const double* l,
+                  const double* h, double* u, double* y) {
+  solve_with<V2>(q, w, f, l, h, u, y);
 }
 
 }  // namespace quadbench::qp

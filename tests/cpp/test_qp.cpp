@@ -5,6 +5,7 @@
 
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <random>
 #include <stdexcept>
@@ -146,6 +147,41 @@ TEST(Qp, WarmStartFromTheSolutionStaysThereAndSolvesAreDeterministic) {
   EXPECT_LE((uc - truth).cwiseAbs().maxCoeff(), 1e-8);
   chain.reset();
   EXPECT_EQ((run(q, chain, f, l, h) - u1).cwiseAbs().maxCoeff(), 0.0);
+}
+
+// The products take 4 outputs at a time on an AVX2 CPU and 2 elsewhere (every width
+// adding each output's products in index order): both give the same doubles, on sizes
+// that fill the vectors and sizes that leave padding, with active and missing sides, over
+// warm-started sequences. (On a CPU without AVX2 both calls take the narrow width.)
+TEST(Qp, BothVectorWidthsGiveTheSameDoubles) {
+  std::mt19937 rng(4);
+  for (int n : {1, 2, 3, 4, 5, 10, 13}) {
+    for (int extra : {0, 3, n}) {
+      const int m = n + extra;
+      const Eigen::MatrixXd H = random_spd(n, rng);
+      Eigen::MatrixXd A(m, n);
+      A << Eigen::MatrixXd::Identity(n, n), Eigen::MatrixXd::Random(extra, n);
+      Eigen::VectorXd l(m), h(m);
+      for (int k = 0; k < m; ++k) {
+        l[k] = k % 4 == 3 ? -kInf : -0.3;
+        h[k] = k % 5 == 4 ? kInf : 0.2;
+      }
+      const qp::QpMatrices q(H, A);
+      qp::QpWarm wide(q), narrow(q);
+      Eigen::VectorXd uw(n), un(n), yw(m), yn(m);
+      for (int solve = 0; solve < 20; ++solve) {
+        const Eigen::VectorXd f = random_vector(n, rng, 10.0);
+        qp::solve(q, wide, f.data(), l.data(), h.data(), uw.data(), yw.data());
+        qp::solve_narrow(q, narrow, f.data(), l.data(), h.data(), un.data(), yn.data());
+        ASSERT_EQ(std::memcmp(uw.data(), un.data(), sizeof(double) * n), 0)
+            << "n = " << n << ", m = " << m << ", solve " << solve;
+        ASSERT_EQ(std::memcmp(yw.data(), yn.data(), sizeof(double) * m), 0)
+            << "n = " << n << ", m = " << m << ", solve " << solve;
+        ASSERT_EQ(std::memcmp(wide.x.data(), narrow.x.data(), sizeof(double) * n), 0);
+      }
+      EXPECT_GT(yw.cwiseAbs().maxCoeff(), 0.0) << "no side active: n = " << n;
+    }
+  }
 }
 
 TEST(Qp, RejectsBadProblems) {
