@@ -265,19 +265,8 @@ class _Checker:
         return tuple(value)
 
 
-def _build(raw: dict[str, Any], path: Path, digest: str) -> Protocol:
-    from ..optim import OPTIMIZERS
-    from ..tuning.effort import parse_max_effort
-    from ..tuning.errors import TuningError
-
-    c = _Checker(path)
-    c.table("", raw, _TOP)
-    name = c.text("name", raw.get("name", path.stem))
-    description = c.text("description", raw.get("description", ""), empty=True)
-    if "tuning" not in raw:
-        raise ProtocolError(f"{path}: missing [tuning]; allowed: see docs/league.md")
-    tuning = c.table("tuning", raw["tuning"], _TUNING)
-    flights_raw = tuning.get("flights")
+def _training_flights(c: _Checker, path: Path, flights_raw: Any) -> list[Flight]:
+    """[tuning].flights: 1 to 20 {scenario, seeds} tables, each scenario once."""
     if not isinstance(flights_raw, list) or not flights_raw or len(flights_raw) > 20:
         raise c.fail("tuning.flights", flights_raw, "a list of 1 to 20 {scenario, seeds} tables")
     training: list[Flight] = []
@@ -291,20 +280,12 @@ def _build(raw: dict[str, Any], path: Path, digest: str) -> Protocol:
         if any(t.scenario == ref for t in training):
             raise c.fail(f"{key}.scenario", label, "each training scenario once (give it seeds)")
         training.append(Flight(label, ref, seeds))
-    optimizer = tuning.get("optimizer", "fpa-ga")
-    if optimizer not in OPTIMIZERS:
-        raise c.fail("tuning.optimizer", optimizer, ", ".join(OPTIMIZERS))
-    population = c.integer("tuning.population", tuning.get("population", 80), 5, 10_000)
-    budget = c.integer("tuning.budget", tuning.get("budget", 20_000), 2 * population, MAX_BUDGET)
-    if budget % population:
-        raise c.fail("tuning.budget", budget, f"a multiple of the population ({population})")
-    tuner_seeds = c.seed_list("tuning.tuner_seeds", tuning.get("tuner_seeds", 10), set())
-    try:
-        max_effort = parse_max_effort(tuning.get("max_effort"))
-    except TuningError as exc:
-        raise ProtocolError(f"{path}: tuning.{exc}") from None
+    return training
 
-    tests_raw = raw.get("test")
+
+def _test_sets(c: _Checker, path: Path, tests_raw: Any, training: list[Flight]) -> list[TestSet]:
+    """The [[test]] tables: each named once, none repeating a training (scenario, seed)
+    pair unless it is marked training_flight."""
     if not isinstance(tests_raw, list) or not tests_raw or len(tests_raw) > MAX_TESTS:
         raise c.fail("test", tests_raw, f"1 to {MAX_TESTS} [[test]] tables")
     train_pairs = {p for f in training for p in f.pairs()}
@@ -332,7 +313,36 @@ def _build(raw: dict[str, Any], path: Path, digest: str) -> Protocol:
                 "the training flight itself"
             )
         tests.append(TestSet(tname, Flight(label, ref, seeds), training_flight))
+    return tests
 
+
+def _build(raw: dict[str, Any], path: Path, digest: str) -> Protocol:
+    from ..optim import OPTIMIZERS
+    from ..tuning.effort import parse_max_effort
+    from ..tuning.errors import TuningError
+
+    c = _Checker(path)
+    c.table("", raw, _TOP)
+    name = c.text("name", raw.get("name", path.stem))
+    description = c.text("description", raw.get("description", ""), empty=True)
+    if "tuning" not in raw:
+        raise ProtocolError(f"{path}: missing [tuning]; allowed: see docs/league.md")
+    tuning = c.table("tuning", raw["tuning"], _TUNING)
+    training = _training_flights(c, path, tuning.get("flights"))
+    optimizer = tuning.get("optimizer", "fpa-ga")
+    if optimizer not in OPTIMIZERS:
+        raise c.fail("tuning.optimizer", optimizer, ", ".join(OPTIMIZERS))
+    population = c.integer("tuning.population", tuning.get("population", 80), 5, 10_000)
+    budget = c.integer("tuning.budget", tuning.get("budget", 20_000), 2 * population, MAX_BUDGET)
+    if budget % population:
+        raise c.fail("tuning.budget", budget, f"a multiple of the population ({population})")
+    tuner_seeds = c.seed_list("tuning.tuner_seeds", tuning.get("tuner_seeds", 10), set())
+    try:
+        max_effort = parse_max_effort(tuning.get("max_effort"))
+    except TuningError as exc:
+        raise ProtocolError(f"{path}: tuning.{exc}") from None
+
+    tests = _test_sets(c, path, raw.get("test"), training)
     metrics = c.table("metrics", raw.get("metrics", {}), _METRICS)
     rank = metrics.get("rank", "rmse")
     if rank not in RANK_METRICS:
