@@ -5,10 +5,11 @@ A cell is stable when every seed's run ends "ok" and its ITSE is the worst over 
 (``margin_common.worst_over_seeds``, the margins' predicate). A row of the grid (one value
 of y, every value of x) is flown through the ``Evaluator`` in two batches: the first seed
 of every cell, then the other seeds of the cells that survived it, so that an unstable
-cell costs one run, not K. Every run carries the ITSE threshold no stable run can exceed
-(``stable_itse_bound``), so a diverging run stops early without changing any verdict.
-After every row the checkpoint is saved (``map_store``); ``resume`` continues after the
-last saved row.
+cell costs one run, not K; ``ROW_BLOCK`` rows share their batches. Every run carries the
+ITSE threshold no stable run can exceed (``stable_itse_bound``), so a diverging run stops
+early without changing any verdict.
+After every block of rows the checkpoint is saved (``map_store``); ``resume`` continues
+after the last saved row.
 """
 
 from __future__ import annotations
@@ -45,19 +46,32 @@ from .margin_common import (
 ROW_CHUNK = 2**16
 
 
-def fly_row(
-    ev: Evaluator, gains: np.ndarray, cells: Sequence[Scenario | None], seeds: Sequence[int]
-) -> dict[str, Any]:
-    """One row: ``stable`` and worst ``itse`` (None where unstable) of every cell, and the
-    engine ``runs`` flown; a cell of None is known unstable and not flown. The runs go in
-    chunks of at most ROW_CHUNK and each cell keeps only whether all its runs ended "ok"
-    and the largest ITSE flown (``worst_over_seeds``), so memory does not grow with the
-    seeds."""
+#: Rows of a map flown together, each pass of their cells one Evaluator batch: a row's
+#: first pass alone is only its cells (41 by default), of very different lengths, so a
+#: batch of one row leaves lanes and workers idle at its end. The checkpoint is saved after
+#: each block of rows; the rows' results do not depend on the block.
+ROW_BLOCK = 8
+
+
+def fly_rows(
+    ev: Evaluator,
+    gains: np.ndarray,
+    rows: Sequence[Sequence[Scenario | None]],
+    seeds: Sequence[int],
+) -> list[dict[str, Any]]:
+    """Rows flown together, each as ``fly_row`` flies it: ``stable`` and worst ``itse``
+    (None where unstable) of every cell, and the engine ``runs`` flown for that row; a cell
+    of None is known unstable and not flown. The first seed of every cell of every row is
+    one batch, then the other seeds of the cells that survived it; the runs go in chunks of
+    at most ROW_CHUNK and each cell keeps only whether all its runs ended "ok" and the
+    largest ITSE flown (``worst_over_seeds``), so memory does not grow with the seeds."""
+    cells = [c for row in rows for c in row]
+    owner = [r for r, row in enumerate(rows) for _ in row]
     th = stable_itse_bound(ev.duration)
     all_ok = [c is not None for c in cells]
     worst: list[float | None] = [None] * len(cells)  # max() as worst_over_seeds takes it
     alive = [i for i, c in enumerate(cells) if c is not None]
-    runs = 0
+    runs = [0] * len(rows)
     for batch in (seeds[:1], seeds[1:]):
         pairs = ((i, int(s)) for i in alive for s in batch)
         while todo := list(itertools.islice(pairs, ROW_CHUNK)):
@@ -67,14 +81,26 @@ def fly_row(
                 [s for _, s in todo],
                 [th] * len(todo),
             )
-            runs += len(todo)
             for (i, _), st, v in zip(todo, r.status, r.itse):
+                runs[owner[i]] += 1
                 all_ok[i] = all_ok[i] and str(st) == "ok"
                 w, v = worst[i], float(v)
                 worst[i] = v if w is None or v > w else w
         alive = [i for i in alive if all_ok[i]]
     itse = [(0.0 if w is None else w) if ok else None for ok, w in zip(all_ok, worst)]
-    return {"stable": all_ok, "itse": itse, "runs": runs}
+    out, k = [], 0
+    for r, row in enumerate(rows):
+        n = len(row)
+        out.append({"stable": all_ok[k : k + n], "itse": itse[k : k + n], "runs": runs[r]})
+        k += n
+    return out
+
+
+def fly_row(
+    ev: Evaluator, gains: np.ndarray, cells: Sequence[Scenario | None], seeds: Sequence[int]
+) -> dict[str, Any]:
+    """One row (``fly_rows`` of one): ``stable``, worst ``itse`` and ``runs``."""
+    return fly_rows(ev, gains, [cells], seeds)[0]
 
 
 def _row_cells(sc: Scenario, x: MapAxis, y: MapAxis, j: int, columns=None) -> list:
@@ -185,20 +211,16 @@ def robustness_map(
                     c, sc, float(run["duration"]), float(run["dt"]), workers=workers,
                     dask_address=dask_address,
                 ) as ev:  # fmt: skip
-                    for j in range(len(done), len(ya.values)):
-                        done.append(
-                            fly_row(
-                                ev,
-                                np.asarray(e.gains, float),
-                                _row_cells(sc, xa, ya, j, cols),
-                                seed_list,
-                            )
-                        )
+                    for j0 in range(len(done), len(ya.values), ROW_BLOCK):
+                        block = range(j0, min(j0 + ROW_BLOCK, len(ya.values)))
+                        cells = [_row_cells(sc, xa, ya, j, cols) for j in block]
+                        done.extend(fly_rows(ev, np.asarray(e.gains, float), cells, seed_list))
                         if store is not None:
                             store.save(rows)
-                        bar.update(1)
+                        bar.update(len(block))
                         if on_row is not None:
-                            on_row(controller_label(c), j)
+                            for j in block:
+                                on_row(controller_label(c), j)
     maps = tuple(
         _controller_map(controller_label(c), rows[controller_label(c)]) for c, _ in entries
     )

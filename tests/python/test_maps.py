@@ -197,7 +197,27 @@ def _stop_after(k: int):
     return hook, seen
 
 
-def test_a_resume_after_an_interruption_gives_the_uninterrupted_map(tmp_path):
+def test_rows_flown_in_blocks_of_any_size_give_the_same_map(monkeypatch):
+    """ROW_BLOCK rows share their batches; each row's verdicts, worst ITSE and run count
+    do not depend on the block."""
+    from pyquad.studies import maps
+
+    gs = load_gains_set(None, ["pid", "geo"])
+    kw = dict(points=5, seeds=3, duration=2.0, workers=1)
+    got = []
+    for block in (1, 2, 3, 8):
+        monkeypatch.setattr(maps, "ROW_BLOCK", block)
+        got.append(robustness_map(gs, **kw))
+    for m in got[:-1]:
+        _same(m, got[-1])
+    # cells that die at their first seed and cells flown on: both passes matter
+    assert any(m.stable.any() and not m.stable.all() for m in got[-1].maps)
+
+
+def test_a_resume_after_an_interruption_gives_the_uninterrupted_map(tmp_path, monkeypatch):
+    from pyquad.studies import maps
+
+    monkeypatch.setattr(maps, "ROW_BLOCK", 2)  # checkpoints after rows 1, 3 and 4
     gs = load_gains_set(None, ["pid", "bsc"])
     kw = dict(points=5, seeds=2, duration=2.0, workers=1)
     whole = robustness_map(gs, checkpoint_dir=tmp_path / "a", **kw)

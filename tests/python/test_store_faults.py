@@ -654,6 +654,8 @@ MAP = dict(points=3, seeds=1, duration=1.0, workers=1)
 
 @pytest.fixture(scope="module")
 def map_base(tmp_path_factory) -> dict[str, Any]:
+    from pyquad.studies import maps
+
     root = tmp_path_factory.mktemp("map")
     gs = load_gains_set(controllers=["bsc"], example=True)
     ref = robustness_map(gs, checkpoint_dir=root / "ref", **MAP)
@@ -662,7 +664,8 @@ def map_base(tmp_path_factory) -> dict[str, Any]:
         if row == 0:
             raise KeyboardInterrupt
 
-    with pytest.raises(KeyboardInterrupt):
+    with pytest.MonkeyPatch.context() as mp, pytest.raises(KeyboardInterrupt):
+        mp.setattr(maps, "ROW_BLOCK", 1)  # a checkpoint of one row of the three
         robustness_map(gs, checkpoint_dir=root / "cut", on_row=stop, **MAP)
     return {"ref": ref, "gs": gs, "file": (root / "cut" / CHECKPOINT).read_bytes()}
 
