@@ -1,6 +1,7 @@
 """The map's checkpoint: ``map_checkpoint.json`` in the output directory, written whole
-(atomically) after every row of every controller, so that ``--resume`` continues after
-the last finished row and gives the map an uninterrupted run gives.
+(atomically) after every block of rows (``maps.ROW_BLOCK``) of every controller, so
+that ``--resume`` continues after the last finished row and gives the map an
+uninterrupted run gives.
 
 The document carries the run's settings (gains, base scenario, axes and their values,
 seeds, run length), their SHA-256 and, last, the SHA-256 of the whole document: a resume

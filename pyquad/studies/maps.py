@@ -177,8 +177,8 @@ def robustness_map(
     """Every controller's map over ``x`` x ``y`` (names of ``margin_axes.AXES``, two
     different ones) from the base ``scenario``; ranges default to ``map_grid.MAP_RANGES``.
     Every option is checked before anything runs (ValueError naming it). With
-    ``checkpoint_dir`` the map is checkpointed there after every row (and resumed from it
-    with ``resume``); ``on_row(controller, row)`` is called after each saved row;
+    ``checkpoint_dir`` the map is checkpointed there after every block of rows (and resumed
+    from it with ``resume``); ``on_row(controller, row)`` is called after each saved row;
     ``make_evaluator`` (``Evaluator``'s arguments) builds what flies the runs."""
     seed_list = check_seeds(seeds)
     check_workers(workers)
