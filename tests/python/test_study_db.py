@@ -133,9 +133,17 @@ def test_corrupted_databases_are_clear_errors(tmp_path, reference):
     other = tmp_path / "other.sqlite"
     with sqlite3.connect(other) as c:
         c.execute("CREATE TABLE t (x)")
+    # Every page past the first (the tables' b-trees; page 1 holds the schema) gets an
+    # invalid page type, so every read of a table meets a malformed page. (Random bytes
+    # in the middle of the file, as this once wrote, can land on a free page or a page's
+    # unused space, which nothing reads: then there is nothing to detect.)
     broken = tmp_path / "broken.sqlite"
     data = bytearray(ref_db.read_bytes())
-    data[len(data) // 2 : len(data) // 2 + 2048] = os.urandom(2048)
+    page = int.from_bytes(data[16:18], "big")  # the header's page size (1 means 65536)
+    page = 65536 if page == 1 else page
+    assert len(data) >= 3 * page, "the reference database has its tables past page 1"
+    for start in range(page, len(data), page):
+        data[start] = 0xFF
     broken.write_bytes(bytes(data))
     truncated = tmp_path / "truncated.sqlite"
     truncated.write_bytes(ref_db.read_bytes()[:1000])
