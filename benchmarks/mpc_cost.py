@@ -31,9 +31,9 @@ import numpy as np
 import pyquad
 from pyquad import _core
 from pyquad.engine import resolve_scenario
+from pyquad.studies.margin_axes import hover_speed
 
 STATUS = {0: "ok", 1: "diverged", 2: "abandoned"}
-HOVER = math.sqrt(5.2 * 9.81 / (4 * 3.13e-5))  # rad/s: Table 1's hover rotor speed
 
 
 def flights() -> dict[str, tuple[dict, np.ndarray, float | None]]:
@@ -43,7 +43,8 @@ def flights() -> dict[str, tuple[dict, np.ndarray, float | None]]:
     tight["readings"]["tilt_limit"] = 0.2
     pushed = gains.copy()
     pushed[0] = 4.0  # log10_Q.pos_xy
-    return {"unconstrained": (base, gains, None), "constrained": (tight, pushed, 1.3 * HOVER)}
+    cap = 1.3 * hover_speed(base)
+    return {"unconstrained": (base, gains, None), "constrained": (tight, pushed, cap)}
 
 
 def measure(law: str, scenario: dict, gains: np.ndarray, cap: float | None, repeats: int):

@@ -222,7 +222,7 @@ template <class V>
   }
   for (int i = 0; i < n; ++i) u[i] = q.D_[i] * x[i];
   if (y_out)
-    for (int k = 0; k < m; ++k) y_out[k] = q.E_[k] * y[k] / q.c_;
+    for (int k = 0; k < m; ++k) y_out[k] = E[k] * y[k] / q.c_;
 }
 
 #if defined(__x86_64__) && defined(__GNUC__)

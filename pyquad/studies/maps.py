@@ -59,9 +59,9 @@ def fly_rows(
     rows: Sequence[Sequence[Scenario | None]],
     seeds: Sequence[int],
 ) -> list[dict[str, Any]]:
-    """Rows flown together, each as ``fly_row`` flies it: ``stable`` and worst ``itse``
-    (None where unstable) of every cell, and the engine ``runs`` flown for that row; a cell
-    of None is known unstable and not flown. The first seed of every cell of every row is
+    """Rows flown together, each row's result ``stable`` and worst ``itse`` (None where
+    unstable) of every cell, and the engine ``runs`` flown for that row; a cell of None is
+    known unstable and not flown. The first seed of every cell of every row is
     one batch, then the other seeds of the cells that survived it; the runs go in chunks of
     at most ROW_CHUNK and each cell keeps only whether all its runs ended "ok" and the
     largest ITSE flown (``worst_over_seeds``), so memory does not grow with the seeds."""
@@ -94,13 +94,6 @@ def fly_rows(
         out.append({"stable": all_ok[k : k + n], "itse": itse[k : k + n], "runs": runs[r]})
         k += n
     return out
-
-
-def fly_row(
-    ev: Evaluator, gains: np.ndarray, cells: Sequence[Scenario | None], seeds: Sequence[int]
-) -> dict[str, Any]:
-    """One row (``fly_rows`` of one): ``stable``, worst ``itse`` and ``runs``."""
-    return fly_rows(ev, gains, [cells], seeds)[0]
 
 
 def _row_cells(sc: Scenario, x: MapAxis, y: MapAxis, j: int, columns=None) -> list:

@@ -344,7 +344,7 @@ def test_a_map_row_in_chunks_gives_the_row_flown_whole(monkeypatch):
     with Evaluator("ismc", duration=1.0, workers=1) as ev:
         for chunk in (1, 3, 7, maps.ROW_CHUNK):
             monkeypatch.setattr(maps, "ROW_CHUNK", chunk)
-            rows.append(maps.fly_row(ev, gains, cells, [0, 1, 2, 3]))
+            rows.append(maps.fly_rows(ev, gains, [cells], [0, 1, 2, 3])[0])
     assert all(r == rows[-1] for r in rows), rows
     assert rows[-1]["runs"] > 4 and rows[-1]["stable"][1] is False
 
