@@ -175,6 +175,23 @@ struct Rows {
   std::vector<std::unique_ptr<Tables>> tables;
   std::map<const Reference*, std::weak_ptr<RefTable>> ref_tables;  // shared while in use
   std::map<double, std::weak_ptr<WaveTable>> waves;                 // by frequency
+  // The paper disturbance's draws by seed, kept while rows of the seed are left to fly
+  // (a map's rows of one seed rarely overlap in the lanes), up to kKeptDraws tables and
+  // kDrawBytes in all; past that, shared only while in use (and drawn again after).
+  struct Draws {
+    std::weak_ptr<DrawTable> shared;
+    std::shared_ptr<DrawTable> kept;
+    long left = 0;  // rows of the seed not yet flown
+  };
+  static constexpr std::size_t kDrawBytes = std::size_t{64} << 20;
+  static constexpr long kKeptDraws = 64;
+  std::map<std::uint64_t, Draws> draws;
+  std::size_t kept_bytes = 0;
+  long kept_count = 0;
+
+  static bool drawn(const Job& job, const Scenario& sc) {
+    return !job.featured && sc.dist_amplitude != 0.0;
+  }
 
   static const batch::Setup* setup(void* self, long row, long* id) {
     Rows& r = *static_cast<Rows*>(self);
@@ -185,20 +202,42 @@ struct Rows {
       std::shared_ptr<RefTable> ref = shared.lock();
       if (!ref) shared = ref = std::make_shared<RefTable>(r.job->n, r.job->dt, *run.reference);
       std::shared_ptr<WaveTable> wave;
+      std::shared_ptr<DrawTable> draw;
       const Scenario& sc = *run.scenario;
-      if (!r.job->featured && sc.dist_amplitude != 0.0) {
+      if (drawn(*r.job, sc)) {
         std::weak_ptr<WaveTable>& w = r.waves[sc.dist_frequency];
         wave = w.lock();
         if (!wave) w = wave = std::make_shared<WaveTable>(r.job->n, r.job->dt, sc.dist_frequency);
+        Draws& d = r.draws[sc.seed];
+        draw = d.shared.lock();
+        if (!draw) {
+          d.shared = draw = std::make_shared<DrawTable>(r.job->n, sc);
+          const std::size_t b = DrawTable::bytes(r.job->n);
+          if (d.left > 1 && r.kept_count < kKeptDraws && r.kept_bytes + b <= kDrawBytes) {
+            d.kept = draw;
+            r.kept_bytes += b;
+            ++r.kept_count;
+          }
+        }
       }
       r.tables[s] = std::make_unique<Tables>(r.setups[s], *r.job, sc, *run.config,
-                                             *run.reference, std::move(ref), std::move(wave));
+                                             *run.reference, std::move(ref), std::move(wave),
+                                             std::move(draw));
     }
     return &r.setups[s];
   }
   static bool done(void* self, long row) {
     Rows& r = *static_cast<Rows*>(self);
     const long s = r.setup_of[row];
+    const Scenario& sc = *r.runs[s]->scenario;
+    if (drawn(*r.job, sc)) {
+      Draws& d = r.draws[sc.seed];
+      if (--d.left == 0 && d.kept) {
+        d.kept.reset();
+        r.kept_bytes -= DrawTable::bytes(r.job->n);
+        --r.kept_count;
+      }
+    }
     if (--r.left[s] > 0) return false;
     r.tables[s].reset();
     return true;
@@ -339,6 +378,7 @@ std::vector<SimSummary> rows_on(KernelFn run, Law law, const std::string& name,
       ctx.setup_of.push_back(it->second);
       ++ctx.left[it->second];
       const RowRun& run = runs[run_of[i]];
+      if (Rows::drawn(job, *run.scenario)) ++ctx.draws[run.scenario->seed].left;
       const std::vector<double> c =
           ctrls ? std::vector<double>{}
                 : batch::lane_constants(name, gains + i * np, np, run.config->params,

@@ -88,6 +88,11 @@ struct Setup {
   double noise_std[12] = {};
   const double* ref = nullptr;           // (n + 1) x kRefCols
   const double* dist = nullptr;          // n x 6 (acceleration m/s^2, wind m/s), or null: none
+  // The paper's disturbance (unfeatured rows), computed by the lanes instead of a dist
+  // table: amplitude * wave[k] * draws[3 k + i] (Disturbance::sample), or draws null: none.
+  double dist_amplitude = 0.0;
+  const double* wave = nullptr;   // n: sin(frequency t_k)
+  const double* draws = nullptr;  // n x 3: r, shared by the runs of one seed
   const unsigned char* event = nullptr;  // n x 12
   const double* noise = nullptr;         // n x 12: noise_std * N(0, 1) at event steps
   // The tables' rows are drawn on demand (a run that stops early never pays for the

@@ -218,6 +218,21 @@ class Lanes : LaneFields<Arch> {
     return V::load_aligned(v);
   }
 
+  // The paper's disturbance at each lane's step (Disturbance::sample: the amplitude times
+  // sin(frequency t), times r), from its setup's shared tables; 0 where it has none.
+  void paper_disturbance(V* d) const {
+    alignas(64) double a[W], r[3][W];
+    for (int l = 0; l < W; ++l) {
+      const Setup& su = *lane_[l];
+      const long k = k_[l];
+      const double* row = su.draws ? su.draws + k * 3 : nullptr;
+      a[l] = row ? su.dist_amplitude * su.wave[k] : 0.0;
+      for (int i = 0; i < 3; ++i) r[i][l] = row ? row[i] : 0.0;
+    }
+    const V amp = V::load_aligned(a);
+    for (int i = 0; i < 3; ++i) d[i] = amp * V::load_aligned(r[i]);
+  }
+
   // ---- one step of every lane ------------------------------------------------
 
   void sense(V* seen) {
@@ -368,9 +383,10 @@ class Lanes : LaneFields<Arch> {
     st(kWrPrev, in.wr);
     for (int i = 0; i < 4; ++i) st(kWPrev + i, w[i]);
     V wind[3] = {V(0.0), V(0.0), V(0.0)};
-    for (int i = 0; i < 3; ++i) in.dist[i] = gather(false, i);
     V w_cmd[4] = {w[0], w[1], w[2], w[3]};
+    if (!j_.featured) paper_disturbance(in.dist);
     if (j_.featured) {
+      for (int i = 0; i < 3; ++i) in.dist[i] = gather(false, i);
       for (int i = 0; i < 3; ++i) wind[i] = gather(false, 3 + i);
       if (j_.lag) {
         V w2[4];

@@ -61,7 +61,7 @@ class WaveTable {
  public:
   WaveTable(long n, double dt, double frequency)
       : dt_(dt), frequency_(frequency), rows_(new double[static_cast<std::size_t>(n)]) {}
-  double at(long k) const { return rows_[k]; }
+  const double* rows() const { return rows_.get(); }
 
   void extend(long upto) {
     for (long k = done_; k <= upto; ++k) rows_[k] = std::sin(frequency_ * (static_cast<double>(k) * dt_));
@@ -74,6 +74,31 @@ class WaveTable {
   std::unique_ptr<double[]> rows_;
 };
 
+// The paper disturbance's draws r (Disturbance::uniform, three per step, x y z), drawn on
+// demand in blocks: shared by the runs of one seed (a map's cells flown on that seed), as
+// they depend on the seed alone, not on the amplitude or the plant.
+class DrawTable {
+ public:
+  DrawTable(long n, const Scenario& sc)
+      : n_(n), draw_(sc), rows_(new double[static_cast<std::size_t>(n) * 3]) {}
+  const double* rows() const { return rows_.get(); }
+
+  void extend(long upto) {
+    for (long k = done_; k <= upto; ++k)
+      for (int i = 0; i < 3; ++i) rows_[k * 3 + i] = draw_.uniform();
+    done_ = std::max(done_, upto + 1);
+  }
+
+  // Bytes a table of n steps holds (Rows keeps a budget of them alive).
+  static std::size_t bytes(long n) { return static_cast<std::size_t>(n) * 3 * sizeof(double); }
+
+ private:
+  const long n_;
+  Disturbance draw_;
+  long done_ = 0;
+  std::unique_ptr<double[]> rows_;
+};
+
 // Everything of a run that does not depend on the candidate, step by step: the
 // reference (shared: RefTable), the disturbance and the sensors' noise, drawn exactly as
 // the scalar loop draws them (their streams depend only on the scenario's seed), in order
@@ -82,18 +107,23 @@ class Tables {
  public:
   Tables(Setup& su, const Job& job, const Scenario& sc, const SimConfig& cfg,
          const Reference& ref, std::shared_ptr<RefTable> ref_table,
-         std::shared_ptr<WaveTable> wave)
+         std::shared_ptr<WaveTable> wave, std::shared_ptr<DrawTable> draws)
       : n_(job.n), dt_(cfg.dt), sc_(sc), ref_table_(std::move(ref_table)), wave_(std::move(wave)),
-        noise_stream_(stream_seed(sc.seed, 1)) {
+        draws_(std::move(draws)), noise_stream_(stream_seed(sc.seed, 1)) {
     su.ref = ref_table_->rows();
     if (job.featured) {
       dset_.emplace(featured_disturbances(sc), sc.plant_mass, cfg.dt, sc.seed, &ref);
       if (dset_->empty()) dset_.reset();
-    } else if (sc.dist_amplitude != 0.0) {
-      paper_.emplace(sc);
+    } else if (sc.dist_amplitude == 0.0) {
+      draws_.reset();
     }
-    su.dist = nullptr;
-    if (dset_ || paper_) {
+    su.dist = su.wave = su.draws = nullptr;
+    if (draws_) {  // the lanes compute it from the shared tables
+      su.dist_amplitude = sc.dist_amplitude;
+      su.wave = wave_->rows();
+      su.draws = draws_->rows();
+    }
+    if (dset_) {
       dist_.reset(new double[static_cast<std::size_t>(n_) * 6]);
       su.dist = dist_.get();
     }
@@ -112,11 +142,15 @@ class Tables {
   long extend(long k) {
     const long upto = std::min(n_, std::max(k, done_ + kBlock - 1));
     ref_table_->extend(upto);
-    if (paper_) wave_->extend(std::min(upto, n_ - 1));
-    for (long i = done_; i <= std::min(upto, n_ - 1); ++i) {
-      if (dist_) disturbance_row(i);
-      if (sensing_) sensor_row(i);
+    if (draws_) {
+      wave_->extend(std::min(upto, n_ - 1));
+      draws_->extend(std::min(upto, n_ - 1));
     }
+    if (dist_ || sensing_)
+      for (long i = done_; i <= std::min(upto, n_ - 1); ++i) {
+        if (dist_) disturbance_row(i);
+        if (sensing_) sensor_row(i);
+      }
     done_ = std::max(done_, upto + 1);
     return done_;
   }
@@ -126,22 +160,10 @@ class Tables {
 
   void disturbance_row(long k) {
     double* row = dist_.get() + k * 6;
-    const double t = static_cast<double>(k) * dt_;
-    if (dset_) {
-      const DisturbanceSample d = dset_->sample(t);
-      for (int i = 0; i < 3; ++i) {
-        row[i] = d.accel[i];
-        row[3 + i] = d.wind[i];
-      }
-    } else {
-      // Disturbance::sample, its sin(frequency t) from the shared wave
-      const double a = sc_.dist_amplitude * wave_->at(k);
-      const double rx = paper_->uniform(), ry = paper_->uniform(), rz = paper_->uniform();
-      const double d[3] = {a * rx, a * ry, a * rz};
-      for (int i = 0; i < 3; ++i) {
-        row[i] = d[i];
-        row[3 + i] = 0.0;
-      }
+    const DisturbanceSample d = dset_->sample(static_cast<double>(k) * dt_);
+    for (int i = 0; i < 3; ++i) {
+      row[i] = d.accel[i];
+      row[3 + i] = d.wind[i];
     }
   }
 
@@ -161,9 +183,9 @@ class Tables {
   const double dt_;
   const Scenario& sc_;
   std::shared_ptr<RefTable> ref_table_;
-  std::shared_ptr<WaveTable> wave_;  // the paper disturbance's (plain loop)
+  std::shared_ptr<WaveTable> wave_;    // the paper disturbance's wave
+  std::shared_ptr<DrawTable> draws_;   // and its draws (null: no paper disturbance)
   std::optional<DisturbanceSet> dset_;
-  std::optional<Disturbance> paper_;
   Stream noise_stream_;
   bool sensing_ = false;
   long done_ = 0;

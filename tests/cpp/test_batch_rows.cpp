@@ -12,6 +12,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "batch/batch.hpp"
@@ -213,6 +214,48 @@ TEST_F(RowsEveryTarget, NoRowsAndOneRowPerSetup) {
   const std::size_t bad = runs.size();
   EXPECT_THROW(simulate_rows("ismc", rows.data(), 1, row_runs, &bad, nullptr),
                std::invalid_argument);
+}
+
+// Rows of one seed share that seed's disturbance draws (batch.cpp keeps at most 64 seeds'
+// tables alive, then shares them only while in use): 150 seeds, each flown at three
+// (mass, amplitude) cells far apart in the rows, so that some seeds' tables are kept between
+// their rows and others are let go and drawn again; every row as the scalar engine flies it.
+TEST_F(RowsEveryTarget, RowsOfOneSeedShareItsDrawsAcrossCellsAndAgreeBitForBit) {
+  ASSERT_FALSE(simd_targets().empty());
+  SimConfig cfg;
+  cfg.duration = 0.3;
+  const SpiralReference spiral;
+  std::vector<Scenario> cells;
+  for (int seed = 0; seed < 150; ++seed)
+    for (const auto& [m, a] : {std::pair{5.2, 2.0}, {6.5, 9.0}, {4.0, 0.0}}) {
+      Scenario sc = make_scenario("robust", static_cast<std::uint64_t>(seed) * 7919);
+      sc.plant_mass = m;
+      sc.dist_amplitude = a;
+      cells.push_back(sc);
+    }
+  std::vector<RowRun> runs;
+  for (const Scenario& sc : cells) runs.push_back({&sc, &cfg, &spiral});
+  // Cell-major: a seed's rows are 150 rows apart.
+  std::vector<std::size_t> run_of;
+  for (std::size_t c = 0; c < 3; ++c)
+    for (std::size_t seed = 0; seed < 150; ++seed) run_of.push_back(seed * 3 + c);
+  const std::vector<double> g = test::example_gains("bsc");
+  std::vector<double> rows;
+  for (std::size_t i = 0; i < run_of.size(); ++i) rows.insert(rows.end(), g.begin(), g.end());
+  std::vector<SimSummary> want;
+  for (std::size_t r : run_of)
+    want.push_back(simulate(*make_controller("bsc", g), cells[r], cfg, spiral));
+  for (const std::string& target : simd_targets()) {
+    set_simd_target(target);
+    const std::vector<SimSummary> got =
+        simulate_rows("bsc", rows.data(), run_of.size(), runs, run_of.data(), nullptr);
+    ASSERT_EQ(got.size(), run_of.size());
+    for (std::size_t i = 0; i < got.size(); ++i)
+      expect_same_run(got[i], want[i], "row " + std::to_string(i) + " " + target);
+  }
+  // The disturbance is felt: the cells of one seed differ.
+  EXPECT_FALSE(same(want[0].itse, want[150].itse));
+  EXPECT_FALSE(same(want[0].itse, want[1].itse));
 }
 
 // The batched engine stepping each row's scalar law lane by lane (simulate_rows_by_lane):
