@@ -1,8 +1,10 @@
-"""Compiled Python laws (pyquad.jit) against the same law interpreted and a C++ law.
+"""Compiled Python laws (pyquad.jit) against the same law interpreted and in C++.
 
-examples/pd.py interpreted, examples/pd_jit.py compiled with Numba and the built-in
-``pid`` law (C++, a PD with integral terms on the same cascade: the C++ reference) are
-flown in the scalar engine, interleaved round by round, so the ratios hold under load:
+examples/pd.py interpreted, examples/pd_jit.py compiled with Numba, the same PD in C++
+(examples/plugin/pd.cpp, built into a scratch directory as a plugin by
+``python -m pyquad.build_law``: the C++ reference) and the built-in ``pid`` (C++, a PD
+with integral terms on the same cascade) are flown in the scalar engine, interleaved
+round by round, so the ratios hold under load:
 
   * per run: a 20 s run (20,000 control steps) through ``pyquad.evaluate``, best per round;
   * the law alone: its own compute time per control step (``_core.law_step_time``);
@@ -22,6 +24,7 @@ import argparse
 import json
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -32,11 +35,21 @@ from pyquad import _core
 from pyquad.controllers import engine_controller
 
 ROOT = Path(__file__).resolve().parents[1]
+REF = "pd_cpp (C++)"
 LAWS = {
     "pd interpreted": f"{ROOT / 'examples' / 'pd.py'}:PD",
     "pd_jit compiled": f"{ROOT / 'examples' / 'pd_jit.py'}:PD",
+    REF: "",  # the plugin, once built (main)
     "pid (C++)": "pid",
 }
+
+
+def build_plugin(where: str) -> str:
+    """examples/plugin/pd.cpp built into ``where``; its law's key."""
+    so = Path(where) / "pd.so"
+    cmd = [sys.executable, "-m", "pyquad.build_law", str(ROOT / "examples/plugin/pd.cpp")]
+    subprocess.run([*cmd, "-o", str(so)], check=True, stdout=subprocess.DEVNULL)
+    return f"{so}:pd_cpp"
 
 
 def per_run(key: str, duration: float) -> float:
@@ -100,6 +113,12 @@ def main() -> None:
     ap.add_argument("--batch", type=int, default=8)
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        LAWS[REF] = build_plugin(tmp)
+        measure(args)
+
+
+def measure(args: argparse.Namespace) -> None:
     for key in LAWS.values():  # compile, load, warm up
         per_run(key, 1.0)
     runs = {name: [] for name in LAWS}
@@ -116,12 +135,10 @@ def main() -> None:
         n: two_threads_speedup(LAWS[n], args.batch, args.duration)
         for n in ("pd_jit compiled", "pd interpreted")
     }
-    ref, jit = best["pid (C++)"], best["pd_jit compiled"]
+    ref, jit = best[REF], best["pd_jit compiled"]
     # Per round (the laws flown back to back), then the median: robust to the load.
-    ratio = {n: float(np.median(np.array(runs[n]) / np.array(runs["pid (C++)"]))) for n in LAWS}
-    step_ratio = {
-        n: float(np.median(np.array(steps[n]) / np.array(steps["pid (C++)"]))) for n in LAWS
-    }
+    ratio = {n: float(np.median(np.array(runs[n]) / np.array(runs[REF]))) for n in LAWS}
+    step_ratio = {n: float(np.median(np.array(steps[n]) / np.array(steps[REF]))) for n in LAWS}
     result = {
         "ms_per_run": {n: 1e3 * v for n, v in best.items()},
         "ns_per_law_step": {n: 1e9 * v for n, v in law.items()},
@@ -139,7 +156,7 @@ def main() -> None:
         print(json.dumps(result, indent=2))
         return
     print(f"per 20 s run, {args.rounds} interleaved rounds (scalar engine); ratios: the median")
-    print("of the rounds' ratios to the C++ law; times: the best round")
+    print(f"of the rounds' ratios to {REF}, the same PD; times: the best round")
     for n in LAWS:
         print(
             f"  {n:16s} {1e3 * best[n]:8.2f} ms   {ratio[n]:6.2f} x C++   "
