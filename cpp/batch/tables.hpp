@@ -80,7 +80,7 @@ class WaveTable {
 class DrawTable {
  public:
   DrawTable(long n, const Scenario& sc)
-      : n_(n), draw_(sc), rows_(new double[static_cast<std::size_t>(n) * 3]) {}
+      : draw_(sc), rows_(new double[static_cast<std::size_t>(n) * 3]) {}
   const double* rows() const { return rows_.get(); }
 
   void extend(long upto) {
@@ -93,7 +93,6 @@ class DrawTable {
   static std::size_t bytes(long n) { return static_cast<std::size_t>(n) * 3 * sizeof(double); }
 
  private:
-  const long n_;
   Disturbance draw_;
   long done_ = 0;
   std::unique_ptr<double[]> rows_;
