@@ -384,8 +384,9 @@ class Lanes : LaneFields<Arch> {
     for (int i = 0; i < 4; ++i) st(kWPrev + i, w[i]);
     V wind[3] = {V(0.0), V(0.0), V(0.0)};
     V w_cmd[4] = {w[0], w[1], w[2], w[3]};
-    if (!j_.featured) paper_disturbance(in.dist);
-    if (j_.featured) {
+    if (!j_.featured) {
+      paper_disturbance(in.dist);
+    } else {
       for (int i = 0; i < 3; ++i) in.dist[i] = gather(false, i);
       for (int i = 0; i < 3; ++i) wind[i] = gather(false, 3 + i);
       if (j_.lag) {

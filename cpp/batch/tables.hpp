@@ -101,7 +101,9 @@ class DrawTable {
 // Everything of a run that does not depend on the candidate, step by step: the
 // reference (shared: RefTable), the disturbance and the sensors' noise, drawn exactly as
 // the scalar loop draws them (their streams depend only on the scenario's seed), in order
-// and only as far as some lane has got (Setup::extend).
+// and only as far as some lane has got (Setup::extend). wave and draws are the paper
+// disturbance's shared tables, given for an unfeatured row with a nonzero amplitude
+// (batch.cpp's Rows::drawn), both null otherwise.
 class Tables {
  public:
   Tables(Setup& su, const Job& job, const Scenario& sc, const SimConfig& cfg,
@@ -113,8 +115,6 @@ class Tables {
     if (job.featured) {
       dset_.emplace(featured_disturbances(sc), sc.plant_mass, cfg.dt, sc.seed, &ref);
       if (dset_->empty()) dset_.reset();
-    } else if (sc.dist_amplitude == 0.0) {
-      draws_.reset();
     }
     su.dist = su.wave = su.draws = nullptr;
     if (draws_) {  // the lanes compute it from the shared tables
