@@ -17,6 +17,7 @@ with ``WorkerError`` after ``Evaluator.NO_WORKER_GRACE`` seconds instead of a wa
 from __future__ import annotations
 
 import time
+import warnings
 from concurrent.futures import (
     CancelledError,
     Executor,
@@ -30,6 +31,8 @@ from typing import Any
 
 import numpy as np
 
+from . import _core
+from .controllers import engine_controller
 from .engine import CONTROLLERS, EvalResult, evaluate
 from .pools import SerialExecutor, connect, process_pool, thread_pool
 from .rows import EACH_PATHS, each_path, evaluate_calls, evaluate_rows_chunk  # noqa: F401
@@ -69,10 +72,28 @@ MAX_WORKERS = 256
 
 
 #: How a local batch is spread over ``workers``: threads of this process for the built-in
-#: laws (the engine releases the GIL for a whole batch, so threads start at no cost and run
-#: in parallel) or processes (a Python law holds the GIL at every step; and supervision tests
-#: that kill workers); "auto" picks by the law.
+#: laws and compiled Python laws (the engine releases the GIL for a whole batch, so threads
+#: start at no cost and run in parallel) or processes (an interpreted Python law holds the
+#: GIL at every step; a C++ plugin's crash then kills a worker, not the caller; and
+#: supervision tests that kill workers); "auto" picks by the law (``threads_fly``).
 POOLS = ("auto", "threads", "processes")
+
+
+def threads_fly(controller: Any) -> bool:
+    """Whether "auto" flies ``controller`` on threads: a built-in law, or a compiled Python
+    law that Numba compiles (compiled here, once, for the threads to share). False for an
+    interpreted law, a compiled one running interpreted (``interpreted_fallback``), a C++
+    plugin and a law that cannot be loaded (its workers then say why)."""
+    if isinstance(controller, str) and controller in CONTROLLERS:
+        return True
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # a fallback's warning is its workers' to give
+            law = engine_controller(controller)
+    except Exception:
+        return False
+    return isinstance(law, _core.PythonController) and bool(law.compiled)
+
 
 #: The most rows one engine call holds on threads or in one process, so that Ctrl-C (which
 #: waits for the running engine calls) is seen within a fraction of a second; results do not
@@ -96,7 +117,7 @@ class Evaluator:
     worker; results are concatenated in order, so they never depend on the worker count.
     ``max_rotor_speed`` (rad/s, None for no limit) is the rotor-speed limit of every run.
     ``pool`` (``POOLS``) says whether local workers are threads or processes; "auto" runs a
-    built-in law on threads and a Python law on processes.
+    built-in or compiled law on threads, an interpreted Python law or a plugin on processes.
     Use as a context manager: the pool (or Dask client) is created once and closed at exit.
 
     Supervision: a chunk whose worker dies or does not answer within the batch timeout is
@@ -129,8 +150,9 @@ class Evaluator:
     ) -> None:
         if pool not in POOLS:
             raise ValueError(f"pool: {pool!r} is not allowed; allowed: {', '.join(POOLS)}")
-        builtin = isinstance(controller, str) and controller in CONTROLLERS
-        self.pool = ("threads" if builtin else "processes") if pool == "auto" else pool
+        if pool == "auto":
+            pool = "threads" if threads_fly(controller) else "processes"
+        self.pool = pool
         if (
             isinstance(workers, bool)
             or not isinstance(workers, (int, np.integer))

@@ -19,7 +19,7 @@ from ..engine import CONTROLLERS, SCENARIOS, evaluate, param_spec, resolve_scena
 from ..fileio import OutputPathError, check_output_dir
 from ..names import check_controller, controller_label
 from ..optim import OPTIMIZERS, Optimizer, make_optimizer
-from ..parallel import MAX_WORKERS
+from ..parallel import MAX_WORKERS, threads_fly
 from .effort import parse_max_effort
 from .errors import TuningError
 
@@ -312,7 +312,9 @@ class TuneOptions:
     def executor(self) -> str:
         if self.dask_address:
             return "dask"
-        return "serial" if self.workers == 1 else "process pool"
+        if self.workers == 1:
+            return "serial"
+        return "thread pool" if threads_fly(self.controller) else "process pool"  # Evaluator's
 
     def make_optimizer(self) -> Optimizer:
         """The optimizer of the run; TuningError for settings it does not take."""

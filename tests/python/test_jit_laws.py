@@ -14,6 +14,8 @@ from numpy.testing import assert_array_equal
 
 import pyquad
 from pyquad import jit
+from pyquad.parallel import Evaluator
+from pyquad.scenarios import scenario_text
 from pyquad.tuning import tune
 
 numba = pytest.importorskip("numba")
@@ -21,6 +23,7 @@ numba = pytest.importorskip("numba")
 ROOT = Path(__file__).resolve().parents[2]
 PD_KEY = f"{ROOT / 'examples' / 'pd.py'}:PD"
 PD_JIT_KEY = f"{ROOT / 'examples' / 'pd_jit.py'}:PD"
+BSC_JIT_KEY = f"{ROOT / 'examples' / 'bsc_jit.py'}:BSC"
 
 
 def assert_same_run(a, b) -> None:
@@ -53,6 +56,34 @@ def test_compiled_pd_equals_interpreted_pd(scenario):
     assert compiled.t_end > 1.0
     assert compiled.controller == "pd_jit"
     assert_same_run(compiled, interpreted)
+
+
+def without_rotor_inertia(where: Path) -> Path:
+    """The nominal scenario with Jr = 0 in [plant] and [model]."""
+    text = scenario_text("nominal").replace('"nominal"', '"nominal-jr0"', 1)
+    for table in ("[plant]", "[model]"):
+        assert table in text
+        text = text.replace(table, f"{table}\nJr = 0.0", 1)
+    (where / "jr0.toml").write_text(text)
+    return where / "jr0.toml"
+
+
+def test_compiled_bsc_is_the_builtin_bsc_without_rotor_inertia(tmp_path):
+    # examples/bsc_jit.py writes bsc's loop (axis_loop.hpp) as a compiled step; only the
+    # gyroscopic term Jr Wr is missing (a step is not given the rotors' speed).
+    jr0, g = without_rotor_inertia(tmp_path), pyquad.tuned_gains("bsc")
+    ours, builtin = pyquad.simulate(BSC_JIT_KEY, g, jr0), pyquad.simulate("bsc", g, jr0)
+    assert ours.status == builtin.status == "ok" and ours.controller == "bsc_jit"
+    assert ours.itse == pytest.approx(builtin.itse, rel=1e-12)
+    np.testing.assert_allclose(ours.state, builtin.state, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(ours.U, builtin.U, rtol=1e-9, atol=1e-9)
+    # With the rotors' inertia (the paper's plant) the gyroscopic term is what differs.
+    paper = pyquad.simulate(BSC_JIT_KEY, g).itse / pyquad.simulate("bsc", g).itse
+    assert abs(paper - 1.0) > 1e-3
+    # The compiled step is its interpreted self (Numba inlines its inner functions).
+    twin = jit.interpreted(pyquad.load_controller(BSC_JIT_KEY))
+    short = pyquad.simulate(BSC_JIT_KEY, g, jr0, duration=2.0)
+    assert_same_run(short, pyquad.simulate(twin, g, jr0, duration=2.0))
 
 
 @pytest.mark.parametrize("scenario", ["nominal", "realistic"])
@@ -171,7 +202,25 @@ def test_evaluate_of_a_batch_equals_per_row_simulate():
     np.testing.assert_allclose(ev.itse, ev_interp.itse, rtol=1e-12)
 
 
-def test_tuning_with_a_process_pool_gives_the_serial_result(tmp_path):
+def test_a_compiled_law_flies_on_threads_and_on_a_process_pool_alike():
+    # Compiled, the law runs without the GIL: two threads by default; interpreted (a
+    # fallback, or a plain Python law), processes.
+    assert Evaluator(PD_JIT_KEY).pool == "threads"
+    assert Evaluator(PD_KEY).pool == "processes"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the fallback's warning is left to its workers
+        assert Evaluator(jit_laws.FallbackFlies).pool == "processes"
+    batch = pyquad.example_gains(PD_JIT_KEY) * np.linspace(0.6, 1.4, 6)[:, None]
+    serial = pyquad.evaluate(PD_JIT_KEY, batch, duration=2.0)
+    for pool in ("threads", "processes"):  # each process compiles once (Numba's cache)
+        with Evaluator(PD_JIT_KEY, duration=2.0, workers=2, pool=pool) as ev:
+            res = ev(batch)
+        assert ev.kind == ("thread pool" if pool == "threads" else "process pool")
+        assert_array_equal(res.itse, serial.itse)
+        assert list(res.status) == list(serial.status)
+
+
+def test_tuning_on_two_workers_gives_the_serial_result(tmp_path):
     opts = {"population": 8, "iterations": 3, "duration": 1.0, "progress": False, "seed": 4}
     serial = tune(PD_JIT_KEY, workers=1, out_dir=tmp_path / "w1", **opts)
     pooled = tune(PD_JIT_KEY, workers=2, out_dir=tmp_path / "w2", **opts)

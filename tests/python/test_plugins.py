@@ -142,6 +142,22 @@ def test_tuning_a_plugin_law_on_a_process_pool_is_the_python_laws_run(pd_key, tm
     assert (tmp_path / "w2" / "pd_cpp" / "gains.json").is_file()
 
 
+def test_a_plugin_law_flies_on_threads_and_on_a_process_pool_alike(pd_key):
+    from pyquad.parallel import Evaluator
+
+    # Processes by default (a plugin that crashes kills a worker, not the caller); threads
+    # on request (its runs take no GIL).
+    assert Evaluator(pd_key).pool == "processes"
+    batch = pyquad.example_gains(pd_key) * np.linspace(0.6, 1.4, 6)[:, None]
+    serial = pyquad.evaluate(pd_key, batch, duration=2.0)
+    for pool in ("threads", "processes"):  # workers dlopen the key
+        with Evaluator(pd_key, duration=2.0, workers=2, pool=pool) as ev:
+            res = ev(batch)
+        assert ev.kind == ("thread pool" if pool == "threads" else "process pool")
+        assert_array_equal(res.itse, serial.itse)
+        assert list(res.status) == list(serial.status)
+
+
 def test_tuning_a_plugin_law_on_a_dask_cluster_loads_it_in_each_worker(pd_key, tmp_path):
     # Worker processes of a real scheduler on 127.0.0.1 dlopen the key's absolute path.
     pytest.importorskip("distributed")

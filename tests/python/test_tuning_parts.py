@@ -51,7 +51,11 @@ def test_options_are_frozen_and_normalised(tmp_path):
     with pytest.raises(dataclasses.FrozenInstanceError):
         o.seed = 3  # type: ignore[misc]
     assert options(tmp_path, command="mine").command == "mine"
-    assert options(tmp_path, workers=2).executor == "process pool"
+    # two workers: threads for a built-in law (as the Evaluator picks), processes for a Python one
+    assert options(tmp_path, workers=2).executor == "thread pool"
+    pd = str(Path(__file__).resolve().parents[2] / "examples" / "pd.py") + ":PD"
+    python_law = TuneOptions.build(pd, **dict(TINY, out_dir=tmp_path / "runs", workers=2))
+    assert python_law.executor == "process pool"
 
 
 def test_settings_hold_the_optimizers_defaults(tmp_path):
