@@ -40,7 +40,7 @@ double limit_of(const py::handle& v) {
 
 py::dict evaluate_rows(const py::object& controller, const Array& batch, const py::list& runs,
                        const Index& run_of, const py::object& thresholds, double duration,
-                       double dt, const std::string& engine) {
+                       double dt, const std::string& engine, int threads) {
   bindings::check_engine(engine);
   const bindings::ControllerArg c(controller);
   bindings::check_gains_batch(c, batch);
@@ -73,7 +73,7 @@ py::dict evaluate_rows(const py::object& controller, const Array& batch, const p
       bad("run_of[" + std::to_string(i) + "]: " + std::to_string(r) + " is not a run index");
     which[i] = static_cast<std::size_t>(r);
   }
-  return bindings::fly_rows(c, batch, setups, which, thresholds, engine);
+  return bindings::fly_rows(c, batch, setups, which, thresholds, engine, threads);
 }
 
 }  // namespace
@@ -83,6 +83,12 @@ namespace quadbench::bindings {
 void check_engine(const std::string& engine) {
   if (engine != "auto" && engine != "scalar" && engine != "batched")
     bad("engine: '" + engine + "' is not allowed; allowed: auto, scalar, batched");
+}
+
+void check_threads(int threads) {
+  if (threads < 1 || threads > kMaxThreads)
+    bad("threads: " + std::to_string(threads) + " is not allowed; allowed: an integer from 1 to " +
+        std::to_string(kMaxThreads));
 }
 
 void check_gains_batch(const ControllerArg& c, const Array& batch) {
@@ -97,7 +103,8 @@ void check_gains_batch(const ControllerArg& c, const Array& batch) {
 
 py::dict fly_rows(const ControllerArg& c, const Array& batch,
                   const std::vector<ScenarioSetup>& setups, const std::vector<std::size_t>& which,
-                  const py::object& thresholds, const std::string& engine) {
+                  const py::object& thresholds, const std::string& engine, int threads) {
+  check_threads(threads);
   const std::size_t np = c.spec->size();
   const py::ssize_t k = batch.shape(0);
   std::vector<double> limit(k, std::numeric_limits<double>::infinity());
@@ -148,12 +155,12 @@ py::dict fly_rows(const ControllerArg& c, const Array& batch,
         row_runs.push_back({&s.scenario, &s.config, s.reference.get()});
       if (path == ControllerArg::Path::kBatched) {
         out = simulate_rows(c.name, rows, static_cast<std::size_t>(k), row_runs, which.data(),
-                            limit.data());
+                            limit.data(), threads);
       } else {
         std::vector<const Controller*> laws;
         for (const auto& ctrl : ctrls) laws.push_back(ctrl.get());
         out = simulate_rows_by_lane(laws.data(), laws.size(), row_runs, which.data(),
-                                    limit.data());
+                                    limit.data(), threads);
       }
     }
     for (py::ssize_t i = 0; i < k; ++i) {
@@ -196,8 +203,10 @@ void bind_rows(py::module_& m) {
   m.def("evaluate_rows", &evaluate_rows, py::arg("controller"), py::arg("gains_batch"),
         py::arg("runs"), py::arg("run_of"), py::arg("thresholds") = py::none(),
         py::arg("duration") = 20.0, py::arg("dt") = 0.001, py::arg("engine") = "auto",
+        py::arg("threads") = 1,
         "As evaluate, but row i flies runs[run_of[i]], a (scenario, seed, max_rotor_speed "
         "or None) tuple: rows of different scenarios and seeds in one call, side by side in "
         "the batched engine's lanes (engine 'auto' or 'batched'; 'scalar' flies them one by "
-        "one in the reference engine, as Python laws always are). Same results either way.");
+        "one in the reference engine, as Python laws always are). Same results either way, "
+        "and for any threads.");
 }

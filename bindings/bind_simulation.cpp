@@ -164,7 +164,7 @@ void bind_simulation(py::module_& m) {
       "evaluate",
       [](const py::object& controller, const Array& batch, const py::object& scenario,
          double duration, double dt, std::uint64_t seed, const py::object& thresholds,
-         const py::object& max_rotor_speed, const std::string& engine) {
+         const py::object& max_rotor_speed, const std::string& engine, int threads) {
         bindings::check_engine(engine);
         const ControllerArg c(controller);
         std::vector<ScenarioSetup> setups;
@@ -173,19 +173,21 @@ void bind_simulation(py::module_& m) {
                                         std::numeric_limits<double>::infinity()));
         bindings::check_gains_batch(c, batch);
         const std::vector<std::size_t> which(static_cast<std::size_t>(batch.shape(0)), 0);
-        return bindings::fly_rows(c, batch, setups, which, thresholds, engine);
+        return bindings::fly_rows(c, batch, setups, which, thresholds, engine, threads);
       },
       py::arg("controller"), py::arg("gains_batch"), py::arg("scenario") = "nominal",
       py::arg("duration") = 20.0, py::arg("dt") = 0.001, py::arg("seed") = 0,
       py::arg("thresholds") = py::none(), py::arg("max_rotor_speed") = py::none(),
-      py::arg("engine") = "auto",
+      py::arg("engine") = "auto", py::arg("threads") = 1,
       "ITSE of a (k x p) batch of gain vectors, one C++ call, no trajectories recorded. "
       "Returns a dict of k-arrays: itse, cost, status (0 ok, 1 diverged, 2 abandoned), "
       "t_end, steps, and the effort over the steps taken: peak_thrust (max U1, N), "
       "peak_rotor_speed (rad/s), thrust_rms_deviation (RMS of U1 - plant mass g, N), "
       "rotor_energy (integral of km sum w_i^3, J). thresholds[i] abandons row i once its ITSE "
       "exceeds it. engine: 'auto' (the batched SIMD engine for built-in laws, else scalar), "
-      "'scalar' (the reference engine) or 'batched' (an error if unavailable).");
+      "'scalar' (the reference engine) or 'batched' (an error if unavailable). threads: "
+      "the batched engine's kernels sharing the rows, each on a thread of its own (the "
+      "same results for any count; the scalar engine flies them on this thread).");
 
   m.def("simd_targets", &simd_targets,
         "The batched engine's instruction sets this build and CPU have, best first.");

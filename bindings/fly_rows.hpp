@@ -25,12 +25,17 @@ void check_engine(const std::string& engine);
 // ValueError unless batch is (k x the law's gain count).
 void check_gains_batch(const ControllerArg& c, const Array& batch);
 
+// ValueError unless threads is from 1 to kMaxThreads.
+constexpr int kMaxThreads = 256;
+void check_threads(int threads);
+
 // Row i of batch on setups[which[i]], abandoned past thresholds[i] (None: none); every
-// input checked before the GIL is released.
+// input checked before the GIL is released. threads: the batched engine's kernels sharing
+// the rows (simulate_rows); the scalar engine flies them on this thread.
 pybind11::dict fly_rows(const ControllerArg& c, const Array& batch,
                         const std::vector<ScenarioSetup>& setups,
                         const std::vector<std::size_t>& which, const pybind11::object& thresholds,
-                        const std::string& engine);
+                        const std::string& engine, int threads = 1);
 
 // RMS of U1's deviation from hover over a run's steps (0 for a run of none).
 inline double rms_thrust_deviation(const Effort& e, long steps) {

@@ -71,6 +71,7 @@ def evaluate(
     thresholds: npt.ArrayLike | None = None,
     max_rotor_speed: float | None = None,
     engine: str = "auto",  # "auto", "scalar" or "batched"
+    threads: int = 1,  # the batched engine's kernels sharing the rows
 ) -> dict[str, np.ndarray]: ...
 def evaluate_rows(
     controller: str | PythonController,
@@ -81,6 +82,7 @@ def evaluate_rows(
     duration: float = 20.0,
     dt: float = 0.001,
     engine: str = "auto",  # "auto", "scalar" or "batched"
+    threads: int = 1,
 ) -> dict[str, np.ndarray]: ...
 def simd_targets() -> list[str]: ...
 def simd_target() -> str: ...

@@ -335,6 +335,7 @@ def evaluate(
     *,
     max_rotor_speed: float | None = None,
     engine: str = "auto",
+    threads: int = 1,
 ) -> EvalResult:
     """ITSE and status of every row of a (k x p) batch, in one engine call.
 
@@ -345,6 +346,9 @@ def evaluate(
     when the batch has at least ``AUTO_BATCHED_MIN_ROWS`` rows, else (and Python laws) in the
     scalar one; "scalar" forces the reference engine; "batched" insists on the SIMD one.
     The two engines agree bit for bit, so the choice changes the time, never a result.
+    ``threads`` (1 to 256): the batched engine flies the rows on that many threads at once,
+    one kernel each, taking rows from one queue as lanes free up (the same bits for any
+    count; no more kernels than the rows fill; the scalar engine ignores it).
     """
     ctrl = engine_controller(controller)
     sc = resolve_scenario(scenario)
@@ -354,7 +358,8 @@ def evaluate(
     th = None if thresholds is None else real_array("thresholds", thresholds, finite=False)
     duration, dt, seed, limit = _run_settings(sc, duration, dt, seed, max_rotor_speed)
     engine = chosen_engine(engine, len(batch) if batch.ndim == 2 else 1)
-    d = _core.evaluate(ctrl, batch, _engine_scenario(sc), duration, dt, seed, th, limit, engine)
+    d = _core.evaluate(ctrl, batch, _engine_scenario(sc), duration, dt, seed, th, limit, engine,
+                       threads)  # fmt: skip
     return EvalResult(
         itse=d["itse"],
         cost=d["cost"],

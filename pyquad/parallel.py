@@ -33,38 +33,15 @@ import numpy as np
 
 from . import _core
 from .controllers import engine_controller
-from .engine import CONTROLLERS, EvalResult, evaluate
+from .engine import CONTROLLERS, EvalResult
 from .pools import SerialExecutor, connect, process_pool, thread_pool
-from .rows import EACH_PATHS, each_path, evaluate_calls, evaluate_rows_chunk  # noqa: F401
-
-
-def evaluate_chunk(
-    controller: str,
-    gains: np.ndarray,
-    scenario: str,
-    duration: float,
-    dt: float,
-    seed: int,
-    thresholds: np.ndarray | None,
-    max_rotor_speed: float | None = None,
-    engine: str = "auto",
-) -> dict[str, np.ndarray]:
-    """Worker entry point: one engine call, the result as plain arrays.
-
-    ``max_rotor_speed`` (rad/s, None for no limit) limits the rotors and ``engine`` picks
-    the engine, as in ``pyquad.evaluate``.
-    """
-    r = evaluate(controller, gains, scenario, duration, dt, seed, thresholds,
-                 max_rotor_speed=max_rotor_speed, engine=engine)  # fmt: skip
-    return {
-        "itse": r.itse,
-        "cost": r.cost,
-        "status": np.asarray(r.status, dtype=str),
-        "t_end": r.t_end,
-        "steps": r.steps,
-        **{f"effort.{k}": v for k, v in r.effort.items()},
-    }
-
+from .rows import (  # noqa: F401
+    EACH_PATHS,
+    each_path,
+    evaluate_calls,
+    evaluate_chunk,
+    evaluate_rows_chunk,
+)
 
 #: The most workers (chunks per batch) an Evaluator takes: a local pool starts that many
 #: processes, each with its own interpreter and engine.
@@ -114,7 +91,8 @@ class Evaluator:
     """Evaluates (k x p) batches of one controller (and, by default, one scenario) on an executor.
 
     ``workers`` is the number of chunks a batch is split into (contiguous rows), one per
-    worker; results are concatenated in order, so they never depend on the worker count.
+    worker process, or on threads the engine's kernels that share each chunk's rows;
+    results are concatenated in order, so they never depend on the worker count.
     ``max_rotor_speed`` (rad/s, None for no limit) is the rotor-speed limit of every run.
     ``pool`` (``POOLS``) says whether local workers are threads or processes; "auto" runs a
     built-in or compiled law on threads, an interpreted Python law or a plugin on processes.
@@ -267,9 +245,7 @@ class Evaluator:
         seed = self.seed if seed is None else int(seed)
         x = np.ascontiguousarray(gains, dtype=float)
         th = None if thresholds is None else np.asarray(thresholds, dtype=float)
-        n = min(self.workers, max(len(x), 1))
-        if self.kind in ("thread pool", "serial"):  # Ctrl-C is seen between two chunks
-            n = max(n, -(-len(x) // THREAD_CHUNK_ROWS))
+        n, threads = self._chunks(len(x), THREAD_CHUNK_ROWS)
         bounds = np.linspace(0, len(x), n + 1).astype(int)
         chunks = list(zip(bounds[:-1], bounds[1:]))
         per_worker = -(-len(x) // min(self.workers, max(len(x), 1)))  # rows a worker flies
@@ -283,6 +259,8 @@ class Evaluator:
                 seed,
                 None if th is None else th[a:b],
                 self.max_rotor_speed,
+                "auto",
+                threads,
             )
             for a, b in chunks
         ]
@@ -313,11 +291,10 @@ class Evaluator:
                 f"each: {len(x)} gains rows (at least 1) need as many scenarios, seeds and "
                 f"thresholds; got {len(scenarios)}, {len(seeds)}, {len(th)}"
             )
-        k = min(self.workers, len(x))
-        if self.kind in ("thread pool", "serial"):  # Ctrl-C is seen between two chunks
-            k = max(k, -(-len(x) // EACH_CHUNK_ROWS))
+        calls = each_path() == "calls"
+        k, threads = self._chunks(len(x), EACH_CHUNK_ROWS, by_engine=not calls)
         deal = [range(j, len(x), k) for j in range(k)]
-        if each_path() == "calls":
+        if calls:
             args = [
                 (self.controller, [(x[i], scenarios[i], seeds[i], th[i]) for i in rows],
                  self.duration, self.dt, self.max_rotor_speed)
@@ -328,7 +305,7 @@ class Evaluator:
             args = [
                 (self.controller, x[list(rows)], [scenarios[i] for i in rows],
                  [seeds[i] for i in rows], [th[i] for i in rows], self.duration, self.dt,
-                 self.max_rotor_speed)
+                 self.max_rotor_speed, threads)
                 for rows in deal
             ]  # fmt: skip
             fn = evaluate_rows_chunk
@@ -341,6 +318,20 @@ class Evaluator:
             t_end=cat["t_end"], steps=cat["steps"],
             effort={k.split(".", 1)[1]: v for k, v in cat.items() if k.startswith("effort.")},
         )  # fmt: skip
+
+    def _chunks(self, rows: int, most: int, by_engine: bool = True) -> tuple[int, int]:
+        """How a batch of ``rows`` is cut: (chunks, engine threads per chunk). On processes
+        and Dask, one chunk per worker. On threads, the engine's kernels share each chunk's
+        rows (one queue: no kernel's lanes idle while another has rows left), ``workers``
+        kernels per chunk of up to ``most`` rows per kernel; ``by_engine`` False: a chunk
+        per thread instead. Serial, chunks of ``most``. Ctrl-C is seen between two chunks
+        on threads and serially."""
+        n = min(self.workers, max(rows, 1))
+        if self.kind == "thread pool" and by_engine:
+            return max(1, -(-rows // (most * self.workers))), self.workers
+        if self.kind in ("thread pool", "serial"):
+            n = max(n, -(-rows // most))
+        return n, 1
 
     def batch_timeout(self, rows: int) -> float:
         """Seconds a chunk of ``rows`` runs may take before its worker counts as hung."""

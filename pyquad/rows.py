@@ -64,12 +64,14 @@ def evaluate_rows(
     dt: float | None = None,
     max_rotor_speed: float | None = None,
     engine: str = "auto",
+    threads: int = 1,
 ) -> EvalResult:
     """Row i of the (k x p) ``gains_batch`` flown on ``scenarios[i]`` (a built-in name, a
     path or a ``Scenario``) with ``seeds[i]`` and ``thresholds[i]`` (None or inf: none),
     exactly as ``pyquad.evaluate(controller, row, scenarios[i], duration, dt, seeds[i],
     [threshold], max_rotor_speed=...)`` flies it; ``duration``, ``dt``, a seed of None and
-    ``max_rotor_speed`` default to each scenario file's. ``engine`` as for ``evaluate``."""
+    ``max_rotor_speed`` default to each scenario file's. ``engine`` and ``threads`` as for
+    ``evaluate``."""
     ctrl = engine_controller(controller)
     batch = real_array("gains", gains_batch, finite=False)
     if batch.ndim == 1 and batch.size == 0:
@@ -88,9 +90,8 @@ def evaluate_rows(
     for (d, h), (runs, rows) in _runs(scenarios, seeds, duration, dt, max_rotor_speed).items():
         idx = np.fromiter(rows.keys(), dtype=np.int64, count=len(rows))
         run_of = np.fromiter(rows.values(), dtype=np.int64, count=len(rows))
-        part = _core.evaluate_rows(
-            ctrl, batch[idx], runs, run_of, limits[idx], d, h, chosen_engine(engine, len(idx))
-        )
+        part = _core.evaluate_rows(ctrl, batch[idx], runs, run_of, limits[idx], d, h,
+                                   chosen_engine(engine, len(idx)), threads)  # fmt: skip
         for key, values in out.items():
             values[idx] = part[key]
     return EvalResult(
@@ -110,11 +111,35 @@ def _plain(r: EvalResult) -> dict[str, np.ndarray]:
             "t_end": r.t_end, "steps": r.steps, **effort}  # fmt: skip
 
 
-def evaluate_rows_chunk(controller, gains, scenarios, seeds, thresholds, duration, dt, limit=None):
+def evaluate_chunk(
+    controller: str,
+    gains: np.ndarray,
+    scenario: str,
+    duration: float,
+    dt: float,
+    seed: int,
+    thresholds: np.ndarray | None,
+    max_rotor_speed: float | None = None,
+    engine: str = "auto",
+    threads: int = 1,
+) -> dict[str, np.ndarray]:
+    """Worker entry point: one engine call, the result as plain arrays.
+
+    ``max_rotor_speed`` (rad/s, None for no limit) limits the rotors, ``engine`` picks
+    the engine and ``threads`` its kernels, as in ``pyquad.evaluate``.
+    """
+    return _plain(evaluate(controller, gains, scenario, duration, dt, seed, thresholds,
+                           max_rotor_speed=max_rotor_speed, engine=engine,
+                           threads=threads))  # fmt: skip
+
+
+def evaluate_rows_chunk(controller, gains, scenarios, seeds, thresholds, duration, dt, limit=None,
+                        threads=1):  # fmt: skip
     """Worker entry point (``Evaluator.each``): rows each with their own scenario and seed in
-    one engine call; results as plain arrays."""
+    one engine call (on ``threads`` kernels); results as plain arrays."""
     return _plain(evaluate_rows(controller, gains, scenarios, seeds, thresholds,
-                                duration=duration, dt=dt, max_rotor_speed=limit))  # fmt: skip
+                                duration=duration, dt=dt, max_rotor_speed=limit,
+                                threads=threads))  # fmt: skip
 
 
 def evaluate_calls(controller, calls: list[tuple], duration: float, dt: float, limit=None):

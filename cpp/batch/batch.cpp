@@ -6,11 +6,15 @@
 #include <cstdlib>
 #include <algorithm>
 #include <map>
+#include <atomic>
 #include <exception>
 #include <memory>
+#include <mutex>
 #include <optional>
+#include <thread>
 #include <tuple>
 #include <stdexcept>
+#include <system_error>
 
 #include "batch/job.hpp"
 #include "batch/tables.hpp"
@@ -166,9 +170,13 @@ void set_shape(Job& job, const Shape& s) {
 
 // The rows of one kernel call and their setups: each setup's tables made when its first
 // row starts and let go when its last row has flown (a batch of many runs never holds
-// more than its lanes' tables).
+// more than its lanes' tables). Kernels on several threads share it (Job::claim): the
+// callbacks that change it, and every table's extend, take `lock`.
 struct Rows {
   const Job* job = nullptr;
+  std::mutex lock;
+  std::atomic<long> next{0};       // the next row to claim
+  std::atomic<bool> failed{false};  // a law failed: no row is claimed after it
   std::vector<batch::Setup> setups;
   std::vector<const RowRun*> runs;      // per setup
   std::vector<long> setup_of, left;     // per row; per setup: rows not yet flown
@@ -193,8 +201,16 @@ struct Rows {
     return !job.featured && sc.dist_amplitude != 0.0;
   }
 
+  static long claim(void* self) {
+    Rows& r = *static_cast<Rows*>(self);
+    if (r.failed.load()) return -1;
+    const long c = r.next.fetch_add(1);
+    return c < r.job->count ? c : -1;
+  }
+
   static const batch::Setup* setup(void* self, long row, long* id) {
     Rows& r = *static_cast<Rows*>(self);
+    std::lock_guard<std::mutex> hold(r.lock);
     const long s = *id = r.setup_of[row];
     if (!r.tables[s]) {
       const RowRun& run = *r.runs[s];
@@ -222,12 +238,13 @@ struct Rows {
       }
       r.tables[s] = std::make_unique<Tables>(r.setups[s], *r.job, sc, *run.config,
                                              *run.reference, std::move(ref), std::move(wave),
-                                             std::move(draw));
+                                             std::move(draw), &r.lock);
     }
     return &r.setups[s];
   }
   static bool done(void* self, long row) {
     Rows& r = *static_cast<Rows*>(self);
+    std::lock_guard<std::mutex> hold(r.lock);
     const long s = r.setup_of[row];
     const Scenario& sc = *r.runs[s]->scenario;
     if (drawn(*r.job, sc)) {
@@ -249,13 +266,20 @@ struct Rows {
   std::vector<std::size_t> row_ids;
   std::exception_ptr error;
 
+  // Keep the first error (a law's, or a kernel thread's); no row is claimed after it.
+  void fail(std::exception_ptr e) {
+    std::lock_guard<std::mutex> hold(lock);
+    if (!error) error = std::move(e);
+    failed = true;
+  }
+
   static void* start(void* self, long row) {
     Rows& r = *static_cast<Rows*>(self);
     const RowRun& run = *r.runs[r.setup_of[row]];
     try {
       return r.ctrls[r.row_ids[row]]->start(control_context(*run.scenario, *run.config)).release();
     } catch (...) {
-      if (!r.error) r.error = std::current_exception();
+      r.fail(std::current_exception());
       return nullptr;
     }
   }
@@ -282,8 +306,7 @@ struct Rows {
       out[5] = u.theta_d;
       return true;
     } catch (...) {
-      Rows& r = *static_cast<Rows*>(self);
-      if (!r.error) r.error = std::current_exception();
+      static_cast<Rows*>(self)->fail(std::current_exception());
       return false;
     }
   }
@@ -326,11 +349,41 @@ bool batch_supported(const std::string& name) { return laws().count(name) > 0; }
 
 namespace {
 
+// The job's rows flown by up to `threads` kernels at once, each on a thread of its own
+// (this one among them), taking their rows from one queue (Job::claim), so that no
+// kernel's lanes idle while another's have rows left; no more kernels than the rows fill
+// with `lanes` each. A kernel thread's exception is kept in ctx, as a law's is.
+void fly(KernelFn run, Job& job, Rows& ctx, int threads, int lanes) {
+  const long fills = (job.count + lanes - 1) / std::max(lanes, 1);
+  const int n = static_cast<int>(std::min<long>(std::max(threads, 1), fills));
+  if (n <= 1) {
+    run(job);
+    return;
+  }
+  job.claim = &Rows::claim;
+  auto kernel = [&] {
+    try {
+      run(job);
+    } catch (...) {
+      ctx.fail(std::current_exception());
+    }
+  };
+  std::vector<std::thread> others;
+  try {
+    for (int t = 1; t < n; ++t) others.emplace_back(kernel);
+  } catch (const std::system_error&) {
+    // no thread to be had: the kernels started (and this one) fly every row
+  }
+  kernel();
+  for (std::thread& t : others) t.join();
+}
+
 // ctrls (Law::kByLane): each row's law, and gains null; else the rows' gains of `name`.
 std::vector<SimSummary> rows_on(KernelFn run, Law law, const std::string& name,
                                 const double* gains, const Controller* const* ctrls,
                                 std::size_t count, const std::vector<RowRun>& runs,
-                                const std::size_t* run_of, const double* thresholds) {
+                                const std::size_t* run_of, const double* thresholds,
+                                int threads) {
   for (std::size_t i = 0; i < count; ++i)
     if (run_of[i] >= runs.size()) throw std::invalid_argument("simulate_rows: no such run");
   std::vector<Shape> shapes;
@@ -401,7 +454,7 @@ std::vector<SimSummary> rows_on(KernelFn run, Law law, const std::string& name,
     job.setup = &Rows::setup;
     job.done = &Rows::done;
     job.context = &ctx;
-    run(job);
+    fly(run, job, ctx, threads, simd_lanes());
     if (ctx.error) std::rethrow_exception(ctx.error);
     for (std::size_t j = 0; j < rows.size(); ++j)
       out[rows[j]] = summary_of(results[j], *runs[run_of[rows[j]]].config);
@@ -413,35 +466,37 @@ std::vector<SimSummary> rows_on(KernelFn run, Law law, const std::string& name,
 
 std::vector<SimSummary> simulate_rows(const std::string& name, const double* gains,
                                       std::size_t count, const std::vector<RowRun>& runs,
-                                      const std::size_t* run_of, const double* thresholds) {
+                                      const std::size_t* run_of, const double* thresholds,
+                                      int threads) {
   const auto law = laws().find(name);
   if (law == laws().end())
     throw std::invalid_argument("simulate_rows: '" + name + "' has no batched kernel");
   const Target* target = current();
   if (!target) throw std::invalid_argument("simulate_rows: the batched engine is off (scalar)");
   return rows_on(target->run, law->second, name, gains, nullptr, count, runs, run_of,
-                 thresholds);
+                 thresholds, threads);
 }
 
 std::vector<SimSummary> simulate_rows_by_lane(const Controller* const* ctrls, std::size_t count,
                                               const std::vector<RowRun>& runs,
                                               const std::size_t* run_of,
-                                              const double* thresholds) {
+                                              const double* thresholds, int threads) {
   const Target* target = current();
   if (!target)
     throw std::invalid_argument("simulate_rows_by_lane: the batched engine is off (scalar)");
   for (std::size_t i = 0; i < count; ++i)
     if (!ctrls[i]) throw std::invalid_argument("simulate_rows_by_lane: no law for a row");
   return rows_on(target->run, Law::kByLane, "", nullptr, ctrls, count, runs, run_of,
-                 thresholds);
+                 thresholds, threads);
 }
 
 std::vector<SimSummary> simulate_rows_with(KernelFn run, const std::string& name,
                                            const double* gains, std::size_t count,
                                            const std::vector<RowRun>& runs,
-                                           const std::size_t* run_of, const double* thresholds) {
+                                           const std::size_t* run_of, const double* thresholds,
+                                           int threads) {
   if (!run) throw std::invalid_argument("simulate_rows_with: no kernel");
-  return rows_on(run, Law{}, name, gains, nullptr, count, runs, run_of, thresholds);
+  return rows_on(run, Law{}, name, gains, nullptr, count, runs, run_of, thresholds, threads);
 }
 
 std::vector<SimSummary> simulate_batch(const std::string& name, const double* gains,

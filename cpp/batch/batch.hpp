@@ -52,9 +52,13 @@ struct RowRun {
 // the lanes, each with its own constants and tables. Rows whose runs differ in the loop's
 // structure (plain or featured loop, rotor lag, drag, rigid body, sensors, rotor cap, exact
 // position rates, run length) fly in separate kernel calls. Throws as simulate_batch.
+// threads > 1: up to that many kernels fly each call's rows at once, on threads of their
+// own, taking rows from one queue as their lanes free up; the results are the same bits
+// (each row's run does not depend on the lane or kernel it flies in).
 std::vector<SimSummary> simulate_rows(const std::string& name, const double* gains,
                                       std::size_t count, const std::vector<RowRun>& runs,
-                                      const std::size_t* run_of, const double* thresholds);
+                                      const std::size_t* run_of, const double* thresholds,
+                                      int threads = 1);
 
 // simulate_rows with a kernel of one's own: run(job) flies a job's rows, as the run_<isa>
 // functions of job.hpp do (e.g. a Lanes<Arch, MyLane<Arch>> of a lane law compiled
@@ -64,17 +68,18 @@ using KernelFn = void (*)(const batch::Job&);
 std::vector<SimSummary> simulate_rows_with(KernelFn run, const std::string& name,
                                            const double* gains, std::size_t count,
                                            const std::vector<RowRun>& runs,
-                                           const std::size_t* run_of, const double* thresholds);
+                                           const std::size_t* run_of, const double* thresholds,
+                                           int threads = 1);
 
 // simulate_rows of laws with no lane code (mpc, a compiled Python law, a C++ plugin):
-// row i flies ctrls[i] (each its own gains; shared read-only, start() called from this
-// thread) on runs[run_of[i]]. Each lane steps its row's scalar ControlRun on that lane's
+// row i flies ctrls[i] (each its own gains; shared read-only, start() called from the
+// kernels' threads) on runs[run_of[i]]. Each lane steps its row's scalar ControlRun on that lane's
 // inputs, exactly as the scalar engine does, while the plant, sensors, reference and cost
 // stay vectorised: the same results as simulate(), bit for bit. A law's exception
 // (e.g. a compiled law's bad output) stops the call and is rethrown, as simulate() would.
 std::vector<SimSummary> simulate_rows_by_lane(const Controller* const* ctrls, std::size_t count,
                                               const std::vector<RowRun>& runs,
                                               const std::size_t* run_of,
-                                              const double* thresholds);
+                                              const double* thresholds, int threads = 1);
 
 }  // namespace quadbench

@@ -122,6 +122,11 @@ struct Job {
   const Setup* (*setup)(void* context, long row, long* id) = nullptr;
   bool (*done)(void* context, long row) = nullptr;
   void* context = nullptr;
+  // Several kernels flying this job at once, one per thread (batch.cpp), take their rows
+  // from one queue: claim(context) gives the next row, or -1 once none is left (the
+  // callbacks above then run under the context's lock). Null: the kernel flies rows
+  // 0..count-1 in order by itself.
+  long (*claim)(void* context) = nullptr;
 
   // What every row shares: the run's length and the loop's structure.
   long n = 0;           // control steps

@@ -77,8 +77,9 @@ class Lanes : LaneFields<Arch> {
     ready_ = new long[static_cast<std::size_t>(j_.setups)]();
     for (int l = 0; l < W; ++l) cand_[l] = -1;  // a lane parks by a filled one, not these
     for (int l = 0; l < W; ++l) {
-      if (next_ < j_.count)
-        fill(l, next_++);
+      const long c = claim();
+      if (c >= 0)
+        fill(l, c);
       else
         park(l);
     }
@@ -95,6 +96,19 @@ class Lanes : LaneFields<Arch> {
     int n = 0;
     for (int l = 0; l < W; ++l) n += cand_[l] >= 0;
     return n;
+  }
+
+  // The next row this kernel flies (Job::claim when kernels share the job), or -1.
+  long claim() {
+    if (j_.claim) return j_.claim(j_.context);
+    return next_ < j_.count ? next_++ : -1;
+  }
+
+  // Whether a live lane flies setup id (whose tables are then held).
+  bool flying(long id) const {
+    for (int l = 0; l < W; ++l)
+      if (cand_[l] >= 0 && sid_[l] == id) return true;
+    return false;
   }
 
   // Lane l starts candidate c at rest, as the scalar loop starts a run, with its setup's
@@ -156,11 +170,10 @@ class Lanes : LaneFields<Arch> {
   }
 #pragma GCC diagnostic pop
 
-  // Lane l's run is over: record it (if it is a candidate's) and refill the lane. Once a
-  // setup's tables are let go, the parked lanes that mirrored its lanes mirror live ones.
+  // Lane l's run is over: record it (if it is a candidate's) and refill the lane. A parked
+  // lane then mirrors a live lane's setup: a setup no live lane of this kernel flies may
+  // have its tables let go (by done(), here or in another kernel of the job).
   void end(int l, int status, int reason, double t_end, long steps) {
-    const long id = sid_[l];
-    bool released = false;
     if (cand_[l] >= 0) {
       LaneResult& r = j_.out[cand_[l]];
       r.itse = f_[kItse][l];
@@ -172,16 +185,16 @@ class Lanes : LaneFields<Arch> {
       r.peak_rotor_speed = f_[kPeakSpeed][l];
       r.thrust_dev_sq = f_[kDevSq][l];
       r.rotor_energy = f_[kEnergy][l];
-      released = j_.done && j_.done(j_.context, cand_[l]);
+      if (j_.done) j_.done(j_.context, cand_[l]);
     }
     release(l);
-    if (next_ < j_.count)
-      fill(l, next_++);
+    const long c = claim();
+    if (c >= 0)
+      fill(l, c);
     else
       park(l);
-    if (released)
-      for (int m = 0; m < W; ++m)
-        if (cand_[m] < 0 && sid_[m] == id) park(m);
+    for (int m = 0; m < W; ++m)
+      if (cand_[m] < 0 && !flying(sid_[m])) park(m);
   }
 
   // The scalar engine's divergence() for lane l, with the reference at row k.

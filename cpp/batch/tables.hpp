@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <mutex>
 #include <optional>
 
 #include "batch/job.hpp"
@@ -106,11 +107,13 @@ class DrawTable {
 // (batch.cpp's Rows::drawn), both null otherwise.
 class Tables {
  public:
+  // lock: held by every extend, as kernels on several threads extend the tables (and the
+  // shared ones) of the rows they fly.
   Tables(Setup& su, const Job& job, const Scenario& sc, const SimConfig& cfg,
          const Reference& ref, std::shared_ptr<RefTable> ref_table,
-         std::shared_ptr<WaveTable> wave, std::shared_ptr<DrawTable> draws)
+         std::shared_ptr<WaveTable> wave, std::shared_ptr<DrawTable> draws, std::mutex* lock)
       : n_(job.n), dt_(cfg.dt), sc_(sc), ref_table_(std::move(ref_table)), wave_(std::move(wave)),
-        draws_(std::move(draws)), noise_stream_(stream_seed(sc.seed, 1)) {
+        draws_(std::move(draws)), lock_(lock), noise_stream_(stream_seed(sc.seed, 1)) {
     su.ref = ref_table_->rows();
     if (job.featured) {
       dset_.emplace(featured_disturbances(sc), sc.plant_mass, cfg.dt, sc.seed, &ref);
@@ -133,7 +136,11 @@ class Tables {
       su.noise = noise_.get();
     }
     sensing_ = job.sensing;
-    su.extend = [](void* self, long k) { return static_cast<Tables*>(self)->extend(k); };
+    su.extend = [](void* self, long k) {
+      Tables& t = *static_cast<Tables*>(self);
+      std::lock_guard<std::mutex> hold(*t.lock_);
+      return t.extend(k);
+    };
     su.tables = this;
   }
 
@@ -184,6 +191,7 @@ class Tables {
   std::shared_ptr<RefTable> ref_table_;
   std::shared_ptr<WaveTable> wave_;    // the paper disturbance's wave
   std::shared_ptr<DrawTable> draws_;   // and its draws (null: no paper disturbance)
+  std::mutex* lock_;
   std::optional<DisturbanceSet> dset_;
   Stream noise_stream_;
   bool sensing_ = false;

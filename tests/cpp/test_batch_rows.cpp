@@ -172,14 +172,19 @@ TEST_F(RowsEveryTarget, RowsOfTheirOwnScenarioAndSeedAgreeWithTheScalarEngineBit
     }
     for (const std::string& target : simd_targets()) {
       set_simd_target(target);
-      const std::vector<SimSummary> got =
-          simulate_rows(law, rows.data(), n, row_runs, run_of.data(), limits.data());
-      ASSERT_EQ(got.size(), static_cast<std::size_t>(n));
-      for (int i = 0; i < n; ++i) {
-        ++compared;
-        expect_same_run(got[i], want[i],
-                        law + " row " + std::to_string(i) + " run " + std::to_string(run_of[i]) +
-                            " " + target);
+      // One kernel, or three on threads of their own sharing the rows (and the setups'
+      // tables, made, extended and let go by whichever kernel gets there).
+      for (int threads : {1, 3}) {
+        const std::vector<SimSummary> got = simulate_rows(law, rows.data(), n, row_runs,
+                                                          run_of.data(), limits.data(), threads);
+        ASSERT_EQ(got.size(), static_cast<std::size_t>(n));
+        for (int i = 0; i < n; ++i) {
+          ++compared;
+          expect_same_run(got[i], want[i],
+                          law + " row " + std::to_string(i) + " run " +
+                              std::to_string(run_of[i]) + " " + target + " threads " +
+                              std::to_string(threads));
+        }
       }
     }
   }
@@ -247,11 +252,15 @@ TEST_F(RowsEveryTarget, RowsOfOneSeedShareItsDrawsAcrossCellsAndAgreeBitForBit) 
     want.push_back(simulate(*make_controller("bsc", g), cells[r], cfg, spiral));
   for (const std::string& target : simd_targets()) {
     set_simd_target(target);
-    const std::vector<SimSummary> got =
-        simulate_rows("bsc", rows.data(), run_of.size(), runs, run_of.data(), nullptr);
-    ASSERT_EQ(got.size(), run_of.size());
-    for (std::size_t i = 0; i < got.size(); ++i)
-      expect_same_run(got[i], want[i], "row " + std::to_string(i) + " " + target);
+    for (int threads : {1, 2}) {  // two kernels: the seeds' tables shared across threads
+      const std::vector<SimSummary> got = simulate_rows("bsc", rows.data(), run_of.size(), runs,
+                                                        run_of.data(), nullptr, threads);
+      ASSERT_EQ(got.size(), run_of.size());
+      for (std::size_t i = 0; i < got.size(); ++i)
+        expect_same_run(got[i], want[i],
+                        "row " + std::to_string(i) + " " + target + " threads " +
+                            std::to_string(threads));
+    }
   }
   // The disturbance is felt: the cells of one seed differ.
   EXPECT_FALSE(same(want[0].itse, want[150].itse));
@@ -291,13 +300,16 @@ TEST_F(RowsEveryTarget, EveryLawSteppedLaneByLaneAgreesWithTheScalarEngineBitFor
     }
     for (const std::string& target : simd_targets()) {
       set_simd_target(target);
-      const std::vector<SimSummary> got =
-          simulate_rows_by_lane(ptrs.data(), n, row_runs, run_of.data(), limits.data());
-      ASSERT_EQ(got.size(), static_cast<std::size_t>(n));
-      for (int i = 0; i < n; ++i)
-        expect_same_run(got[i], want[i],
-                        law + " by lane, row " + std::to_string(i) + " run " +
-                            std::to_string(run_of[i]) + " " + target);
+      for (int threads : {1, 2}) {  // each kernel's lanes start and step their own runs
+        const std::vector<SimSummary> got = simulate_rows_by_lane(
+            ptrs.data(), n, row_runs, run_of.data(), limits.data(), threads);
+        ASSERT_EQ(got.size(), static_cast<std::size_t>(n));
+        for (int i = 0; i < n; ++i)
+          expect_same_run(got[i], want[i],
+                          law + " by lane, row " + std::to_string(i) + " run " +
+                              std::to_string(run_of[i]) + " " + target + " threads " +
+                              std::to_string(threads));
+      }
     }
   }
   EXPECT_GT(ok, 20);
@@ -336,27 +348,29 @@ TEST_F(RowsEveryTarget, ALawsExceptionStopsTheCallAndIsRethrown) {
   const std::vector<Flight> runs = pool();
   const std::vector<RowRun> row_runs = row_runs_of(runs);
   const Failing fine(1e9, false), late(0.05, false), early(0.0, true);
-  for (const std::string& target : simd_targets()) {
-    set_simd_target(target);
-    std::vector<const Controller*> ptrs(9, &fine);
-    std::vector<std::size_t> run_of(9, 0);
-    ptrs[6] = &late;
-    try {
-      simulate_rows_by_lane(ptrs.data(), ptrs.size(), row_runs, run_of.data(), nullptr);
-      ADD_FAILURE() << "no exception on " << target;
-    } catch (const ControllerError& e) {
-      EXPECT_NE(std::string(e.what()).find("failing: step at t = 0.05"), std::string::npos)
-          << e.what();
+  for (const std::string& target : simd_targets())
+    for (int threads : {1, 2}) {  // on two threads: whichever kernel flies the row fails
+      set_simd_target(target);
+      std::vector<const Controller*> ptrs(9, &fine);
+      std::vector<std::size_t> run_of(9, 0);
+      ptrs[6] = &late;
+      try {
+        simulate_rows_by_lane(ptrs.data(), ptrs.size(), row_runs, run_of.data(), nullptr,
+                              threads);
+        ADD_FAILURE() << "no exception on " << target;
+      } catch (const ControllerError& e) {
+        EXPECT_NE(std::string(e.what()).find("failing: step at t = 0.05"), std::string::npos)
+            << e.what();
+      }
+      ptrs[6] = &early;
+      EXPECT_THROW(simulate_rows_by_lane(ptrs.data(), ptrs.size(), row_runs, run_of.data(),
+                                         nullptr, threads),
+                   ControllerError);
+      ptrs[6] = &fine;  // and a healthy call still flies every row
+      const auto got = simulate_rows_by_lane(ptrs.data(), ptrs.size(), row_runs, run_of.data(),
+                                             nullptr, threads);
+      EXPECT_EQ(got.size(), ptrs.size());
     }
-    ptrs[6] = &early;
-    EXPECT_THROW(
-        simulate_rows_by_lane(ptrs.data(), ptrs.size(), row_runs, run_of.data(), nullptr),
-        ControllerError);
-    ptrs[6] = &fine;  // and a healthy call still flies every row
-    const auto got = simulate_rows_by_lane(ptrs.data(), ptrs.size(), row_runs, run_of.data(),
-                                           nullptr);
-    EXPECT_EQ(got.size(), ptrs.size());
-  }
 }
 
 }  // namespace

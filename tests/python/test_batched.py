@@ -94,6 +94,26 @@ def test_a_row_does_not_depend_on_its_batch():
                 np.testing.assert_array_equal(got.status, whole.status[part])
 
 
+@pytest.mark.parametrize("scenario", ["robust", "realistic-gusty", "realistic-step"])
+def test_kernels_on_threads_sharing_the_rows_give_the_same_bits(scenario):
+    """threads > 1: kernels on threads of their own take rows from one queue (and make,
+    extend and let go of the scenario's tables as they get there); each row flies the same
+    run whichever kernel and lane it lands in."""
+    for ctrl in ("bsc", "geo", "mpc"):
+        gains = random_gains(ctrl, 23, seed=11)
+        thresholds = np.where(np.arange(len(gains)) % 4 == 0, 0.05, np.inf)
+        kw = dict(duration=2.0, seed=2, thresholds=thresholds)
+        ref = evaluate(ctrl, gains, scenario, engine="scalar", **kw)
+        for threads in (2, 3, 8):
+            fast = evaluate(ctrl, gains, scenario, engine="batched", threads=threads, **kw)
+            assert_identical(ref, fast, (ctrl, scenario, threads))
+    for bad in (0, 257):
+        with pytest.raises(
+            ValueError, match=f"threads: {bad} is not allowed; allowed: an integer from 1 to 256"
+        ):
+            evaluate("bsc", example_gains("bsc")[None, :], threads=bad)
+
+
 def test_abandon_and_divergence_as_the_scalar_engine():
     gains = random_gains("bsc", 30, seed=3)
     tuned = evaluate("bsc", gains[1:2], "nominal").itse[0]

@@ -89,9 +89,10 @@ def test_rows_of_their_own_scenario_and_seed_equal_one_scalar_call_each(law):
     statuses = {w.status[0] for w in want}
     assert "ok" in statuses and len(statuses) >= 2  # rows that end in more than one way
     # A law without lane code (mpc) flies batched too: its scalar code stepped lane by lane.
-    for engine in ("batched", "scalar", "auto"):
+    for engine, threads in (("batched", 1), ("batched", 3), ("scalar", 1), ("auto", 2)):
+        # threads: kernels flying the rows at once, sharing the setups' tables
         got = evaluate_rows(law, gains, scenarios, seeds, th, duration=SHORT, dt=0.001,
-                            engine=engine)  # fmt: skip
+                            engine=engine, threads=threads)  # fmt: skip
         _assert_same(got, want)
     with Evaluator(law, "robust", SHORT, 0.001, workers=2) as ev:
         _assert_same(ev.each(gains, scenarios, seeds, th), want)
