@@ -121,6 +121,13 @@ def test_a_non_finite_output_stops_the_run_naming_law_time_and_value(law, when, 
             pyquad.evaluate(law, np.array([jit_laws.DEFAULTS] * 6), duration=1.0, engine=engine)
         msg = str(info.value)
         assert f"controller '{law.name}' at {when}" in msg and what in msg, (engine, msg)
+    # and on two threads, kernels sharing the rows: the first failure stops both
+    with (
+        Evaluator(law, duration=1.0, workers=2) as ev,
+        pytest.raises(pyquad.ControllerError) as info,
+    ):
+        ev(np.array([jit_laws.DEFAULTS] * 9))
+    assert ev.kind == "thread pool" and f"controller '{law.name}' at {when}" in str(info.value)
 
 
 @pytest.mark.parametrize("scenario", ["nominal", "robust", "realistic"])
