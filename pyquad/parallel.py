@@ -128,8 +128,9 @@ class Evaluator:
     ) -> None:
         if pool not in POOLS:
             raise ValueError(f"pool: {pool!r} is not allowed; allowed: {', '.join(POOLS)}")
-        if pool == "auto":
-            pool = "threads" if threads_fly(controller) else "processes"
+        if pool == "auto":  # (on Dask, no local pool: the law is not compiled here)
+            local = dask_address is None and threads_fly(controller)
+            pool = "threads" if local or controller in CONTROLLERS else "processes"
         self.pool = pool
         if (
             isinstance(workers, bool)
