@@ -27,6 +27,7 @@ from .values import (
     real_array,
     real_number,
     seed_value,
+    thread_count,
 )
 
 GainsLike = Union[Sequence[float], np.ndarray, Mapping[str, float]]
@@ -359,7 +360,7 @@ def evaluate(
     duration, dt, seed, limit = _run_settings(sc, duration, dt, seed, max_rotor_speed)
     engine = chosen_engine(engine, len(batch) if batch.ndim == 2 else 1)
     d = _core.evaluate(ctrl, batch, _engine_scenario(sc), duration, dt, seed, th, limit, engine,
-                       threads)  # fmt: skip
+                       thread_count(threads))  # fmt: skip
     return EvalResult(
         itse=d["itse"],
         cost=d["cost"],

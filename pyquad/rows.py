@@ -29,7 +29,7 @@ from .engine import (
     param_spec,
     resolve_scenario,
 )
-from .values import real_array
+from .values import real_array, thread_count
 
 
 def _runs(scenarios: Sequence[ScenarioLike], seeds: Sequence, duration, dt, max_rotor_speed):
@@ -73,6 +73,7 @@ def evaluate_rows(
     ``max_rotor_speed`` default to each scenario file's. ``engine`` and ``threads`` as for
     ``evaluate``."""
     ctrl = engine_controller(controller)
+    threads = thread_count(threads)
     batch = real_array("gains", gains_batch, finite=False)
     if batch.ndim == 1 and batch.size == 0:
         batch = batch.reshape(0, len(param_spec(controller)))

@@ -12,6 +12,7 @@ import numpy as np
 MAX_RECORDING_BYTES = 2 * 1024**3
 RECORDING_BYTES_PER_STEP = 2 * 8 * (1 + 12 + 4 + 2 + 4 + 6 + 4)
 SEED_MAX = 2**64 - 1
+MAX_THREADS = 256  # the engine's bound (bindings/fly_rows.hpp)
 
 
 def is_real(v: object) -> bool:
@@ -68,3 +69,16 @@ def seed_value(seed: int) -> int:
     ):
         raise ValueError(f"seed: {seed!r} is not allowed; allowed: an integer >= 0, < 2**64")
     return int(seed)
+
+
+def thread_count(threads: int) -> int:
+    """``threads`` as an int if it is an integer from 1 to MAX_THREADS (ValueError otherwise)."""
+    if (
+        isinstance(threads, (bool, np.bool_))
+        or not isinstance(threads, (int, np.integer))
+        or not 1 <= int(threads) <= MAX_THREADS
+    ):
+        raise ValueError(
+            f"threads: {threads!r} is not allowed; allowed: an integer from 1 to {MAX_THREADS}"
+        )
+    return int(threads)

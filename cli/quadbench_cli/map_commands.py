@@ -104,7 +104,8 @@ def _span(text: str | None, option: str) -> tuple[float, float] | None:
     "a new map (refused if --out holds one).",
 )
 @workers_option(
-    "Worker processes the runs of a row are dealt out to (with --dask: chunks per batch, "
+    "Workers the runs of a row are dealt out to: threads for built-in and compiled laws "
+    "(the engine's kernels sharing them), else processes (with --dask: chunks per batch, "
     "set it to the cluster's worker count)"
 )
 @dask_option("Fly the rows")

@@ -117,7 +117,10 @@ def _print_front(front: ParetoFront, out: Path) -> None:
     help="Generation 0: 'tuned' holds the shipped tuned gains and the example gains (those "
     "the law has), the rest uniform in the bounds; 'uniform' only uniform points.",
 )
-@workers_option("Worker processes (chunks per generation)")
+@workers_option(
+    "Workers: threads for built-in and compiled laws (the engine's kernels sharing each "
+    "generation), processes for interpreted Python laws and plugins (a chunk each)"
+)
 @dask_option("Evaluate")
 @click.option(
     "--budgets",

@@ -61,7 +61,10 @@ from .options import (
     help="Iterations after the initial population (Table 2).",
 )
 @seed_option("Seed of the optimizer (and of the robust scenario's disturbance).")
-@workers_option("Worker processes (chunks per generation)")
+@workers_option(
+    "Workers: threads for built-in and compiled laws (the engine's kernels sharing each "
+    "generation), processes for interpreted Python laws and plugins (a chunk each)"
+)
 @click.option(
     "--optimizer",
     type=click.Choice(list(OPTIMIZERS)),

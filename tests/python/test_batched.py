@@ -107,10 +107,8 @@ def test_kernels_on_threads_sharing_the_rows_give_the_same_bits(scenario):
         for threads in (2, 3, 8):
             fast = evaluate(ctrl, gains, scenario, engine="batched", threads=threads, **kw)
             assert_identical(ref, fast, (ctrl, scenario, threads))
-    for bad in (0, 257):
-        with pytest.raises(
-            ValueError, match=f"threads: {bad} is not allowed; allowed: an integer from 1 to 256"
-        ):
+    for bad in (0, 257, True, 2.0, "2", None):
+        with pytest.raises(ValueError, match="threads: .* not allowed; allowed: an integer from 1"):
             evaluate("bsc", example_gains("bsc")[None, :], threads=bad)
 
 
