@@ -187,6 +187,14 @@ def simulate(
     "has, to measure a narrower machine.",
 )
 @click.option(
+    "--threads",
+    type=click.IntRange(min=1, max=256),
+    default=1,
+    show_default=True,
+    help="Kernels the batched engine flies its runs on at once, each on a thread (the "
+    "scalar engine stays on one core): how it scales over cores.",
+)
+@click.option(
     "--startup",
     is_flag=True,
     help="Time what a short command pays instead: quadbench --help against Python importing "
@@ -200,6 +208,7 @@ def bench(
     controllers: tuple[str, ...],
     scenario: str,
     simd: str,
+    threads: int,
     startup: bool,
     as_json: bool,
 ) -> None:
@@ -222,13 +231,15 @@ def bench(
             controllers=controllers or pyquad.CONTROLLERS,
             scenario=scenario,
             simd=simd,
+            threads=threads,
         )
     if as_json:
         click.echo(dumps_json(rows, indent=2))
         return
     fast = next((r for r in rows if r["batched_sims_per_s"]), None)
     target = f"{fast['simd']}, {fast['lanes']} lanes" if fast else "none"
-    click.echo(f"batched engine: {target}; {rows[0]['scenario']}; runs per second on one core")
+    cores = f"{threads} threads (batched)" if threads > 1 else "one core"
+    click.echo(f"batched engine: {target}; {rows[0]['scenario']}; runs per second on {cores}")
     w = max(8, *(len(r["controller"]) + 2 for r in rows))
     click.echo(
         f"{'ctrl':<{w}}{'scalar/s':>10}{'batched/s':>11}{'speed-up':>10}"

@@ -13,6 +13,7 @@ from ..engine import CONTROLLERS, evaluate
 from ..gains import example_gains
 from ..jit import interpreted, is_compiled_law
 from ..names import controller_label
+from ..values import thread_count
 
 #: The most runs ``run_bench`` times per controller (``repeat``) and compares in one batch
 #: (``batch``): both are held as arrays of gains, so a larger count would exhaust memory.
@@ -40,12 +41,14 @@ def _path(ctrl) -> str:
     return "lanes" if isinstance(ctrl, str) and ctrl in _core.batched_controllers() else "by lane"
 
 
-def _engine_row(ctrl, scenario, duration, dt, repeat: int, engine: str) -> dict | None:
-    """Runs per second of ``repeat`` identical runs (no early abandon) in one engine."""
+def _engine_row(ctrl, scenario, duration, dt, repeat: int, engine: str, threads=1) -> dict | None:
+    """Runs per second of ``repeat`` identical runs (no early abandon) in one engine (the
+    batched one on ``threads`` kernels)."""
     many = np.repeat(example_gains(ctrl)[None, :], repeat, axis=0)
 
     def run(gains: np.ndarray):
-        return evaluate(ctrl, gains, scenario, duration=duration, dt=dt, engine=engine)
+        return evaluate(ctrl, gains, scenario, duration=duration, dt=dt, engine=engine,
+                        threads=threads)  # fmt: skip
 
     def run_all() -> tuple[int, str]:
         """Every run, a slice at a time: the steps flown and the first run's status."""
@@ -91,6 +94,7 @@ def run_bench(
     controllers: tuple = CONTROLLERS,
     scenario: str = "nominal",
     simd: str = "auto",
+    threads: int = 1,
 ) -> list[dict]:
     """Per controller, on one core: 20 s runs per second of the example gains (``repeat``
     runs, no early abandon, best of 3 timings) in the scalar engine and in the batched
@@ -102,7 +106,10 @@ def run_bench(
     interpreted, side by side.
     ``batch`` is kept for the command line's sake: the batched engine's own batch is
     ``repeat``. ``scenario`` (a name or file) times its features: compare ns per step,
-    since a run that diverges stops early."""
+    since a run that diverges stops early. ``threads`` > 1 flies the batched engine's runs
+    on that many kernels at once (``pyquad.evaluate``'s threads; the scalar engine stays on
+    one core), to measure how it scales: its ns per step are then wall time per step."""
+    threads = thread_count(threads)
     for name, value, most in (("repeat", repeat, MAX_REPEAT), ("batch", batch, MAX_BATCH)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
             raise ValueError(
@@ -117,7 +124,7 @@ def run_bench(
         rows = []
         for ctrl, label in _forms(controllers):
             scalar = _engine_row(ctrl, scenario, duration, dt, repeat, "scalar")
-            fast = _engine_row(ctrl, scenario, duration, dt, repeat, "batched")
+            fast = _engine_row(ctrl, scenario, duration, dt, repeat, "batched", threads)
             assert scalar is not None
             rows.append(
                 {
@@ -125,6 +132,7 @@ def run_bench(
                     "scenario": scenario,
                     "simd": target if fast else "scalar",
                     "lanes": lanes if fast else 1,
+                    "threads": threads if fast else 1,
                     "batched_path": None if not fast else _path(ctrl),
                     **scalar,
                     "batched_sims_per_s": fast["sims_per_s"] if fast else None,

@@ -144,6 +144,16 @@ def test_bench_prints_every_controller(run):
     assert "x*" in r.output and "lane by lane" in r.output, r.output
 
 
+def test_bench_on_threads_flies_the_batched_engine_on_that_many_kernels(run):
+    r = run("bench", "--repeat", "8", "--ctrl", "bsc", "--ctrl", "mpc", "--threads", "2")
+    assert r.exit_code == 0 and "runs per second on 2 threads (batched)" in r.output, r.output
+    r = run("bench", "--repeat", "8", "--ctrl", "bsc", "--threads", "2", "--json")
+    (row,) = json.loads(r.output)
+    assert row["threads"] == 2 and row["batched_sims_per_s"] > 0 and row["status"] == "ok"
+    r = run("bench", "--repeat", "1", "--ctrl", "bsc", "--threads", "0")
+    assert r.exit_code == 2 and "--threads" in r.output
+
+
 def test_bench_python_law_has_no_batched_column(run):
     pd = Path(__file__).resolve().parents[2] / "examples" / "pd.py"
     r = run("bench", "--repeat", "1", "--ctrl", f"{pd}:PD", "--json")
