@@ -2,7 +2,7 @@
 
 examples/pd.py interpreted, examples/pd_jit.py compiled with Numba, the same PD in C++
 (examples/plugin/pd.cpp, built into a scratch directory as a plugin by
-``python -m pyquad.build_law``: the C++ reference) and the built-in ``pid`` (C++, a PD
+``python -P -m pyquad.build_law``: the C++ reference) and the built-in ``pid`` (C++, a PD
 with integral terms on the same cascade) are flown in the scalar engine, interleaved
 round by round, so the ratios hold under load:
 
@@ -47,7 +47,7 @@ LAWS = {
 def build_plugin(where: str) -> str:
     """examples/plugin/pd.cpp built into ``where``; its law's key."""
     so = Path(where) / "pd.so"
-    cmd = [sys.executable, "-m", "pyquad.build_law", str(ROOT / "examples/plugin/pd.cpp")]
+    cmd = [sys.executable, "-P", "-m", "pyquad.build_law", str(ROOT / "examples/plugin/pd.cpp")]
     subprocess.run([*cmd, "-o", str(so)], check=True, stdout=subprocess.DEVNULL)
     return f"{so}:pd_cpp"
 

@@ -1,7 +1,17 @@
 """quadbench's Python library: the engine's API, Python and C++ plugin laws, gains files,
 tuning, reports."""
 
-from ._core import __version__
+try:
+    from ._core import __version__
+except ModuleNotFoundError as _missing:  # a source tree without the compiled engine
+    if _missing.name != f"{__name__}._core":
+        raise
+    raise ImportError(
+        f"pyquad's compiled engine (pyquad._core) is not in {__path__[0]}: this is quadbench's "
+        "source tree, shadowing the installed package (the current directory comes first on "
+        "the module path). Run from another directory, use python -P (Python 3.11+), or "
+        "install the tree itself: pip install -e ."
+    ) from None
 from .controllers import (
     ControllerError,
     controller_key,

@@ -1,6 +1,6 @@
 """Build a C++ law into a plugin quadbench flies (docs/extending.md, "A law in C++")::
 
-    python -m pyquad.build_law mylaw.cpp [more.cpp ...] [-o mylaw.so]
+    python -P -m pyquad.build_law mylaw.cpp [more.cpp ...] [-o mylaw.so]
 
 It runs the system C++ compiler (``$CXX``, else ``c++``, else ``g++``) with the flags of
 quadbench's own module: ``-O2 -std=c++17 -shared -fPIC -fvisibility=hidden
@@ -115,7 +115,7 @@ def build_law(
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m pyquad.build_law",
+        prog="python -P -m pyquad.build_law",
         description="Build a C++ control law (cpp/control/plugin.hpp) into a plugin, flown "
         "as --ctrl PLUGIN.so:NAME.",
     )

@@ -5,7 +5,7 @@
 // Position PD -> virtual accelerations ux, uy, uz -> the commanded attitude of Eq. 10
 // and the thrust of Eq. 12 -> attitude PD torques. Build and fly it:
 //
-//   python -m pyquad.build_law examples/plugin/pd.cpp -o pd_plugin.so
+//   python -P -m pyquad.build_law examples/plugin/pd.cpp -o pd_plugin.so
 //   quadbench simulate --ctrl ./pd_plugin.so:pd_cpp   # with its defaults
 #include <algorithm>
 #include <cmath>

@@ -167,3 +167,23 @@ def test_the_startup_benchmark_measures_every_figure():
     assert all(v > 0 for v in f.values()), f
     with pytest.raises(ValueError, match="repeat: 0 is not allowed"):
         startup_bench(repeat=0)
+
+
+def test_a_source_tree_without_the_engine_says_so():
+    # `python -m pyquad.build_law` run in a clone's root imports the clone's pyquad/, which
+    # has no compiled engine: the error names what is missing and how to run instead.
+    code = """
+import importlib.abc, sys
+class NoEngine(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name == "pyquad._core":
+            raise ModuleNotFoundError("No module named 'pyquad._core'", name=name)
+sys.meta_path.insert(0, NoEngine())
+try:
+    import pyquad
+except ImportError as e:
+    print(type(e).__name__, e)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.startswith("ImportError pyquad's compiled engine (pyquad._core)"), out
+    assert "source tree" in out.stdout and "python -P" in out.stdout, out.stdout
