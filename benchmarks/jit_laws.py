@@ -102,7 +102,8 @@ def first_flight_seconds() -> float:
         f"t = time.perf_counter(); engine_controller({LAWS['pd_jit compiled']!r}); "
         "print(time.perf_counter() - t)"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    cmd = [sys.executable, "-P", "-c", code]  # -P: a clone's pyquad/ must not shadow the install
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True)
     return float(out.stdout.strip())
 
 

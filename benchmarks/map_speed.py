@@ -23,8 +23,8 @@ def run_map(path: str, out: Path, extra: list[str]) -> float:
     env = {**os.environ, "QUADBENCH_EACH": path}
     # run in out's parent with a relative --out: the same command (provenance) in both
     out.parent.mkdir(parents=True, exist_ok=True)
-    cmd = [sys.executable, "-m", "quadbench_cli.main", "map", "--no-progress", "--out", out.name,
-           *extra]  # fmt: skip
+    cmd = [sys.executable, "-P", "-m", "quadbench_cli.main", "map", "--no-progress",
+           "--out", out.name, *extra]  # fmt: skip
     t0 = time.perf_counter()
     subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL, cwd=out.parent)
     return time.perf_counter() - t0

@@ -68,7 +68,7 @@ def main() -> None:
     times: dict[str, list[float]] = {"old": [], "new": []}
     with tempfile.TemporaryDirectory() as tmp:
         exes = {"old": [str(build(repo, a.commit, Path(tmp)))],
-                "new": [sys.executable, "-m", "quadbench_cli.main"]}  # fmt: skip
+                "new": [sys.executable, "-P", "-m", "quadbench_cli.main"]}  # fmt: skip
         try:
             for i in range(a.repeats):
                 order = ("old", "new") if i % 2 == 0 else ("new", "old")

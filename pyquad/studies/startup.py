@@ -37,7 +37,7 @@ def _best(fn: Callable[[], Any], repeat: int) -> float:
 def _command_line() -> list[str]:
     """``quadbench`` as installed beside this interpreter, else the module run by it."""
     script = Path(sys.executable).with_name("quadbench")
-    return [str(script)] if script.is_file() else [sys.executable, "-m", "quadbench_cli.main"]
+    return [str(script)] if script.is_file() else [sys.executable, "-P", "-m", "quadbench_cli.main"]
 
 
 def _run(args: list[str]) -> None:
