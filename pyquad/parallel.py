@@ -42,6 +42,7 @@ from .rows import (  # noqa: F401
     evaluate_chunk,
     evaluate_rows_chunk,
 )
+from .values import whole_number
 
 #: The most workers (chunks per batch) an Evaluator takes: a local pool starts that many
 #: processes, each with its own interpreter and engine.
@@ -128,26 +129,20 @@ class Evaluator:
     ) -> None:
         if pool not in POOLS:
             raise ValueError(f"pool: {pool!r} is not allowed; allowed: {', '.join(POOLS)}")
-        if pool == "auto":  # (on Dask, no local pool: the law is not compiled here)
-            local = dask_address is None and threads_fly(controller)
-            pool = "threads" if local or controller in CONTROLLERS else "processes"
-        self.pool = pool
-        if (
-            isinstance(workers, bool)
-            or not isinstance(workers, (int, np.integer))
-            or not 1 <= workers <= MAX_WORKERS
-        ):
-            raise ValueError(
-                f"workers: {workers!r} is not allowed; allowed: an integer in [1, {MAX_WORKERS}]"
-            )
-        if isinstance(retries, bool) or not isinstance(retries, (int, np.integer)) or retries < 0:
-            raise ValueError(f"retries: {retries!r} is not allowed; allowed: an integer >= 0")
+        workers = whole_number(
+            "workers", workers, 1, MAX_WORKERS, f"an integer in [1, {MAX_WORKERS}]"
+        )
+        retries = whole_number("retries", retries, 0, None, "an integer >= 0")
         for name, value in (("timeout", timeout), ("min_timeout", min_timeout)):
             if value is not None and not (
                 isinstance(value, (int, float)) and not isinstance(value, bool) and 0 < value < 1e7
             ):
                 raise ValueError(f"{name}: {value!r} is not allowed; allowed: seconds > 0")
-        self.retries, self.timeout, self.min_timeout = int(retries), timeout, float(min_timeout)
+        if pool == "auto":  # (on Dask, no local pool: the law is not compiled here)
+            local = dask_address is None and threads_fly(controller)
+            pool = "threads" if local or controller in CONTROLLERS else "processes"
+        self.pool = pool
+        self.retries, self.timeout, self.min_timeout = retries, timeout, float(min_timeout)
         self.restarts = 0  # fresh pools started after a worker fault, over this evaluator's life
         self.retried = 0  # chunks submitted again after a worker fault (local pool or Dask)
         self._seconds_per_row: float | None = None

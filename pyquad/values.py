@@ -60,25 +60,24 @@ def real_array(name: str, values: object, *, finite: bool = True) -> np.ndarray:
     return arr
 
 
+def whole_number(name: str, value: object, lo: int, hi: int | None, allowed: str) -> int:
+    """``value`` as an int if it is an integer (not a bool) from ``lo`` to ``hi`` (None: no
+    upper bound); else ValueError "NAME: VALUE is not allowed; allowed: ALLOWED"."""
+    if (
+        isinstance(value, (bool, np.bool_))
+        or not isinstance(value, (int, np.integer))
+        or not lo <= int(value)
+        or (hi is not None and int(value) > hi)
+    ):
+        raise ValueError(f"{name}: {value!r} is not allowed; allowed: {allowed}")
+    return int(value)
+
+
 def seed_value(seed: int) -> int:
     """``seed`` as an int if it is an integer in 0 .. 2**64 - 1 (ValueError otherwise)."""
-    if (
-        isinstance(seed, (bool, np.bool_))
-        or not isinstance(seed, (int, np.integer))
-        or not 0 <= int(seed) <= SEED_MAX
-    ):
-        raise ValueError(f"seed: {seed!r} is not allowed; allowed: an integer >= 0, < 2**64")
-    return int(seed)
+    return whole_number("seed", seed, 0, SEED_MAX, "an integer >= 0, < 2**64")
 
 
 def thread_count(threads: int) -> int:
     """``threads`` as an int if it is an integer from 1 to MAX_THREADS (ValueError otherwise)."""
-    if (
-        isinstance(threads, (bool, np.bool_))
-        or not isinstance(threads, (int, np.integer))
-        or not 1 <= int(threads) <= MAX_THREADS
-    ):
-        raise ValueError(
-            f"threads: {threads!r} is not allowed; allowed: an integer from 1 to {MAX_THREADS}"
-        )
-    return int(threads)
+    return whole_number("threads", threads, 1, MAX_THREADS, f"an integer from 1 to {MAX_THREADS}")
