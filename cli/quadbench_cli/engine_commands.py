@@ -14,6 +14,7 @@ from pyquad.gains_sets import GainsError, load_one
 from pyquad.names import controller_label
 from pyquad.studies.bench import MAX_BATCH, MAX_REPEAT
 from pyquad.studies.single_run import single_run
+from pyquad.values import MAX_THREADS
 
 from .options import (
     CTRL,
@@ -188,7 +189,7 @@ def simulate(
 )
 @click.option(
     "--threads",
-    type=click.IntRange(min=1, max=256),
+    type=click.IntRange(min=1, max=MAX_THREADS),
     default=1,
     show_default=True,
     help="Kernels the batched engine flies its runs on at once, each on a thread (the "

@@ -19,7 +19,7 @@ from ..engine import CONTROLLERS, SCENARIOS, evaluate, param_spec, resolve_scena
 from ..fileio import OutputPathError, check_output_dir
 from ..names import check_controller, controller_label
 from ..optim import OPTIMIZERS, Optimizer, make_optimizer
-from ..parallel import MAX_WORKERS, threads_fly
+from ..parallel import MAX_WORKERS, Evaluator
 from .effort import parse_max_effort
 from .errors import TuningError
 
@@ -310,11 +310,8 @@ class TuneOptions:
 
     @property
     def executor(self) -> str:
-        if self.dask_address:
-            return "dask"
-        if self.workers == 1:
-            return "serial"
-        return "thread pool" if threads_fly(self.controller) else "process pool"  # Evaluator's
+        # the Evaluator's own choice (no pool is started until it is opened)
+        return Evaluator(self.controller, workers=self.workers, dask_address=self.dask_address).kind
 
     def make_optimizer(self) -> Optimizer:
         """The optimizer of the run; TuningError for settings it does not take."""
