@@ -28,10 +28,10 @@ JXX, JYY, JZZ = 3.8e-3, 3.8e-3, 7.1e-3  # kg m^2
 TILT_LIMIT = math.pi / 4  # rad, as the engine's outer loop
 THRUST_FLOOR = 0.981  # m/s^2, uz + g is floored here
 
-# Memory layout (doubles): the integrals, the previous errors, each filter's (u_prev, y),
-# the previous t and a started flag.
-XI, E_PREV, FILT, T_PREV, STARTED = 0, 6, 12, 32, 33
-PHI_1, PHI_2, THETA_1, THETA_2 = 6, 7, 8, 9  # filters of the commanded attitude (FILT + 2 i)
+# Memory layout (doubles): each filter's (u_prev, y), the previous t and a started flag.
+# Filters 0-5 are the axes' errors', 6-9 the commanded attitude's (PHI_1 ... THETA_2).
+FILT, T_PREV, STARTED = 0, 20, 21
+PHI_1, PHI_2, THETA_1, THETA_2 = 6, 7, 8, 9
 
 
 class BSC:
@@ -44,7 +44,7 @@ class BSC:
     defaults = [3.0, 3.0, 100.0] * 3 + [30.0, 30.0, 100.0] * 3  # bsc's example gains
     compiled = True
     outputs = 6  # U1..U4, phi_d, theta_d
-    memory_size = 34
+    memory_size = 22
 
     @staticmethod
     def step(t, state, reference, gains, memory, out):
@@ -66,10 +66,7 @@ class BSC:
             return y
 
         def law(a, e, dd_ref):
-            # Trapezoidal integral (bsc does not use it; kept as the loop keeps it), de, u.
-            if started:
-                memory[XI + a] += 0.5 * dt * (e + memory[E_PREV + a])
-            memory[E_PREV + a] = e
+            # Eq. 31/33 on the filtered derivative (bsc keeps no integral).
             de = filtered(a, gains[3 * a + 2], e)
             a1, a2 = gains[3 * a], gains[3 * a + 1]
             return e + dd_ref + a1 * de + a2 * (de + a1 * e)
